@@ -1,0 +1,448 @@
+"""Metrics computed from a run's time-series DataFrame (thesis chapter 6).
+
+Every function here is pure: it reads the columns documented in ``docs/ARCHITECTURE.md`` (one row per
+controller sample) and returns plain Python values that can be written to JSON as they are: ``float``,
+``int``, ``bool`` or ``None`` where a metric is undefined.  A NaN or infinite result (e.g. from a run that
+diverged) is reported as ``None``, never as NaN.
+
+Time is always taken from the ``t_s`` column; no sample step is assumed.  Integrals use the trapezoid rule
+on ``t_s``.  The precise definition of every metric is in ``docs/metrics.md``.
+
+Conventions shared by all functions:
+
+- an empty frame raises :class:`ValueError`, a missing column raises :class:`KeyError` naming it, a ``t_s``
+  column that decreases somewhere raises :class:`ValueError`;
+- a *mask* is a boolean array (or Series, taken by position) with one entry per sample; a region integral
+  integrates only over the sampling intervals whose *both* end samples are in the mask, so a mask made of
+  several separate stretches integrates each stretch and skips the gaps between them;
+- "within the band" means ``|p_error_mm| <= band`` (inclusive).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from dualmotor_cli.constants import N_PER_PERMILLE
+
+__all__ = [
+    "COMPUTE_METRICS_COLUMNS",
+    "compute_metrics",
+    "copper_loss_proxy",
+    "copper_loss_proxy_permille2_s",
+    "disturbance_metrics",
+    "gap_crossings",
+    "iae_mm_s",
+    "limit_cycle_metrics",
+    "mechanical_work_j",
+    "overshoot_mm",
+    "require_columns",
+    "settling_time_s",
+]
+
+#: Columns :func:`compute_metrics` reads.
+COMPUTE_METRICS_COLUMNS: tuple[str, ...] = (
+    "t_s",
+    "p_traj_mm",
+    "v_traj_mm_s",
+    "p_mm",
+    "p_error_mm",
+    "tau_m1_cmd_permille",
+    "tau_m2_cmd_permille",
+    "tau_m1_applied_permille",
+    "tau_m2_applied_permille",
+    "enc_diff_m1_um",
+    "enc_diff_m2_um",
+    "contact_m1",
+    "contact_m2",
+    "v_m1_mm_s",
+    "v_m2_mm_s",
+)
+
+_MOTORS = (1, 2)
+
+
+# ----------------------------------------------------------------------------------------------- helpers
+
+
+def require_columns(ts: pd.DataFrame, columns: Iterable[str]) -> None:
+    """Check that ``ts`` is a non-empty frame holding ``columns``.
+
+    Raises
+    ------
+    ValueError
+        If ``ts`` has no rows.
+    KeyError
+        Naming the first missing column.
+    """
+    for col in columns:
+        if col not in ts.columns:
+            raise KeyError(f"time series lacks column {col!r}")
+    if len(ts) == 0:
+        raise ValueError("time series is empty (no samples)")
+
+
+def _time(ts: pd.DataFrame) -> np.ndarray:
+    t = ts["t_s"].to_numpy(dtype=float)
+    if t.size > 1 and np.any(np.diff(t) < 0):
+        raise ValueError("t_s is not non-decreasing")
+    return t
+
+
+def _col(ts: pd.DataFrame, name: str) -> np.ndarray:
+    return ts[name].to_numpy(dtype=float)
+
+
+def _num(x: Any) -> float | None:
+    """Plain float, or None for NaN/inf/None."""
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def _as_mask(mask: Any, n: int) -> np.ndarray:
+    if mask is None:
+        return np.ones(n, dtype=bool)
+    m = np.asarray(mask)
+    if m.dtype != bool:
+        raise TypeError(f"mask must be boolean, got dtype {m.dtype}")
+    if m.shape != (n,):
+        raise ValueError(f"mask has shape {m.shape}, expected ({n},)")
+    return m
+
+
+def _trapezoid(t: np.ndarray, y: np.ndarray, mask: np.ndarray | None = None) -> float:
+    """∫ y dt by the trapezoid rule over intervals whose both end samples are in ``mask``."""
+    if t.size < 2:
+        return 0.0
+    seg = 0.5 * (y[:-1] + y[1:]) * np.diff(t)
+    if mask is not None:
+        seg = seg[mask[:-1] & mask[1:]]
+    return float(np.sum(seg))
+
+
+def _max_abs(y: np.ndarray) -> float | None:
+    return _num(np.max(np.abs(y))) if y.size else None
+
+
+def _settling(
+    t: np.ndarray, err: np.ndarray, t_start: float, t_stop: float | None, band: float
+) -> tuple[float | None, bool]:
+    """Settling time of ``err`` into ``|err| <= band`` within the window ``t_start <= t < t_stop``.
+
+    ``t*`` is the first sample time in the window from which every later sample of the window is within
+    the band.  Returns ``(t* - t_start, True)``, ``(0.0, True)`` when every sample of the window is within
+    the band, and ``(None, False)`` when the last sample of the window is outside the band, the window has
+    no samples, or the error is not finite.
+    """
+    win = t >= t_start
+    if t_stop is not None:
+        win &= t < t_stop
+    idx = np.flatnonzero(win)
+    if idx.size == 0:
+        return None, False
+    e = err[idx]
+    outside = ~(np.abs(e) <= band)  # NaN counts as outside
+    if not outside.any():
+        return 0.0, True
+    last_out = int(np.flatnonzero(outside)[-1])
+    if last_out == idx.size - 1:
+        return None, False
+    return float(t[idx[last_out + 1]] - t_start), True
+
+
+def _rms_diff(y: np.ndarray) -> float | None:
+    if y.size < 2:
+        return None
+    return _num(np.sqrt(np.mean(np.diff(y) ** 2)))
+
+
+# ------------------------------------------------------------------------------------ reusable metrics
+
+
+def iae_mm_s(ts: pd.DataFrame, mask: Sequence[bool] | np.ndarray | pd.Series | None = None) -> float:
+    """Integrated absolute position error ∫|p_error_mm| dt [mm·s].
+
+    Parameters
+    ----------
+    ts : DataFrame
+        Time series with ``t_s`` [s] and ``p_error_mm`` [mm].
+    mask : boolean array-like, optional
+        Samples of the region to integrate over (by position).  Only sampling intervals whose both end
+        samples are in the mask count, so non-contiguous masks integrate each stretch separately.
+        ``None`` integrates the whole run.
+
+    Returns
+    -------
+    float
+        Trapezoid integral of ``|p_error_mm|`` over ``t_s`` [mm·s]; 0.0 for a single sample.
+    """
+    require_columns(ts, ("t_s", "p_error_mm"))
+    t = _time(ts)
+    m = _as_mask(mask, t.size)
+    return _trapezoid(t, np.abs(_col(ts, "p_error_mm")), m)
+
+
+def copper_loss_proxy_permille2_s(
+    ts: pd.DataFrame, mask: Sequence[bool] | np.ndarray | pd.Series | None = None
+) -> float:
+    """Copper-loss proxy ∫(τ_m1,applied² + τ_m2,applied²) dt [permille²·s].
+
+    Proportional to the resistive loss in both motors (torque ∝ current).  ``mask`` as in
+    :func:`iae_mm_s`.
+    """
+    require_columns(ts, ("t_s", "tau_m1_applied_permille", "tau_m2_applied_permille"))
+    t = _time(ts)
+    m = _as_mask(mask, t.size)
+    y = _col(ts, "tau_m1_applied_permille") ** 2 + _col(ts, "tau_m2_applied_permille") ** 2
+    return _trapezoid(t, y, m)
+
+
+#: Alias of :func:`copper_loss_proxy_permille2_s`.
+copper_loss_proxy = copper_loss_proxy_permille2_s
+
+
+def mechanical_work_j(
+    ts: pd.DataFrame,
+    motor: int,
+    *,
+    positive_only: bool = False,
+    mask: Sequence[bool] | np.ndarray | pd.Series | None = None,
+) -> float:
+    """Mechanical work of one motor on the rack ∫F·v dt [J].
+
+    ``F = tau_m<motor>_applied_permille · N_PER_PERMILLE`` [N] and ``v = v_m<motor>_mm_s / 1000`` [m/s]
+    (rack-equivalent motor speed).  With ``positive_only`` the integrand is ``max(0, F·v)``: the energy
+    the motor delivers, counting no regeneration.  ``mask`` as in :func:`iae_mm_s`.
+    """
+    if motor not in _MOTORS:
+        raise ValueError(f"motor must be 1 or 2, got {motor!r}")
+    tau_col, v_col = f"tau_m{motor}_applied_permille", f"v_m{motor}_mm_s"
+    require_columns(ts, ("t_s", tau_col, v_col))
+    t = _time(ts)
+    m = _as_mask(mask, t.size)
+    power_w = _col(ts, tau_col) * N_PER_PERMILLE * _col(ts, v_col) * 1e-3
+    if positive_only:
+        power_w = np.maximum(power_w, 0.0)
+    return _trapezoid(t, power_w, m)
+
+
+def gap_crossings(contact: Sequence[float] | np.ndarray | pd.Series) -> int:
+    """Number of flank changes in a ``contact_m*`` sequence.
+
+    Zeros (pinion free in the gap) are dropped, then the changes of sign between consecutive remaining
+    values are counted: ``+1, 0, 0, -1`` is one crossing, ``+1, 0, +1`` is none.
+    """
+    s = np.sign(np.asarray(contact, dtype=float))
+    s = s[np.isfinite(s) & (s != 0)]
+    if s.size < 2:
+        return 0
+    return int(np.count_nonzero(s[1:] != s[:-1]))
+
+
+def overshoot_mm(ts: pd.DataFrame, *, delta_v_mm_s: float = 1e-10) -> float:
+    """Largest excursion past the reference at a stationary point of the trajectory [mm].
+
+    A sample is *stationary after a motion* when ``|v_traj_mm_s| < delta_v_mm_s`` and some earlier sample
+    had ``|v_traj_mm_s| >= delta_v_mm_s``; for it, ``d`` is the sign of ``v_traj_mm_s`` at the latest such
+    earlier (moving) sample.  The overshoot is ``max(0, max d·(p_mm - p_traj_mm))`` over these samples;
+    0.0 if the trajectory never moves.  For a repeating trajectory every turning point that is sampled as
+    stationary contributes.
+    """
+    require_columns(ts, ("t_s", "v_traj_mm_s", "p_mm", "p_traj_mm"))
+    v = _col(ts, "v_traj_mm_s")
+    moving = np.abs(v) >= delta_v_mm_s
+    idx = np.where(moving, np.arange(v.size), -1)
+    last_moving = np.maximum.accumulate(idx)
+    cand = ~moving & (last_moving >= 0)
+    if not cand.any():
+        return 0.0
+    d = np.sign(v[last_moving[cand]])
+    exc = d * (_col(ts, "p_mm")[cand] - _col(ts, "p_traj_mm")[cand])
+    val = _num(np.max(exc))
+    return 0.0 if val is None else max(0.0, val)
+
+
+def settling_time_s(
+    ts: pd.DataFrame, t_from_s: float, *, band_mm: float = 1e-4, t_to_s: float | None = None
+) -> float | None:
+    """Settling time of ``p_error_mm`` into ``|p_error_mm| <= band_mm`` measured from ``t_from_s`` [s].
+
+    Considers the samples with ``t_from_s <= t_s < t_to_s`` (to the end of the run if ``t_to_s`` is None).
+    ``t*`` is the first of them from which every later one is within the band; the result is
+    ``t* - t_from_s``, 0.0 if all of them are within the band, None if the last of them is outside (the
+    error has not settled inside the window) or the window holds no sample.
+    """
+    require_columns(ts, ("t_s", "p_error_mm"))
+    return _settling(_time(ts), _col(ts, "p_error_mm"), t_from_s, t_to_s, band_mm)[0]
+
+
+# ------------------------------------------------------------------------------------------- summaries
+
+
+def compute_metrics(
+    ts: pd.DataFrame,
+    *,
+    trajectory_end_s: float | None,
+    settling_band_mm: float = 1e-4,
+    delta_v_mm_s: float = 1e-10,
+) -> dict:
+    """All scalar metrics of one run.
+
+    Parameters
+    ----------
+    ts : DataFrame
+        Time series with at least :data:`COMPUTE_METRICS_COLUMNS`.
+    trajectory_end_s : float or None
+        Time [s] the trajectory reaches its final point; enables the settling metrics and restricts the
+        chatter index to the part of the run after it.  None for runs without an end (cosine, hold).
+    settling_band_mm : float
+        Settling band on ``|p_error_mm|`` [mm] (thesis section 6.2: 1e-4 mm).
+    delta_v_mm_s : float
+        Speed [mm/s] below which the trajectory counts as stationary (the thesis's δ_v).
+
+    Returns
+    -------
+    dict
+        ``samples`` (int), ``duration_s`` = last − first ``t_s``;
+        ``iae_mm_s`` = ∫|p_error_mm| dt over the run; ``max_abs_error_mm``; ``final_error_mm``
+        (``p_error_mm`` at the last sample); ``overshoot_mm`` (see :func:`overshoot_mm`);
+        ``settling_time_s`` (None without ``trajectory_end_s`` or if not settled) and ``settled`` (bool,
+        False without ``trajectory_end_s``), see :func:`settling_time_s` from ``trajectory_end_s``;
+        ``max_abs_torque_permille``, ``max_abs_torque_m1_permille``, ``max_abs_torque_m2_permille``
+        (commanded torques); ``gap_crossings_m1``, ``gap_crossings_m2`` (ints, see
+        :func:`gap_crossings`); ``copper_loss_proxy_permille2_s`` and its alias ``copper_loss_proxy``;
+        ``mechanical_work_m1_j``, ``mechanical_work_m2_j`` (∫F·v dt) and ``mechanical_energy_m1_j``,
+        ``mechanical_energy_m2_j`` (∫max(0, F·v) dt); ``max_abs_enc_diff_m1_um``,
+        ``max_abs_enc_diff_m2_um``; ``chatter_index`` (RMS of the sample-to-sample difference of
+        ``tau_m1_cmd_permille`` [permille per sample] over the samples with ``t_s >= trajectory_end_s``,
+        or the whole run) and ``chatter_index_m2`` (the same for motor 2); None when fewer than two
+        samples are available.
+    """
+    require_columns(ts, COMPUTE_METRICS_COLUMNS)
+    t = _time(ts)
+    err = _col(ts, "p_error_mm")
+
+    out: dict[str, Any] = {
+        "samples": int(t.size),
+        "duration_s": _num(t[-1] - t[0]),
+        "iae_mm_s": _num(_trapezoid(t, np.abs(err))),
+        "max_abs_error_mm": _max_abs(err),
+        "final_error_mm": _num(err[-1]),
+        "overshoot_mm": _num(overshoot_mm(ts, delta_v_mm_s=delta_v_mm_s)),
+    }
+
+    if trajectory_end_s is None:
+        out["settling_time_s"], out["settled"] = None, False
+    else:
+        st, settled = _settling(t, err, float(trajectory_end_s), None, settling_band_mm)
+        out["settling_time_s"], out["settled"] = _num(st), bool(settled)
+
+    tau_cmd = {m: _col(ts, f"tau_m{m}_cmd_permille") for m in _MOTORS}
+    for m in _MOTORS:
+        out[f"max_abs_torque_m{m}_permille"] = _max_abs(tau_cmd[m])
+    peaks = [out[f"max_abs_torque_m{m}_permille"] for m in _MOTORS]
+    out["max_abs_torque_permille"] = None if None in peaks else max(peaks)
+
+    for m in _MOTORS:
+        out[f"gap_crossings_m{m}"] = gap_crossings(ts[f"contact_m{m}"].to_numpy())
+
+    copper = _num(copper_loss_proxy_permille2_s(ts))
+    out["copper_loss_proxy_permille2_s"] = copper
+    out["copper_loss_proxy"] = copper
+    for m in _MOTORS:
+        out[f"mechanical_work_m{m}_j"] = _num(mechanical_work_j(ts, m))
+        out[f"mechanical_energy_m{m}_j"] = _num(mechanical_work_j(ts, m, positive_only=True))
+
+    for m in _MOTORS:
+        out[f"max_abs_enc_diff_m{m}_um"] = _max_abs(_col(ts, f"enc_diff_m{m}_um"))
+
+    tail = np.ones(t.size, dtype=bool) if trajectory_end_s is None else t >= float(trajectory_end_s)
+    out["chatter_index"] = _rms_diff(tau_cmd[1][tail])
+    out["chatter_index_m2"] = _rms_diff(tau_cmd[2][tail])
+    return out
+
+
+def limit_cycle_metrics(ts: pd.DataFrame, t_from_s: float | None = None) -> dict:
+    """Size and frequency of the oscillation of the measured position ``p_mm`` (thesis figure 6.1).
+
+    Uses the samples with ``t_s >= t_from_s`` (all if None).
+
+    Returns
+    -------
+    dict
+        ``samples`` (int), ``duration_s``; ``p_peak_to_peak_mm`` = max − min of ``p_mm``;
+        ``p_mean_mm``; ``p_rms_mm`` = RMS of ``p_mm`` about its mean; ``dominant_frequency_hz``: the
+        frequency of the largest non-DC bin of ``|rfft(w · detrend(p_mm))|`` with a Hann window ``w``
+        and a least-squares linear detrend, on a uniform grid of step (last − first ``t_s``)/(n − 1)
+        (resolution one bin, 1/(n·step)); None if the detrended signal is constant (e.g. all zero or a
+        pure ramp) or fewer than 4 samples are used.  No samples after ``t_from_s`` raises ValueError.
+    """
+    require_columns(ts, ("t_s", "p_mm"))
+    t = _time(ts)
+    p = _col(ts, "p_mm")
+    if t_from_s is not None:
+        sel = t >= t_from_s
+        t, p = t[sel], p[sel]
+    if t.size == 0:
+        raise ValueError(f"no samples at or after t_from_s={t_from_s}")
+
+    out: dict[str, Any] = {
+        "samples": int(t.size),
+        "duration_s": _num(t[-1] - t[0]),
+        "p_peak_to_peak_mm": _num(np.ptp(p)),
+        "p_mean_mm": _num(np.mean(p)),
+        "p_rms_mm": _num(np.sqrt(np.mean((p - np.mean(p)) ** 2))),
+        "dominant_frequency_hz": None,
+    }
+    n = t.size
+    span = t[-1] - t[0]
+    if n < 4 or not (span > 0) or not np.all(np.isfinite(p)):
+        return out
+    x = p - np.polyval(np.polyfit(t - t[0], p, 1), t - t[0])
+    scale = max(float(np.max(np.abs(p))), np.finfo(float).tiny)
+    if float(np.max(np.abs(x))) <= 1e-9 * scale:
+        return out
+    spec = np.abs(np.fft.rfft(x * np.hanning(n)))
+    freqs = np.fft.rfftfreq(n, d=span / (n - 1))
+    k = 1 + int(np.argmax(spec[1:]))
+    out["dominant_frequency_hz"] = _num(freqs[k])
+    return out
+
+
+def disturbance_metrics(ts: pd.DataFrame, t_on_s: float, t_off_s: float, band_mm: float = 1e-4) -> dict:
+    """Response to an external force applied at ``t_on_s`` and removed at ``t_off_s`` (thesis 6.2).
+
+    Two windows: *applied* = ``t_on_s <= t_s < t_off_s`` and *removed* = ``t_s >= t_off_s``.
+
+    Returns
+    -------
+    dict
+        For each prefix ``applied_`` and ``removed_``: ``max_abs_error_mm`` (max |p_error_mm| in the
+        window, None if empty), ``settling_time_s`` (see :func:`settling_time_s`, measured from
+        ``t_on_s`` resp. ``t_off_s`` within the window; None if not settled inside the window),
+        ``settled`` (bool), and ``gap_crossings_m1``/``gap_crossings_m2`` (flank changes within the
+        window, the thesis's backlash traversal).
+    """
+    if not t_on_s < t_off_s:
+        raise ValueError(f"t_on_s ({t_on_s}) must be before t_off_s ({t_off_s})")
+    require_columns(ts, ("t_s", "p_error_mm", "contact_m1", "contact_m2"))
+    t = _time(ts)
+    err = _col(ts, "p_error_mm")
+    out: dict[str, Any] = {}
+    for prefix, start, stop in (("applied_", t_on_s, t_off_s), ("removed_", t_off_s, None)):
+        win = t >= start
+        if stop is not None:
+            win &= t < stop
+        out[prefix + "max_abs_error_mm"] = _max_abs(err[win])
+        st, settled = _settling(t, err, start, stop, band_mm)
+        out[prefix + "settling_time_s"] = _num(st)
+        out[prefix + "settled"] = bool(settled)
+        for m in _MOTORS:
+            out[f"{prefix}gap_crossings_m{m}"] = gap_crossings(ts[f"contact_m{m}"].to_numpy()[win])
+    return out

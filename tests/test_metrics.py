@@ -1,0 +1,441 @@
+"""Metrics on synthetic time series whose answers are known in closed form."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from dualmotor_cli.constants import N_PER_PERMILLE
+from dualmotor_cli.metrics import (
+    compute_metrics,
+    copper_loss_proxy,
+    disturbance_metrics,
+    gap_crossings,
+    iae_mm_s,
+    limit_cycle_metrics,
+    mechanical_work_j,
+    overshoot_mm,
+    settling_time_s,
+)
+
+#: The time-series columns of docs/ARCHITECTURE.md.
+COLUMNS = (
+    "t_s p_traj_mm v_traj_mm_s a_traj_mm_s2 j_traj_mm_s3 s_traj_mm p_mm p_true_mm p_error_mm v_flt_mm_s "
+    "v_totref_mm_s tau_ref_permille tau_fric_permille tau_dyn_permille tau_ff_permille tau_totref_permille "
+    "tau_m1_cmd_permille tau_m2_cmd_permille tau_m1_applied_permille tau_m2_applied_permille "
+    "tau_m1_meas_permille tau_m2_meas_permille enc_diff_m1_um enc_diff_m2_um gap_pos_m1_um gap_pos_m2_um "
+    "contact_m1 contact_m2 in_contact v_m1_mm_s v_m2_mm_s f_ext_n lambda sign_trqctrl"
+).split()
+
+H = 1e-3
+
+
+def frame(duration_s: float = 1.0, h: float = H, **cols) -> pd.DataFrame:
+    """A full frame (all documented columns zero) on t = 0, h, ..., duration; ``cols`` override columns.
+
+    Values may be arrays or callables of t.
+    """
+    n = round(duration_s / h) + 1
+    t = np.arange(n) * h
+    df = pd.DataFrame({c: np.zeros(n) for c in COLUMNS})
+    df["t_s"] = t
+    for name, val in cols.items():
+        assert name in COLUMNS, name
+        df[name] = val(t) if callable(val) else np.broadcast_to(val, t.shape).copy()
+    return df
+
+
+# ------------------------------------------------------------------------------------------------ IAE
+
+
+def test_iae_constant_error():
+    ts = frame(2.0, p_error_mm=0.3)
+    assert iae_mm_s(ts) == pytest.approx(0.6, rel=1e-12)
+    assert compute_metrics(ts, trajectory_end_s=None)["iae_mm_s"] == pytest.approx(0.6, rel=1e-12)
+
+
+def test_iae_uses_absolute_value_and_triangle():
+    # triangle |e| peaking at 2 at t=1 on [0, 2]: area 2; sign of the error irrelevant
+    ts = frame(2.0, p_error_mm=lambda t: -2.0 * (1.0 - np.abs(t - 1.0)))
+    assert iae_mm_s(ts) == pytest.approx(2.0, rel=1e-9)
+
+
+def test_iae_non_uniform_step_uses_t_s():
+    t = np.array([0.0, 0.5, 0.6, 2.0])
+    ts = frame(0.003, p_error_mm=np.ones(4))
+    ts["t_s"] = t
+    assert iae_mm_s(ts) == pytest.approx(2.0)
+
+
+def test_iae_mask_contiguous_and_non_contiguous():
+    ts = frame(2.0, p_error_mm=1.0)
+    t = ts["t_s"].to_numpy()
+    # contiguous [0.5, 1.5]
+    assert iae_mm_s(ts, (t >= 0.5 - 1e-9) & (t <= 1.5 + 1e-9)) == pytest.approx(1.0)
+    # two stretches [0, 0.5] and [1.5, 2]: the gap between them is not integrated
+    mask = (t <= 0.5 + 1e-9) | (t >= 1.5 - 1e-9)
+    assert iae_mm_s(ts, mask) == pytest.approx(1.0)
+    # an isolated sample contributes nothing
+    one = np.zeros(len(ts), dtype=bool)
+    one[100] = True
+    assert iae_mm_s(ts, one) == 0.0
+    # a Series mask works by position
+    assert iae_mm_s(ts, pd.Series(mask)) == pytest.approx(1.0)
+
+
+def test_iae_mask_validation():
+    ts = frame(0.01, p_error_mm=1.0)
+    with pytest.raises(ValueError):
+        iae_mm_s(ts, np.ones(3, dtype=bool))
+    with pytest.raises(TypeError):
+        iae_mm_s(ts, np.ones(len(ts)))
+
+
+@settings(max_examples=50, deadline=None)
+@given(
+    st.lists(st.floats(-10, 10, allow_nan=False), min_size=3, max_size=60),
+    st.integers(0, 1000),
+)
+def test_iae_split_is_additive(errors, k_seed):
+    ts = frame((len(errors) - 1) * H, p_error_mm=np.array(errors))
+    k = k_seed % len(errors)
+    idx = np.arange(len(errors))
+    left, right = idx <= k, idx >= k  # both contain the boundary sample
+    assert iae_mm_s(ts, left) + iae_mm_s(ts, right) == pytest.approx(iae_mm_s(ts), abs=1e-12)
+
+
+# ---------------------------------------------------------------------------------- errors, settling
+
+
+def test_max_and_final_error():
+    ts = frame(1.0, p_error_mm=lambda t: np.sin(2 * np.pi * t) * 0.5 - 0.1)
+    m = compute_metrics(ts, trajectory_end_s=None)
+    assert m["max_abs_error_mm"] == pytest.approx(0.6, rel=1e-6)
+    assert m["final_error_mm"] == pytest.approx(-0.1, abs=1e-12)
+    assert m["samples"] == 1001
+    assert m["duration_s"] == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("tau", [0.05, 0.2])
+def test_settling_exponential(tau):
+    e0, band, t_end = 1e-2, 1e-4, 0.5
+    ts = frame(3.0, p_error_mm=lambda t: np.where(t < t_end, e0, e0 * np.exp(-(t - t_end) / tau)))
+    m = compute_metrics(ts, trajectory_end_s=t_end, settling_band_mm=band)
+    assert m["settled"] is True
+    assert m["settling_time_s"] == pytest.approx(tau * math.log(e0 / band), abs=H + 1e-12)
+    assert m["settling_time_s"] >= tau * math.log(e0 / band) - 1e-12
+
+
+def test_settling_zero_when_already_inside():
+    ts = frame(1.0, p_error_mm=lambda t: np.where(t < 0.5, 1.0, 5e-5))
+    m = compute_metrics(ts, trajectory_end_s=0.5)
+    assert m["settled"] is True and m["settling_time_s"] == 0.0
+
+
+def test_settling_never():
+    ts = frame(1.0, p_error_mm=lambda t: 1e-3 * np.cos(40 * t))
+    m = compute_metrics(ts, trajectory_end_s=0.2)
+    assert m["settled"] is False and m["settling_time_s"] is None
+
+
+def test_settling_leaving_band_again_counts_last_exit():
+    # inside from 0.3, a spike at 0.7 s, then inside: settles right after the spike
+    def e(t):
+        out = np.where(t < 0.3, 1.0, 0.0)
+        return np.where(np.isclose(t, 0.7), 1.0, out)
+
+    ts = frame(1.0, p_error_mm=e)
+    assert settling_time_s(ts, 0.1) == pytest.approx(0.701 - 0.1)
+
+
+def test_settling_without_trajectory_end():
+    m = compute_metrics(frame(0.1), trajectory_end_s=None)
+    assert m["settling_time_s"] is None and m["settled"] is False
+
+
+def test_settling_end_after_run():
+    m = compute_metrics(frame(0.1), trajectory_end_s=5.0)
+    assert m["settling_time_s"] is None and m["settled"] is False
+
+
+# ------------------------------------------------------------------------------------------ overshoot
+
+
+def _step_trajectory(t, t0=0.2, t1=0.7, p_f=10.0):
+    s = np.clip((t - t0) / (t1 - t0), 0.0, 1.0)
+    p = p_f * s
+    v = np.where((t > t0) & (t < t1), p_f / (t1 - t0), 0.0)
+    return p, v
+
+
+@pytest.mark.parametrize("direction", [1.0, -1.0])
+def test_overshoot_after_step(direction):
+    t = np.arange(1501) * H
+    p_traj, v = _step_trajectory(t, p_f=10.0 * direction)
+    bump = 0.02 * np.exp(-(((t - 0.9) / 0.05) ** 2))  # peak 0.02 mm past the target at t=0.9
+    p = p_traj + direction * bump
+    ts = frame(1.5, p_traj_mm=p_traj, v_traj_mm_s=v, p_mm=p, p_error_mm=p_traj - p)
+    assert overshoot_mm(ts) == pytest.approx(0.02, rel=1e-6)
+    assert compute_metrics(ts, trajectory_end_s=0.7)["overshoot_mm"] == pytest.approx(0.02, rel=1e-6)
+
+
+def test_overshoot_undershoot_is_zero():
+    t = np.arange(1501) * H
+    p_traj, v = _step_trajectory(t)
+    p = p_traj - 0.05 * (t > 0.7)  # stays short of the target
+    ts = frame(1.5, p_traj_mm=p_traj, v_traj_mm_s=v, p_mm=p, p_error_mm=p_traj - p)
+    assert overshoot_mm(ts) == 0.0
+
+
+def test_overshoot_ignores_before_first_motion_and_no_motion():
+    t = np.arange(1501) * H
+    p_traj, v = _step_trajectory(t)
+    p = p_traj + 0.5 * (t < 0.2)  # offset only before the motion starts
+    ts = frame(1.5, p_traj_mm=p_traj, v_traj_mm_s=v, p_mm=p)
+    assert overshoot_mm(ts) == 0.0
+    assert overshoot_mm(frame(1.0, p_mm=0.3)) == 0.0
+
+
+def test_overshoot_each_turning_point_of_back_and_forth():
+    # forward to 10 (t 0.1-0.3), hold, back to 0 (t 0.5-0.7), hold
+    t = np.arange(1001) * H
+    v = np.where((t > 0.1) & (t < 0.3), 50.0, 0.0) + np.where((t > 0.5) & (t < 0.7), -50.0, 0.0)
+    p_traj = np.cumsum(v) * H
+    p = p_traj.copy()
+    p[(t > 0.35) & (t < 0.36)] += 0.01  # forward overshoot 0.01
+    p[(t > 0.8) & (t < 0.81)] -= 0.03  # backward overshoot 0.03
+    p[(t > 0.9) & (t < 0.91)] += 0.5  # excursion against the last motion: not an overshoot
+    ts = frame(1.0, p_traj_mm=p_traj, v_traj_mm_s=v, p_mm=p)
+    assert overshoot_mm(ts) == pytest.approx(0.03)
+
+
+# ------------------------------------------------------------------------------------ torques, gaps
+
+
+def test_torque_maxima():
+    ts = frame(1.0, tau_m1_cmd_permille=lambda t: 300 * np.sin(2 * np.pi * t), tau_m2_cmd_permille=-420.0)
+    m = compute_metrics(ts, trajectory_end_s=None)
+    assert m["max_abs_torque_m1_permille"] == pytest.approx(300.0, rel=1e-6)
+    assert m["max_abs_torque_m2_permille"] == 420.0
+    assert m["max_abs_torque_permille"] == 420.0
+
+
+@pytest.mark.parametrize(
+    "seq, expected",
+    [
+        ([1, 0, 0, -1], 1),
+        ([1, 0, 1], 0),
+        ([0, 0, 0], 0),
+        ([], 0),
+        ([-1, -1, 1, 1, 0, -1, 0, 0, 1], 3),
+        ([0, 1, 1, 0], 0),
+        ([1.0, -1.0, 1.0, -1.0], 3),
+    ],
+)
+def test_gap_crossings(seq, expected):
+    assert gap_crossings(seq) == expected
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.lists(st.sampled_from([-1, 1]), max_size=30), st.lists(st.integers(0, 3), max_size=30))
+def test_gap_crossings_ignore_inserted_zeros(flanks, zeros):
+    plain = gap_crossings(flanks)
+    assert plain == sum(a != b for a, b in zip(flanks, flanks[1:], strict=False))
+    padded = []
+    for i, f in enumerate(flanks):
+        padded += [0] * (zeros[i] if i < len(zeros) else 0) + [f]
+    assert gap_crossings(padded) == plain
+
+
+def test_gap_crossings_in_compute_metrics():
+    ts = frame(0.005, contact_m1=np.array([1, 0, -1, 0, 1, 1]), contact_m2=np.array([-1, 0, 0, -1, 0, 0]))
+    m = compute_metrics(ts, trajectory_end_s=None)
+    assert (m["gap_crossings_m1"], m["gap_crossings_m2"]) == (2, 0)
+    assert isinstance(m["gap_crossings_m1"], int)
+
+
+def test_enc_diff_maxima():
+    ts = frame(1.0, enc_diff_m1_um=lambda t: -40 * t, enc_diff_m2_um=12.5)
+    m = compute_metrics(ts, trajectory_end_s=None)
+    assert m["max_abs_enc_diff_m1_um"] == pytest.approx(40.0)
+    assert m["max_abs_enc_diff_m2_um"] == 12.5
+
+
+# ----------------------------------------------------------------------------------- energy proxies
+
+
+def test_copper_loss_constant_torques():
+    ts = frame(2.5, tau_m1_applied_permille=100.0, tau_m2_applied_permille=-30.0)
+    expected = (100.0**2 + 30.0**2) * 2.5
+    m = compute_metrics(ts, trajectory_end_s=None)
+    assert m["copper_loss_proxy_permille2_s"] == pytest.approx(expected)
+    assert m["copper_loss_proxy"] == m["copper_loss_proxy_permille2_s"]
+    assert copper_loss_proxy(ts) == pytest.approx(expected)
+
+
+def test_mechanical_work_constant_force_and_speed():
+    T, tau1, v1 = 2.0, 200.0, 50.0  # permille, mm/s
+    ts = frame(T, tau_m1_applied_permille=tau1, v_m1_mm_s=v1, tau_m2_applied_permille=-100.0, v_m2_mm_s=50.0)
+    m = compute_metrics(ts, trajectory_end_s=None)
+    w1 = tau1 * N_PER_PERMILLE * v1 / 1000.0 * T
+    w2 = -100.0 * N_PER_PERMILLE * 50.0 / 1000.0 * T
+    assert N_PER_PERMILLE == pytest.approx(0.3881191513268313, rel=1e-12)
+    assert m["mechanical_work_m1_j"] == pytest.approx(w1)
+    assert m["mechanical_energy_m1_j"] == pytest.approx(w1)
+    assert m["mechanical_work_m2_j"] == pytest.approx(w2)  # braking: negative work
+    assert m["mechanical_energy_m2_j"] == 0.0  # no regeneration counted
+
+
+def test_mechanical_energy_positive_part_only():
+    # power alternates sign: half the time +P, half -P (piecewise constant, switch at 1 s)
+    ts = frame(2.0, tau_m1_applied_permille=100.0, v_m1_mm_s=lambda t: np.where(t < 1.0, 10.0, -10.0))
+    p = 100.0 * N_PER_PERMILLE * 0.01
+    assert mechanical_work_j(ts, 1) == pytest.approx(0.0, abs=2 * p * H)
+    assert mechanical_work_j(ts, 1, positive_only=True) == pytest.approx(p * 1.0, abs=2 * p * H)
+    with pytest.raises(ValueError):
+        mechanical_work_j(ts, 3)
+
+
+# ------------------------------------------------------------------------------------------- chatter
+
+
+def test_chatter_index_after_trajectory_end():
+    # smooth before 0.5 s, alternating +-5 (diff magnitude 10) after
+    def tau(t):
+        k = np.round(t / H).astype(int)
+        return np.where(t < 0.5, 100 * t, np.where(k % 2 == 0, 5.0, -5.0))
+
+    ts = frame(1.0, tau_m1_cmd_permille=tau)
+    m = compute_metrics(ts, trajectory_end_s=0.5)
+    assert m["chatter_index"] == pytest.approx(10.0)
+    assert m["chatter_index_m2"] == 0.0
+    whole = compute_metrics(ts, trajectory_end_s=None)["chatter_index"]
+    assert 0 < whole < 10.0
+
+
+def test_chatter_none_when_too_few_samples():
+    m = compute_metrics(frame(1.0), trajectory_end_s=1.0)  # one sample at/after the end
+    assert m["chatter_index"] is None
+
+
+# ------------------------------------------------------------------------------------------- summary
+
+
+def test_compute_metrics_json_and_no_nan():
+    ts = frame(1.0, p_error_mm=lambda t: 1e-3 * np.exp(-t))
+    m = compute_metrics(ts, trajectory_end_s=0.0)
+    json.dumps(m, allow_nan=False)
+    for k, v in m.items():
+        assert v is None or isinstance(v, bool | int | float), k
+        assert not (isinstance(v, float) and not math.isfinite(v)), k
+
+
+def test_non_finite_becomes_none():
+    ts = frame(0.01, p_error_mm=np.nan)
+    m = compute_metrics(ts, trajectory_end_s=None)
+    json.dumps(m, allow_nan=False)
+    assert m["iae_mm_s"] is None and m["max_abs_error_mm"] is None
+
+
+def test_empty_frame_raises():
+    ts = frame(1.0).iloc[0:0]
+    with pytest.raises(ValueError):
+        compute_metrics(ts, trajectory_end_s=None)
+    with pytest.raises(ValueError):
+        limit_cycle_metrics(ts)
+    with pytest.raises(ValueError):
+        iae_mm_s(ts)
+
+
+@pytest.mark.parametrize("missing", ["p_error_mm", "contact_m2", "v_m1_mm_s", "t_s"])
+def test_missing_column_raises_keyerror_naming_it(missing):
+    ts = frame(0.1).drop(columns=[missing])
+    with pytest.raises(KeyError, match=missing):
+        compute_metrics(ts, trajectory_end_s=None)
+
+
+def test_decreasing_time_raises():
+    ts = frame(0.003)
+    ts["t_s"] = [0.0, 0.002, 0.001, 0.003]
+    with pytest.raises(ValueError):
+        compute_metrics(ts, trajectory_end_s=None)
+
+
+# --------------------------------------------------------------------------------------- limit cycle
+
+
+@pytest.mark.parametrize("amp, freq", [(2e-4, 3.0), (0.05, 17.3)])
+def test_limit_cycle_sine(amp, freq):
+    ts = frame(4.0, p_mm=lambda t: 1.0 + amp * np.sin(2 * np.pi * freq * t))
+    m = limit_cycle_metrics(ts)
+    assert m["p_peak_to_peak_mm"] == pytest.approx(2 * amp, rel=1e-3)
+    assert m["p_rms_mm"] == pytest.approx(amp / math.sqrt(2), rel=1e-2)
+    bin_hz = 1.0 / 4.0
+    assert abs(m["dominant_frequency_hz"] - freq) <= bin_hz
+
+
+def test_limit_cycle_t_from_and_drift():
+    # a transient before t=1 and a slow ramp afterwards must not dominate
+    def p(t):
+        return np.where(t < 1.0, 5.0, 0.01 * t + 1e-3 * np.sin(2 * np.pi * 8.0 * t))
+
+    m = limit_cycle_metrics(frame(5.0, p_mm=p), t_from_s=1.0)
+    assert m["samples"] == 4001
+    assert abs(m["dominant_frequency_hz"] - 8.0) <= 0.25
+
+
+def test_limit_cycle_constant_signal():
+    for value in (0.0, 3.0):
+        m = limit_cycle_metrics(frame(1.0, p_mm=value))
+        assert m["p_peak_to_peak_mm"] == 0.0
+        assert m["p_rms_mm"] == 0.0
+        assert m["dominant_frequency_hz"] is None
+        json.dumps(m, allow_nan=False)
+
+
+def test_limit_cycle_no_samples_after_t_from():
+    with pytest.raises(ValueError):
+        limit_cycle_metrics(frame(1.0), t_from_s=2.0)
+
+
+# --------------------------------------------------------------------------------------- disturbance
+
+
+def test_disturbance_bump():
+    # force on at 1 s: error jumps to 0.02 and decays with tau_a; off at 3 s: error -0.01, tau_r
+    t_on, t_off, band = 1.0, 3.0, 1e-4
+    tau_a, tau_r, e_a, e_r = 0.1, 0.05, 0.02, -0.01
+
+    def err(t):
+        applied = np.where((t >= t_on) & (t < t_off), e_a * np.exp(-(t - t_on) / tau_a), 0.0)
+        removed = np.where(t >= t_off, e_r * np.exp(-(t - t_off) / tau_r), 0.0)
+        return applied + removed
+
+    ts = frame(5.0, p_error_mm=err, contact_m1=lambda t: np.where((t > t_off) & (t < t_off + 0.01), -1, 1))
+    m = disturbance_metrics(ts, t_on, t_off, band_mm=band)
+    assert m["applied_max_abs_error_mm"] == pytest.approx(e_a)
+    assert m["removed_max_abs_error_mm"] == pytest.approx(abs(e_r))
+    assert m["applied_settled"] and m["removed_settled"]
+    assert m["applied_settling_time_s"] == pytest.approx(tau_a * math.log(e_a / band), abs=H)
+    assert m["removed_settling_time_s"] == pytest.approx(tau_r * math.log(abs(e_r) / band), abs=H)
+    assert (m["applied_gap_crossings_m1"], m["removed_gap_crossings_m1"]) == (0, 2)
+    json.dumps(m, allow_nan=False)
+
+
+def test_disturbance_not_settled_within_window():
+    t_on, t_off = 0.5, 1.0
+    ts = frame(2.0, p_error_mm=lambda t: np.where(t >= t_on, 0.01 * np.exp(-(t - t_on) / 1.0), 0.0))
+    m = disturbance_metrics(ts, t_on, t_off)
+    assert m["applied_settled"] is False and m["applied_settling_time_s"] is None
+    assert m["removed_settled"] is False and m["removed_settling_time_s"] is None
+
+
+def test_disturbance_bad_window():
+    with pytest.raises(ValueError):
+        disturbance_metrics(frame(1.0), 0.5, 0.5)
