@@ -1,0 +1,865 @@
+"""YAML configuration: loading, merging, ``--set`` overrides, validation against frozen dataclasses, hashing.
+
+A run's configuration is a nested mapping composed from YAML files (later files override earlier ones, nested
+mappings merge, everything else -- lists included -- is replaced) and ``--set key.path=value`` overrides.
+:func:`compose` returns the merged mapping together with its *provenance*: a mapping from every dotted key
+(``"rack.gap_motor1_um"``; inner mappings too, e.g. ``"rack"``) to the source that last set it, either the
+file path as given or ``"--set rack.gap_motor1_um=3"``.  :func:`validate` then turns each top-level section
+into a frozen dataclass instance; every problem is a :class:`ConfigError` whose one-line message names the
+dotted key and its source::
+
+    experiments/rack.yaml: rack.gap_motor1_um: must be > 0, got -3.0
+
+Field types come from the dataclass annotations (``float``, ``int``, ``bool``, ``str``, ``Literal[...]``,
+``X | None``, ``tuple[float, ...]``, ``tuple[float, float]``, ``list[X]``, ``dict[str, X]``, enums and nested
+frozen dataclasses).  Field metadata (``dataclasses.field(metadata={...})``) may carry
+
+``unit`` (str), ``doc`` (str)
+    shown by :func:`field_docs`;
+``min``/``max``
+    inclusive bounds, ``gt``/``lt`` exclusive bounds (element-wise for tuples and lists);
+``choices``
+    allowed values (element-wise for tuples and lists);
+``finite``
+    for floats, default ``True``: NaN and infinities are rejected.
+
+PyYAML (YAML 1.1) reads ``1e-4`` (no dot) as the *string* ``"1e-4"``; a string that spells a number is
+accepted for a float (or, if integral, an int) field.  Booleans are never accepted as numbers.
+
+The resolved configuration is written beside each result with :func:`to_plain` and :func:`dump_yaml`
+(floats are written so that they read back bit-for-bit) and identified by :func:`config_hash`, so that
+``validate(load(dump(to_plain(x)))) == x``.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import difflib
+import enum
+import hashlib
+import json
+import math
+import numbers
+import re
+import types
+import typing
+from collections.abc import Callable, Iterable, Mapping
+from pathlib import Path
+from typing import Any, Literal, NamedTuple, Union, get_args, get_origin, get_type_hints
+
+import yaml
+
+__all__ = [
+    "ConfigError",
+    "FieldDoc",
+    "Provenance",
+    "apply_preset",
+    "apply_sets",
+    "compose",
+    "config_hash",
+    "deep_merge",
+    "dump_yaml",
+    "field_docs",
+    "load_yaml",
+    "parse_set",
+    "source_for",
+    "to_plain",
+    "validate",
+    "validate_section",
+]
+
+#: Dotted key -> source (file path as given, or ``"--set key=value"``).
+Provenance = dict[str, str]
+
+#: A schema entry: a frozen dataclass, or a callable ``(data, prefix, provenance) -> instance``.
+SectionValidator = Callable[[Mapping[str, Any], str, "Provenance | None"], Any]
+
+
+class ConfigError(Exception):
+    """A configuration problem, reported on one line as ``source: key: message``.
+
+    Attributes
+    ----------
+    message : str
+        What is wrong (expected vs. got).
+    key : str or None
+        Dotted key path, e.g. ``"rack.gap_motor1_um"``, or None if the problem is not about one key.
+    source : str or None
+        File path, ``"--set key=value"`` / ``"--set"``, or None if unknown.
+    """
+
+    def __init__(self, message: str, key: str | None = None, source: str | None = None) -> None:
+        self.message = _one_line(str(message))
+        self.key = key
+        self.source = None if source is None else str(source)
+        super().__init__(str(self))
+
+    def __str__(self) -> str:
+        parts = [p for p in (self.source, self.key) if p]
+        return ": ".join([*parts, self.message])
+
+    def __reduce__(self):
+        return (type(self), (self.message, self.key, self.source))
+
+
+def _one_line(text: str) -> str:
+    return " ".join(text.split())
+
+
+def _short_repr(value: Any, limit: int = 60) -> str:
+    text = _one_line(repr(value))
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _describe(value: Any) -> str:
+    """``"str 'abc'"``, ``"bool True"``, ``"null"``: the YAML-ish type and the value, for messages."""
+    if value is None:
+        return "null"
+    if isinstance(value, Mapping):
+        return "a mapping"
+    if isinstance(value, (list, tuple)):
+        return f"a list {_short_repr(list(value))}"
+    return f"{type(value).__name__} {_short_repr(value)}"
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Provenance
+# ---------------------------------------------------------------------------------------------------------
+
+_INDEX_SUFFIX = re.compile(r"\[[^\[\]]*\]$")
+
+
+def source_for(key: str | None, provenance: Mapping[str, str] | None) -> str | None:
+    """Source of ``key``: its own entry, else its nearest recorded ancestor's (``a.b[2]`` -> ``a.b``)."""
+    if not provenance or not key:
+        return None
+    k = key
+    while k:
+        if k in provenance:
+            return provenance[k]
+        stripped = _INDEX_SUFFIX.sub("", k)
+        if stripped != k:
+            k = stripped
+        elif "." in k:
+            k = k.rsplit(".", 1)[0]
+        else:
+            break
+    return None
+
+
+def _fail(key: str | None, message: str, provenance: Mapping[str, str] | None) -> typing.NoReturn:
+    raise ConfigError(message, key=key, source=source_for(key, provenance))
+
+
+def _join(prefix: str, key: Any) -> str:
+    return f"{prefix}.{key}" if prefix else str(key)
+
+
+def _drop_descendants(provenance: Provenance, key: str) -> None:
+    for k in [k for k in provenance if k.startswith(key + ".") or k.startswith(key + "[")]:
+        del provenance[k]
+
+
+def _record(provenance: Provenance, key: str, value: Any, source: str) -> None:
+    provenance[key] = source
+    if isinstance(value, Mapping):
+        for k, v in value.items():
+            _record(provenance, _join(key, k), v, source)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Loading and merging
+# ---------------------------------------------------------------------------------------------------------
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """SafeLoader that rejects duplicate mapping keys (plain PyYAML silently keeps the last one)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen: dict[Any, int] = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)
+            try:
+                hash(key)
+            except TypeError:
+                continue  # let the base class report the unhashable key
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None,
+                    None,
+                    f"duplicate key {key!r} (first at line {seen[key] + 1})",
+                    key_node.start_mark,
+                )
+            seen[key] = key_node.start_mark.line
+        return super().construct_mapping(node, deep=deep)
+
+
+def _yaml_error_text(exc: yaml.YAMLError) -> str:
+    mark = getattr(exc, "problem_mark", None)
+    problem = getattr(exc, "problem", None) or str(exc)
+    context = getattr(exc, "context", None)
+    where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+    text = f"YAML syntax error{where}: {problem}"
+    if context:
+        text += f" ({context})"
+    return text
+
+
+def load_yaml(path: str | Path) -> dict:
+    """Read a YAML file whose top level is a mapping (an empty file reads as ``{}``).
+
+    Raises
+    ------
+    ConfigError
+        Missing or unreadable file, YAML syntax error (with line and column), duplicate key, or a top level
+        that is not a mapping; ``source`` is ``str(path)``.
+    """
+    src = str(path)
+    p = Path(path)
+    if not p.exists():
+        raise ConfigError("file not found", source=src)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"not UTF-8 text ({exc.reason} at byte {exc.start})", source=src) from None
+    except OSError as exc:
+        raise ConfigError(f"cannot read file: {exc.strerror or exc}", source=src) from None
+    try:
+        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.YAMLError as exc:
+        raise ConfigError(_yaml_error_text(exc), source=src) from None
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"top level must be a mapping of sections, got {_describe(data)}", source=src)
+    return data
+
+
+def deep_merge(base: Mapping, override: Mapping) -> dict:
+    """A new dict: ``override`` on top of ``base``; nested mappings merge, all else (lists too) is replaced.
+
+    Neither argument is modified and the result shares no mutable values with them.
+    """
+    out = {k: copy.deepcopy(v) for k, v in base.items()}
+    for k, v in override.items():
+        if isinstance(v, Mapping) and isinstance(out.get(k), Mapping):
+            out[k] = deep_merge(out[k], v)
+        else:
+            out[k] = _plain_copy(v)
+    return out
+
+
+def _plain_copy(value: Any) -> Any:
+    if isinstance(value, Mapping):
+        return {k: _plain_copy(v) for k, v in value.items()}
+    return copy.deepcopy(value)
+
+
+def _merge_tracked(base: dict, override: Mapping, source: str, provenance: Provenance, prefix: str) -> None:
+    """In-place deep merge of ``override`` into ``base`` (which we own), recording provenance."""
+    for k, v in override.items():
+        key = _join(prefix, k)
+        if isinstance(v, Mapping) and isinstance(base.get(k), dict):
+            provenance[key] = source
+            _merge_tracked(base[k], v, source, provenance, key)
+        else:
+            _drop_descendants(provenance, key)
+            base[k] = _plain_copy(v)
+            _record(provenance, key, v, source)
+
+
+def parse_set(expr: str) -> tuple[list[str], Any]:
+    """Split ``"a.b.c=value"`` into ``(["a", "b", "c"], value)``; the value is parsed with ``yaml.safe_load``.
+
+    So ``x=3`` gives an int, ``x=[1, 2]`` a list, ``x=true`` a bool, ``x=`` None, ``x=1e-4`` the string
+    ``"1e-4"`` (accepted later by float fields), ``x='yes'`` the string ``"yes"``.
+
+    Raises
+    ------
+    ConfigError
+        No ``=``, an empty key or key segment, or a value that is not valid YAML; ``source`` is ``"--set"``
+        (or ``"--set EXPR"`` for a bad value).
+    """
+    if "=" not in expr:
+        raise ConfigError(f"expected KEY=VALUE (e.g. rack.gap_motor1_um=3.0), got {expr!r}", source="--set")
+    key_text, value_text = expr.split("=", 1)
+    key_text = key_text.strip()
+    if not key_text:
+        raise ConfigError(f"empty key in {expr!r}", source="--set")
+    path = [seg.strip() for seg in key_text.split(".")]
+    if any(not seg for seg in path):
+        raise ConfigError(f"empty key segment in {key_text!r}", source="--set")
+    try:
+        value = yaml.safe_load(value_text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(
+            f"cannot parse value {value_text!r}: {_yaml_error_text(exc)}", key=".".join(path), source="--set"
+        ) from None
+    return path, value
+
+
+def apply_sets(cfg: Mapping, sets: Iterable[str], provenance: Provenance | None = None) -> dict:
+    """A copy of ``cfg`` with each ``--set`` expression applied in order (see :func:`parse_set`).
+
+    Intermediate mappings are created as needed (a null value counts as an empty mapping).  The value
+    *replaces* what was there, a mapping value included (``--set strategy={name: x}`` drops the other
+    ``strategy`` keys).  If ``provenance`` is given it is updated in place: the key and everything under it
+    are recorded as coming from ``"--set EXPR"``.
+
+    Raises
+    ------
+    ConfigError
+        A malformed expression, or a path through a value that is not a mapping.
+    """
+    out = _plain_copy(dict(cfg))
+    prov = provenance if provenance is not None else {}
+    for expr in sets:
+        path, value = parse_set(expr)
+        source = f"--set {expr.strip()}"
+        dotted = ".".join(path)
+        node = out
+        for i, seg in enumerate(path[:-1]):
+            child = node.get(seg)
+            here = ".".join(path[: i + 1])
+            if child is None:
+                child = node[seg] = {}
+            elif not isinstance(child, dict):
+                raise ConfigError(
+                    f"cannot set {dotted}: {here} is {_describe(child)}, not a mapping",
+                    key=dotted,
+                    source=source,
+                )
+            prov[here] = source
+            node = child
+        _drop_descendants(prov, dotted)
+        node[path[-1]] = _plain_copy(value)
+        _record(prov, dotted, value, source)
+    return out
+
+
+def compose(files: Iterable[str | Path], sets: Iterable[str] = ()) -> tuple[dict, Provenance]:
+    """Merge the YAML ``files`` in order (later override earlier), then apply ``sets``.
+
+    Returns
+    -------
+    merged : dict
+        The composed configuration (unvalidated).
+    provenance : dict[str, str]
+        Dotted key -> the file (as given) or ``"--set key=value"`` that last set it; inner mappings are
+        recorded too (their last writer).  Pass it to :func:`validate` so errors name the right file.
+    """
+    merged: dict = {}
+    provenance: Provenance = {}
+    for f in files:
+        _merge_tracked(merged, load_yaml(f), str(f), provenance, "")
+    merged = apply_sets(merged, list(sets), provenance)
+    return merged, provenance
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Presets
+# ---------------------------------------------------------------------------------------------------------
+
+
+def apply_preset(
+    section_data: Mapping | None,
+    presets: Mapping[str, Mapping],
+    key: str = "preset",
+    *,
+    prefix: str = "",
+    provenance: Provenance | None = None,
+) -> dict:
+    """Fill a section from a named preset: ``{preset: NAME, ...}`` -> preset values under the explicit keys.
+
+    The explicit keys win (nested mappings merge).  The ``preset`` key is kept so that it is recorded in the
+    resolved configuration, so the section's dataclass needs a field for it (e.g. ``preset: str | None =
+    None``) or the caller must drop it before validation.  Without a ``preset`` key (or with ``preset:
+    null``) the data is returned unchanged (as a copy).  If ``provenance`` is given, keys filled from the
+    preset are recorded as ``"preset NAME"`` (under ``prefix``).
+
+    Raises
+    ------
+    ConfigError
+        Unknown preset name (the message lists the valid names) or a non-string name.
+    """
+    data = _plain_copy(dict(section_data or {}))
+    name = data.get(key)
+    if name is None:
+        return data
+    pkey = _join(prefix, key)
+    valid = ", ".join(repr(n) for n in presets) or "(none)"
+    if not isinstance(name, str) or name not in presets:
+        _fail(pkey, f"unknown preset {_short_repr(name)}; valid presets: {valid}", provenance)
+    preset = presets[name]
+    out = deep_merge(preset, data)
+    if provenance is not None:
+        _record_preset(provenance, preset, data, prefix, f"preset {name}")
+    return out
+
+
+def _record_preset(
+    provenance: Provenance, preset: Mapping, explicit: Mapping, prefix: str, source: str
+) -> None:
+    for k, v in preset.items():
+        key = _join(prefix, k)
+        if k not in explicit:
+            _record(provenance, key, v, source)
+        elif isinstance(v, Mapping) and isinstance(explicit[k], Mapping):
+            _record_preset(provenance, v, explicit[k], key, source)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Validation
+# ---------------------------------------------------------------------------------------------------------
+
+_INT_RE = re.compile(r"[-+]?\d[\d_]*")
+_FLOAT_RE = re.compile(r"[-+]?(?:\d[\d_]*(?:\.[\d_]*)?|\.\d[\d_]*)(?:[eE][-+]?\d+)?")
+_NONE_TYPE = type(None)
+
+
+def _is_dataclass_type(tp: Any) -> bool:
+    return isinstance(tp, type) and dataclasses.is_dataclass(tp)
+
+
+def _type_name(tp: Any) -> str:
+    """Readable name of an annotation: ``float``, ``float | None``, ``tuple[float, ...]``, ``'a' | 'b'``."""
+    if tp is _NONE_TYPE or tp is None:
+        return "None"
+    origin, args = get_origin(tp), get_args(tp)
+    if origin is typing.Annotated:
+        return _type_name(args[0])
+    if origin in (Union, types.UnionType):
+        return " | ".join(_type_name(a) for a in args)
+    if origin is Literal:
+        return " | ".join(repr(a) for a in args)
+    if origin is not None:
+        name = getattr(origin, "__name__", str(origin))
+        if not args:
+            return name
+        inner = ", ".join("..." if a is Ellipsis else _type_name(a) for a in args)
+        return f"{name}[{inner}]"
+    if isinstance(tp, type):
+        return tp.__name__
+    return str(tp).replace("typing.", "")
+
+
+def _fmt_bound(value: Any) -> str:
+    return repr(value) if isinstance(value, str) else str(value)
+
+
+def _check_leaf(value: Any, key: str, meta: Mapping, provenance: Provenance | None) -> Any:
+    """Bounds and choices from field metadata."""
+    if isinstance(value, numbers.Real) and not isinstance(value, bool):
+        for mkey, op, ok in (
+            ("gt", ">", lambda v, b: v > b),
+            ("min", ">=", lambda v, b: v >= b),
+            ("lt", "<", lambda v, b: v < b),
+            ("max", "<=", lambda v, b: v <= b),
+        ):
+            bound = meta.get(mkey)
+            if bound is not None and not ok(value, bound):
+                _fail(key, f"must be {op} {_fmt_bound(bound)}, got {value!r}", provenance)
+    choices = meta.get("choices")
+    if choices is not None:
+        choices = list(choices)
+        if not any(_same_value(value, c) for c in choices):
+            allowed = ", ".join(_short_repr(c) for c in choices)
+            _fail(key, f"must be one of {allowed}, got {_short_repr(value)}", provenance)
+    return value
+
+
+def _same_value(value: Any, allowed: Any) -> bool:
+    """Equality that keeps bools apart from numbers (``True == 1`` in Python)."""
+    if isinstance(value, bool) != isinstance(allowed, bool):
+        return False
+    try:
+        return bool(value == allowed)
+    except Exception:  # noqa: BLE001 - exotic __eq__
+        return False
+
+
+def _to_float(value: Any, key: str, meta: Mapping, provenance: Provenance | None, expected: str) -> float:
+    if isinstance(value, bool):
+        _fail(key, f"expected {expected}, got {_describe(value)}", provenance)
+    try:
+        if isinstance(value, numbers.Real):
+            result = float(value)
+        elif isinstance(value, str) and _FLOAT_RE.fullmatch(value.strip()):
+            result = float(value.strip())
+        else:
+            _fail(key, f"expected {expected}, got {_describe(value)}", provenance)
+    except OverflowError:
+        _fail(key, f"number out of range for a float: {_short_repr(value)}", provenance)
+    if meta.get("finite", True) and not math.isfinite(result):
+        _fail(key, f"must be finite, got {result!r}", provenance)
+    return result
+
+
+def _to_int(value: Any, key: str, provenance: Provenance | None) -> int:
+    if isinstance(value, bool):
+        _fail(key, f"expected int, got {_describe(value)}", provenance)
+    if isinstance(value, numbers.Integral):
+        return int(value)
+    number: Any = value
+    if isinstance(value, str):
+        text = value.strip()
+        if _INT_RE.fullmatch(text):
+            return int(text)
+        if not _FLOAT_RE.fullmatch(text):
+            _fail(key, f"expected int, got {_describe(value)}", provenance)
+        number = float(text)
+    if isinstance(number, numbers.Real):
+        f = float(number)
+        if math.isfinite(f) and f.is_integer():
+            return int(f)
+        _fail(key, f"expected int (a whole number), got {_describe(value)}", provenance)
+    _fail(key, f"expected int, got {_describe(value)}", provenance)
+
+
+def _coerce(value: Any, tp: Any, key: str, meta: Mapping, provenance: Provenance | None) -> Any:
+    """Check and convert one value against an annotation; raises ConfigError naming ``key``."""
+    if tp is Any or tp is object:
+        return value
+    origin, args = get_origin(tp), get_args(tp)
+    if origin is typing.Annotated:
+        return _coerce(value, args[0], key, meta, provenance)
+    if origin in (Union, types.UnionType):
+        options = [a for a in args if a is not _NONE_TYPE]
+        if value is None:
+            if len(options) < len(args):
+                return None
+            _fail(key, f"expected {_type_name(tp)}, got null", provenance)
+        if len(options) == 1:
+            return _coerce(value, options[0], key, meta, provenance)
+        errors: list[ConfigError] = []
+        for option in options:
+            try:
+                return _coerce(value, option, key, meta, provenance)
+            except ConfigError as exc:
+                errors.append(exc)
+        # A value of the right type that broke a bound says more than "expected A | B".
+        for exc in errors:
+            if not exc.message.startswith("expected"):
+                raise exc
+        _fail(key, f"expected {_type_name(tp)}, got {_describe(value)}", provenance)
+    if tp is _NONE_TYPE:
+        if value is None:
+            return None
+        _fail(key, f"expected null, got {_describe(value)}", provenance)
+    if value is None:
+        _fail(key, f"expected {_type_name(tp)}, got null", provenance)
+    if origin is Literal:
+        for allowed in args:
+            if _same_value(value, allowed):
+                return _check_leaf(allowed, key, meta, provenance)
+        allowed_text = ", ".join(_short_repr(a) for a in args)
+        _fail(key, f"must be one of {allowed_text}, got {_short_repr(value)}", provenance)
+    if _is_dataclass_type(tp):
+        return validate_section(value, tp, prefix=key, provenance=provenance)
+    if isinstance(tp, type) and issubclass(tp, enum.Enum):
+        for member in tp:
+            if _same_value(value, member.value):
+                return _check_leaf(member, key, meta, provenance)
+        allowed_text = ", ".join(_short_repr(m.value) for m in tp)
+        _fail(key, f"must be one of {allowed_text}, got {_short_repr(value)}", provenance)
+    if tp is bool:
+        if isinstance(value, bool):
+            return _check_leaf(value, key, meta, provenance)
+        _fail(key, f"expected bool (true/false), got {_describe(value)}", provenance)
+    if tp is int:
+        return _check_leaf(_to_int(value, key, provenance), key, meta, provenance)
+    if tp is float:
+        return _check_leaf(_to_float(value, key, meta, provenance, "float"), key, meta, provenance)
+    if tp is str:
+        if isinstance(value, str):
+            return _check_leaf(value, key, meta, provenance)
+        hint = " (quote it)" if isinstance(value, (bool, int, float)) else ""
+        _fail(key, f"expected str, got {_describe(value)}{hint}", provenance)
+    if tp in (tuple, list) or origin in (tuple, list):
+        container = origin or tp
+        if not isinstance(value, (list, tuple)):
+            _fail(key, f"expected a list ({_type_name(tp)}), got {_describe(value)}", provenance)
+        if not args:
+            items = list(value)
+        elif container is tuple and not (len(args) == 2 and args[1] is Ellipsis):
+            if len(value) != len(args):
+                _fail(
+                    key,
+                    f"expected a list of {len(args)} values ({_type_name(tp)}), got {len(value)}",
+                    provenance,
+                )
+            items = [
+                _coerce(v, a, f"{key}[{i}]", meta, provenance)
+                for i, (v, a) in enumerate(zip(value, args, strict=True))
+            ]
+        else:
+            items = [_coerce(v, args[0], f"{key}[{i}]", meta, provenance) for i, v in enumerate(value)]
+        return tuple(items) if container is tuple else items
+    if tp is dict or origin in (dict, Mapping):
+        if not isinstance(value, Mapping):
+            _fail(key, f"expected a mapping ({_type_name(tp)}), got {_describe(value)}", provenance)
+        if not args:
+            return dict(value)
+        ktype, vtype = args
+        return {
+            _coerce(k, ktype, _join(key, k), {}, provenance): _coerce(
+                v, vtype, _join(key, k), meta, provenance
+            )
+            for k, v in value.items()
+        }
+    if isinstance(tp, type) and isinstance(value, tp):
+        return value
+    _fail(key, f"expected {_type_name(tp)}, got {_describe(value)}", provenance)
+
+
+def _type_hints(cls: type) -> dict[str, Any]:
+    try:
+        return get_type_hints(cls, include_extras=True)
+    except Exception as exc:  # noqa: BLE001 - unresolvable forward references
+        raise TypeError(f"cannot resolve the annotations of {cls.__qualname__}: {exc}") from exc
+
+
+def _init_fields(cls: type) -> list[dataclasses.Field]:
+    return [f for f in dataclasses.fields(cls) if f.init]
+
+
+def _unknown_key_message(name: Any, valid: list[str]) -> str:
+    message = f"unknown key {_short_repr(name)}"
+    close = difflib.get_close_matches(str(name), valid, n=3, cutoff=0.6)
+    if close:
+        return message + f" (did you mean {' or '.join(repr(c) for c in close)}?)"
+    if valid and len(valid) <= 12:
+        return message + f" (valid keys: {', '.join(valid)})"
+    return message
+
+
+def validate_section(
+    data: Mapping | None,
+    cls: type,
+    *,
+    prefix: str = "",
+    provenance: Provenance | None = None,
+    defaults: Any = None,
+):
+    """Validate a mapping against the frozen dataclass ``cls`` and return an instance.
+
+    Unknown keys are errors (with close-match suggestions); missing keys take the values of ``defaults``
+    (an instance of ``cls``) if given, else the dataclass defaults (a field without default is a "missing
+    required key" error); ``null`` data counts as ``{}``.  Keys are named ``prefix.key`` in errors.  A
+    field whose type is a dataclass is validated recursively with the prefix extended and the field's
+    default instance as its ``defaults`` (so ``inner: {x: 1}`` changes only ``x`` of the default
+    ``inner``).  A ``ValueError``/``TypeError`` raised by the dataclass itself (``__post_init__``) becomes
+    a ConfigError on ``prefix``.
+    """
+    if data is None:
+        data = {}
+    if not isinstance(data, Mapping):
+        _fail(prefix or None, f"expected a mapping of {cls.__name__} keys, got {_describe(data)}", provenance)
+    if defaults is not None and not isinstance(defaults, cls):
+        raise TypeError(f"defaults must be a {cls.__name__} instance, got {type(defaults).__name__}")
+    hints = _type_hints(cls)
+    fields = _init_fields(cls)
+    names = [f.name for f in fields]
+    for name in data:
+        if name not in names:
+            _fail(_join(prefix, name), _unknown_key_message(name, names), provenance)
+    kwargs: dict[str, Any] = {}
+    for f in fields:
+        key = _join(prefix, f.name)
+        tp = hints.get(f.name, Any)
+        default = _field_default(f, defaults)
+        if f.name in data:
+            value = data[f.name]
+            if _is_dataclass_type(tp):
+                base = default if isinstance(default, tp) else None
+                kwargs[f.name] = validate_section(value, tp, prefix=key, provenance=provenance, defaults=base)
+            else:
+                kwargs[f.name] = _coerce(value, tp, key, f.metadata, provenance)
+        elif default is dataclasses.MISSING:
+            _fail(key, f"missing required key ({_type_name(tp)})", provenance)
+        elif defaults is not None:
+            kwargs[f.name] = default
+    try:
+        return cls(**kwargs)
+    except (ValueError, TypeError) as exc:
+        _fail(prefix or None, f"invalid {cls.__name__}: {exc}", provenance)
+
+
+def _field_default(f: dataclasses.Field, defaults: Any) -> Any:
+    """The value a missing field takes: from the ``defaults`` instance, else the field default."""
+    if defaults is not None:
+        return getattr(defaults, f.name)
+    if f.default is not dataclasses.MISSING:
+        return f.default
+    if f.default_factory is not dataclasses.MISSING:
+        return f.default_factory()
+    return dataclasses.MISSING
+
+
+def validate(
+    cfg: Mapping | None,
+    schema: Mapping[str, type | SectionValidator],
+    provenance: Provenance | None = None,
+) -> dict[str, Any]:
+    """Validate every top-level section of ``cfg`` against ``schema``; returns ``{section: instance}``.
+
+    A schema entry is a frozen dataclass (validated with :func:`validate_section`) or a callable
+    ``(data, prefix, provenance) -> instance`` for sections whose structure depends on a value (e.g.
+    ``strategy: {name: X, ...params of X}``); the callable gets ``{}`` for a missing or null section and
+    should raise :class:`ConfigError` (``validate_section`` and ``source_for`` help).  Unknown top-level
+    sections are errors; missing sections take their defaults.  The result is in schema order.
+    """
+    if cfg is None:
+        cfg = {}
+    if not isinstance(cfg, Mapping):
+        raise ConfigError(f"configuration must be a mapping of sections, got {_describe(cfg)}")
+    sections = list(schema)
+    for name in cfg:
+        if name not in schema:
+            message = _unknown_key_message(name, sections).replace("unknown key", "unknown section", 1)
+            _fail(str(name), message, provenance)
+    out: dict[str, Any] = {}
+    for name, entry in schema.items():
+        data = cfg.get(name)
+        if _is_dataclass_type(entry):
+            out[name] = validate_section(data, entry, prefix=name, provenance=provenance)
+        elif callable(entry):
+            if data is not None and not isinstance(data, Mapping):
+                _fail(name, f"expected a mapping, got {_describe(data)}", provenance)
+            out[name] = entry(data if data is not None else {}, name, provenance)
+        else:
+            raise TypeError(f"schema entry {name!r} must be a dataclass or a callable, got {entry!r}")
+    return out
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Resolved config: plain data, YAML, hash, docs
+# ---------------------------------------------------------------------------------------------------------
+
+
+def to_plain(obj: Any) -> Any:
+    """Dataclass instances (or dicts/lists of them) -> plain YAML/JSON-safe Python data.
+
+    Dataclasses become dicts of their ``init`` fields in field order, tuples become lists, enums their
+    values, numpy scalars/arrays Python numbers/lists, paths strings.
+    """
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: to_plain(getattr(obj, f.name)) for f in _init_fields(type(obj))}
+    if isinstance(obj, enum.Enum):
+        return to_plain(obj.value)
+    if obj is None or isinstance(obj, (bool, str)):
+        return obj
+    if isinstance(obj, numbers.Integral):
+        return int(obj)
+    if isinstance(obj, numbers.Real):
+        return float(obj)
+    if isinstance(obj, Mapping):
+        return {
+            (k if isinstance(k, (str, int, float, bool)) else str(k)): to_plain(v) for k, v in obj.items()
+        }
+    if isinstance(obj, (list, tuple)):
+        return [to_plain(v) for v in obj]
+    if isinstance(obj, Path):
+        return str(obj)
+    tolist = getattr(obj, "tolist", None)  # numpy arrays and scalars
+    if callable(tolist):
+        return to_plain(tolist())
+    raise TypeError(f"cannot convert {type(obj).__name__} to plain configuration data: {_short_repr(obj)}")
+
+
+class _Dumper(yaml.SafeDumper):
+    def ignore_aliases(self, data):
+        return True
+
+
+def _represent_float(dumper: yaml.SafeDumper, value: float) -> yaml.ScalarNode:
+    if math.isnan(value):
+        text = ".nan"
+    elif math.isinf(value):
+        text = ".inf" if value > 0 else "-.inf"
+    else:
+        text = repr(value)
+        if "e" in text:
+            # YAML 1.1 (PyYAML) needs a dot in the mantissa and a signed exponent: 1e-10 -> 1.0e-10.
+            mantissa, exponent = text.split("e")
+            if "." not in mantissa:
+                mantissa += ".0"
+            if exponent[0] not in "+-":
+                exponent = "+" + exponent
+            text = f"{mantissa}e{exponent}"
+    return dumper.represent_scalar("tag:yaml.org,2002:float", text)
+
+
+def _represent_list(dumper: yaml.SafeDumper, value: list | tuple) -> yaml.SequenceNode:
+    flow = all(v is None or isinstance(v, (bool, int, float, str)) for v in value)
+    return dumper.represent_sequence("tag:yaml.org,2002:seq", list(value), flow_style=flow)
+
+
+_Dumper.add_representer(float, _represent_float)
+_Dumper.add_representer(list, _represent_list)
+_Dumper.add_representer(tuple, _represent_list)
+
+
+def dump_yaml(plain: Any) -> str:
+    """YAML text of a resolved configuration (passed through :func:`to_plain`), keys in insertion order.
+
+    Floats are written with ``repr`` so that ``yaml.safe_load`` reads them back exactly and as floats
+    (``1e-10`` is written ``1.0e-10``); lists of scalars are written in flow style ``[1.0, 2.0]``.
+    """
+    return yaml.dump(
+        to_plain(plain),
+        Dumper=_Dumper,
+        sort_keys=False,
+        default_flow_style=False,
+        allow_unicode=True,
+        width=110,
+    )
+
+
+def config_hash(plain: Any) -> str:
+    """Short (10 hex characters) SHA-256 of the canonical JSON of a resolved configuration.
+
+    Canonical: :func:`to_plain`, keys sorted, no whitespace, floats by ``repr``; independent of key order,
+    but ``1`` and ``1.0`` differ (validated configurations have consistent types).
+    """
+    text = json.dumps(to_plain(plain), sort_keys=True, separators=(",", ":"), ensure_ascii=False)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:10]
+
+
+class FieldDoc(NamedTuple):
+    """One row of :func:`field_docs`."""
+
+    key: str
+    type: str
+    default: Any  # dataclasses.MISSING for a required field
+    unit: str
+    doc: str
+
+
+def field_docs(cls: type, prefix: str = "") -> list[FieldDoc]:
+    """``(dotted key, type name, default, unit, doc)`` of every field of ``cls``, nested dataclasses expanded.
+
+    ``default`` is the field's default value (``default_factory`` called), or ``dataclasses.MISSING`` for a
+    required field.  Nested dataclass fields are listed as their leaves (``outer.inner.x``) with the
+    defaults of the outer default instance.
+    """
+    return _field_docs(cls, prefix, None)
+
+
+def _field_docs(cls: type, prefix: str, default_obj: Any) -> list[FieldDoc]:
+    hints = _type_hints(cls)
+    rows: list[FieldDoc] = []
+    for f in _init_fields(cls):
+        key = _join(prefix, f.name)
+        tp = hints.get(f.name, Any)
+        default = _field_default(f, default_obj)
+        if _is_dataclass_type(tp):
+            rows.extend(_field_docs(tp, key, default if isinstance(default, tp) else None))
+            continue
+        rows.append(
+            FieldDoc(
+                key, _type_name(tp), default, str(f.metadata.get("unit", "")), str(f.metadata.get("doc", ""))
+            )
+        )
+    return rows
