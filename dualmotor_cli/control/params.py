@@ -1,0 +1,128 @@
+"""Controller parameters (thesis chapter 4) as a frozen dataclass, with the tunings of tables 4.1-4.5.
+
+The presets are the named tunings of the thesis; explicit keys in a configuration override the preset's.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+from dataclasses import dataclass, field
+
+from ..constants import SAMPLE_TIME_S
+
+
+def _f(default, unit, doc, **bounds):
+    return field(default=default, metadata={"unit": unit, "doc": doc, **bounds})
+
+
+PI_VARIANTS = ("plain", "gain_scheduled", "reference_weight")
+FRICTION_SIGNS = ("v", "s")
+
+#: Tunings of tables 4.1-4.5 (chapter 4).  ``table_4_5`` (cascade with friction feed-forward) is the one the
+#: thesis used in chapters 5-6.
+PRESETS: dict[str, dict] = {
+    "table_4_1": {"pi_variant": "plain", "k_v_permille_per_mm_s": 37.5, "k_iv_permille_per_mm": 350.0,
+                  "position_loop_enabled": False, "friction_ff_enabled": False, "dynamic_ff_enabled": False},
+    "table_4_2": {"pi_variant": "gain_scheduled", "k_v_permille_per_mm_s": 37.5,
+                  "k_iv_slope_permille_s_per_mm2": 0.575, "k_iv_offset_permille_per_mm": 38.5,
+                  "position_loop_enabled": False, "friction_ff_enabled": False, "dynamic_ff_enabled": False},
+    "table_4_3": {"pi_variant": "reference_weight", "k_v_permille_per_mm_s": 37.5,
+                  "k_iv_permille_per_mm": 350.0, "beta_v": 0.65,
+                  "position_loop_enabled": False, "friction_ff_enabled": False, "dynamic_ff_enabled": False},
+    "table_4_4": {"pi_variant": "plain", "k_v_permille_per_mm_s": 37.5, "k_iv_permille_per_mm": 350.0,
+                  "k_p_per_s": 60.0, "position_loop_enabled": True, "friction_ff_enabled": False,
+                  "dynamic_ff_enabled": False},
+    "table_4_5": {"pi_variant": "plain", "k_v_permille_per_mm_s": 37.5, "k_iv_permille_per_mm": 275.0,
+                  "k_p_per_s": 60.0, "position_loop_enabled": True, "friction_ff_enabled": True,
+                  "dynamic_ff_enabled": True},
+}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class ControllerParams:
+    """Cascade position/velocity controller with torque feed-forward (fig. 4.1)."""
+
+    preset: str = _f("table_4_5", "", "named tuning of tables 4.1-4.5", choices=tuple(PRESETS))
+    # --- loops --------------------------------------------------------------------------------------------
+    position_loop_enabled: bool = _f(True, "", "position P loop in cascade (eq. 4.5); false: velocity control")
+    velocity_feedforward_enabled: bool = _f(True, "", "feed v_traj forward: v_totref = v_ref + v_traj")
+    k_p_per_s: float = _f(60.0, "1/s", "position gain K_p (eq. 4.5, table 4.4)", min=0)
+    velocity_filter_omega_rad_s: float = _f(2000.0, "rad/s", "velocity low-pass cut-off ω_v (eq. 4.2)", gt=0)
+    pi_variant: str = _f("plain", "", "velocity PI: eq. 4.3, table 4.2 schedule, eq. 4.4 weight", choices=PI_VARIANTS)
+    k_v_permille_per_mm_s: float = _f(37.5, "permille/(mm/s)", "velocity gain K_v (table 4.1)", min=0)
+    k_iv_permille_per_mm: float = _f(275.0, "permille/mm", "velocity integral gain K_i/v (table 4.5)", min=0)
+    k_iv_slope_permille_s_per_mm2: float = _f(0.575, "permille s/mm^2", "K_i/v schedule slope (table 4.2)")
+    k_iv_offset_permille_per_mm: float = _f(38.5, "permille/mm", "K_i/v schedule offset (table 4.2)")
+    beta_v: float = _f(1.0, "", "reference weight β_v (eq. 4.4, table 4.3: 0.65)", min=0, max=1)
+    anti_windup_enabled: bool = _f(True, "", "stop integrating while τ_totref is saturated (eq. 4.3)")
+    torque_limit_permille: float = _f(1000.0, "permille", "saturation seen by the anti-windup", gt=0)
+    # --- friction feed-forward (eqs. 4.6-4.9) --------------------------------------------------------
+    friction_ff_enabled: bool = _f(True, "", "friction model feed-forward τ_fric (eq. 4.6)")
+    friction_sign: str = _f(
+        "v", "", "sign_fric/v (eq. 4.9, the thesis's choice) or sign_fric/s (eq. 4.8)", choices=FRICTION_SIGNS
+    )
+    friction_delta1_mm: float = _f(0.01, "mm", "δ_1 of sign_fric/s (not reported; our choice)", min=0)
+    friction_delta2_mm: float = _f(0.1, "mm", "δ_2 of sign_fric/s (not reported; our choice)", gt=0)
+    friction_poly1_permille: tuple[float, float] = _f(
+        (-3.40, 65.1), "permille, v in mm/s", "polynomial 1 of eq. 4.7, highest power first"
+    )
+    friction_poly2_permille: tuple[float, float, float] = _f(
+        (-0.000233, 0.345, 47.7), "permille, v in mm/s", "polynomial 2 of eq. 4.7, highest power first"
+    )
+    friction_breakpoint_mm_s: float = _f(4.65, "mm/s", "speed where eq. 4.7 switches polynomials", min=0)
+    delta_v_mm_s: float = _f(1e-10, "mm/s", "δ_v of eq. 4.9 and section 3.3", gt=0)
+    # --- dynamic-model feed-forward (eq. 4.10) ------------------------------------------------------
+    dynamic_ff_enabled: bool = _f(True, "", "dynamic model feed-forward τ_dyn (eq. 4.10)")
+    dynamic_b: tuple[float, float, float] = _f(
+        (-0.00244, -0.0120, 0.493), "permille per mm, mm/s, mm/s^2", "b = [b1, b2, b3] of eq. 4.12"
+    )
+
+    def __post_init__(self):
+        if self.friction_delta2_mm <= self.friction_delta1_mm:
+            raise ValueError("friction_delta2_mm must be > friction_delta1_mm (eq. 4.8 needs δ_1 < δ_2)")
+
+
+ControllerNumeric = namedtuple(
+    "ControllerNumeric",
+    [
+        "h", "pos_on", "vff_on", "k_p", "alpha_v", "pi_variant", "k_v", "k_iv", "k_iv_slope", "k_iv_offset",
+        "beta_v", "aw_on", "tau_lim", "fric_on", "fric_sign_s", "delta1", "delta2",
+        "p1_1", "p1_0", "p2_2", "p2_1", "p2_0", "v_break", "delta_v", "dyn_on", "b1", "b2", "b3",
+    ],
+)  # fmt: skip
+
+
+def controller_numeric(c: ControllerParams) -> ControllerNumeric:
+    """Convert :class:`ControllerParams` to the float tuple of the numba core (thesis units: mm, s, permille)."""
+    h = SAMPLE_TIME_S
+    return ControllerNumeric(
+        h=h,
+        pos_on=float(c.position_loop_enabled),
+        vff_on=float(c.velocity_feedforward_enabled),
+        k_p=c.k_p_per_s,
+        alpha_v=math.exp(-c.velocity_filter_omega_rad_s * h),
+        pi_variant=float(PI_VARIANTS.index(c.pi_variant)),
+        k_v=c.k_v_permille_per_mm_s,
+        k_iv=c.k_iv_permille_per_mm,
+        k_iv_slope=c.k_iv_slope_permille_s_per_mm2,
+        k_iv_offset=c.k_iv_offset_permille_per_mm,
+        beta_v=c.beta_v if c.pi_variant == "reference_weight" else 1.0,
+        aw_on=float(c.anti_windup_enabled),
+        tau_lim=c.torque_limit_permille,
+        fric_on=float(c.friction_ff_enabled),
+        fric_sign_s=1.0 if c.friction_sign == "s" else 0.0,
+        delta1=c.friction_delta1_mm,
+        delta2=c.friction_delta2_mm,
+        p1_1=c.friction_poly1_permille[0],
+        p1_0=c.friction_poly1_permille[1],
+        p2_2=c.friction_poly2_permille[0],
+        p2_1=c.friction_poly2_permille[1],
+        p2_0=c.friction_poly2_permille[2],
+        v_break=c.friction_breakpoint_mm_s,
+        delta_v=c.delta_v_mm_s,
+        dyn_on=float(c.dynamic_ff_enabled),
+        b1=c.dynamic_b[0],
+        b2=c.dynamic_b[1],
+        b3=c.dynamic_b[2],
+    )

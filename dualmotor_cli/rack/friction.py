@@ -1,0 +1,108 @@
+"""Friction on the rail and in each motor/gearbox: LuGre (default) or Karnopp, on a Stribeck curve.
+
+The total steady sliding friction over rail and both motors is
+
+    F(v) = g(v) + F_v |v| + F_q v^2,   g(v) = F_C + (F_S - F_C) exp(-|v| / v_S),
+
+the shape the thesis measured as stationary motor torque (fig. 4.3, eq. 4.7: polynomial 1 the Stribeck part,
+polynomial 2 Coulomb plus viscous) with F_S the breakaway force of section 4.4.  Each body carries a share.
+
+LuGre (Canudas de Wit et al. 1995) in its elasto-plastic form (Dupont et al. 2002) adds a bristle state z with
+stiffness σ0: below breakaway the contact deflects elastically (pre-sliding, a few um), beyond it the body
+slides; stick-slip and hunting under integral control come out of it.  Karnopp is the simpler alternative: a body
+inside a small speed band sticks while the other forces stay below its breakaway share.
+"""
+
+import math
+
+from numba import njit
+
+
+@njit(cache=True, inline="always")
+def stribeck_n(v_abs_m_s, f_break_n, f_coulomb_n, v_stribeck_m_s):
+    """g(|v|) [N]: Coulomb level plus the Stribeck excess decaying from the breakaway force."""
+    x = v_abs_m_s / v_stribeck_m_s
+    if x > 40.0:  # exp(-40) is far below any force resolution; skipping it saves time at speed
+        return f_coulomb_n
+    if x < 1e-4:  # creeping: second order is exact to 1e-13 and avoids a libm call in the hot path
+        return f_coulomb_n + (f_break_n - f_coulomb_n) * (1.0 - x + 0.5 * x * x)
+    return f_coulomb_n + (f_break_n - f_coulomb_n) * math.exp(-x)
+
+
+@njit(cache=True, inline="always")
+def sliding_friction_n(v_abs_m_s, rp):
+    """Total steady sliding friction magnitude [N] at speed ``v_abs_m_s`` [m/s] (all bodies together)."""
+    return (
+        stribeck_n(v_abs_m_s, rp.f_break, rp.f_coulomb, rp.v_stribeck)
+        + rp.f_viscous * v_abs_m_s
+        + rp.f_quadratic * v_abs_m_s * v_abs_m_s
+    )
+
+
+@njit(cache=True, inline="always")
+def lugre_step(v_m_s, z_m, share, sigma1, rp, dt_s):
+    """Advance one body's bristle state over a substep and return (friction force [N], new z [m]).
+
+    Elasto-plastic LuGre (Dupont, Hayward, Armstrong & Altpeter 2002):
+    dz/dt = v (1 - α(z, v) σ0 z / (g(v) sign v)).  α = 0 while |z| is below the elastic limit z_ba or the
+    bristles unload (sign z ≠ sign v): the contact is then a pure spring, which removes plain LuGre's drift
+    under small oscillations (the integrator's INT torque steps would otherwise let the cart creep back
+    without moving).  α rises smoothly (smoothstep) to 1 at the sliding deflection z_ss = g/σ0, where the
+    model is LuGre.  z_ba = fraction · F_C/σ0 stays below z_ss at every speed.  With α frozen over the
+    substep the equation is linear in z and is integrated exactly, which stays stable however fast the
+    bristles are compared with the substep.  F = -(share (σ0 z + F_v v + F_q v |v|) + σ1 dz/dt).
+    """
+    va = abs(v_m_s)
+    z_new = z_m + v_m_s * dt_s  # elastic: the bristles follow the body
+    zdot = v_m_s
+    za = abs(z_m)
+    if z_m * v_m_s > 0.0 and za > rp.z_ba:
+        g = stribeck_n(va, rp.f_break, rp.f_coulomb, rp.v_stribeck)  # per unit share, like σ0
+        z_ss = g / rp.sigma0
+        if za >= z_ss:
+            alpha = 1.0
+        else:
+            u = (za - rp.z_ba) / (z_ss - rp.z_ba)
+            alpha = u * u * (3.0 - 2.0 * u)
+        r = alpha * rp.sigma0 * va * dt_s / g
+        z_eq = z_ss / alpha if v_m_s > 0.0 else -z_ss / alpha
+        if r > 30.0:
+            z_new = z_eq
+        elif r < 1e-4:
+            z_new = z_m + (z_eq - z_m) * r  # exp(-r) to first order
+        else:
+            z_new = z_eq + (z_m - z_eq) * math.exp(-r)
+        if alpha == 1.0 and abs(z_new) > z_ss:
+            z_new = z_ss if v_m_s > 0.0 else -z_ss
+        zdot = (z_new - z_m) / dt_s
+    f = share * (rp.sigma0 * z_new + rp.f_viscous * v_m_s + rp.f_quadratic * v_m_s * va) + sigma1 * zdot
+    return -f, z_new
+
+
+@njit(cache=True, inline="always")
+def karnopp_friction_n(v_m_s, f_other_n, share, rp):
+    """Friction force [N] on one body (Karnopp model) and whether the body sticks.
+
+    Parameters
+    ----------
+    v_m_s : float
+        The body's speed [m/s].
+    f_other_n : float
+        Sum of all other forces on the body [N].
+    share : float
+        The body's share of the total friction (0..1).
+    rp : RackNumeric
+        Rack parameters (friction curve, breakaway force, stick band).
+
+    Returns
+    -------
+    (float, bool)
+        Friction force [N] (opposing motion or the applied force) and True while sticking.
+    """
+    if abs(v_m_s) < rp.v_stick:
+        if abs(f_other_n) <= share * rp.f_break:
+            return -f_other_n, True
+        f0 = share * sliding_friction_n(0.0, rp)
+        return (-f0 if f_other_n > 0.0 else f0), False
+    f = share * sliding_friction_n(abs(v_m_s), rp)
+    return (-f if v_m_s > 0.0 else f), False

@@ -1,0 +1,161 @@
+"""Parameters of the simulated test rack (thesis chapter 2) as a frozen dataclass.
+
+User-facing values are in the units their names carry; :func:`rack_numeric` converts them once into the SI
+quantities the numba core integrates (metres, newtons, kilograms).  Every physical effect has a switch so
+the simulator can be reduced to closed-form cases (a rigid mass under linear feedback, for instance).
+Where each default comes from is documented in ``experiments/rack.yaml``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+from dataclasses import dataclass, field, fields
+
+from ..constants import LIN_ENCODER_MM_PER_TICK, MOTOR_ENCODER_MM_PER_TICK, N_PER_PERMILLE
+
+
+def _f(default, unit, doc, **bounds):
+    return field(default=default, metadata={"unit": unit, "doc": doc, **bounds})
+
+
+@dataclass(frozen=True)
+class RackParams:
+    """Physical parameters of the two-motor rack-and-pinion test rack."""
+
+    # --- bodies ------------------------------------------------------------------------------------------
+    cart_mass_kg: float = _f(243.0, "kg", "cart mass on the rail", gt=0)
+    motor1_mass_kg: float = _f(
+        70.0, "kg", "motor 1 rotor+gear inertia as rack-equivalent mass m = J / (0.81655 mm)^2", gt=0
+    )
+    motor2_mass_kg: float = _f(70.0, "kg", "motor 2 rotor+gear inertia as rack-equivalent mass", gt=0)
+
+    # --- backlash contact (section 2.3) -----------------------------------------------------------------
+    backlash_enabled: bool = _f(True, "", "false: rigid meshes, the rack is one body")
+    gap_motor1_um: float = _f(256.9, "um", "full gap width of mesh 1 (Δp_1, fig. 2.4)", min=0)
+    gap_motor2_um: float = _f(163.4, "um", "full gap width of mesh 2 (Δp_2, fig. 2.4)", min=0)
+    mesh_stiffness_n_per_um: float = _f(30.0, "N/um", "contact stiffness of each tooth flank", gt=0)
+    mesh_damping_ratio: float = _f(0.7, "", "contact damping as a ratio of critical (motor vs cart)", min=0)
+    initial_flank_m1: int = _f(1, "", "flank motor 1 touches at t=0 (+1 pushes the cart forward)", choices=(-1, 1))
+    initial_flank_m2: int = _f(1, "", "flank motor 2 touches at t=0", choices=(-1, 1))
+
+    # --- friction (total over rail and both motors; fig. 4.3, section 4.4) ----------------------------
+    friction_enabled: bool = _f(True, "", "false: no friction anywhere")
+    friction_model: str = _f(
+        "lugre", "", "lugre (pre-sliding, stick-slip) or karnopp (stick band)", choices=("lugre", "karnopp")
+    )
+    friction_breakaway_n: float = _f(55.5, "N", "total static (breakaway) friction F_S", min=0)
+    friction_coulomb_n: float = _f(37.0, "N", "total Coulomb friction level F_C", min=0)
+    friction_stribeck_velocity_mm_s: float = _f(2.0, "mm/s", "Stribeck decay velocity v_S", gt=0)
+    friction_viscous_n_per_mm_s: float = _f(0.2678, "N/(mm/s)", "total viscous coefficient")
+    friction_quadratic_n_per_mm2_s2: float = _f(-1.808e-4, "N/(mm/s)^2", "total quadratic coefficient")
+    friction_rail_fraction: float = _f(
+        0.9, "", "share of friction on the cart's rail (rest split on motors)", min=0, max=1
+    )
+    friction_presliding_stiffness_n_per_um: float = _f(10.0, "N/um", "LuGre bristle stiffness σ0 (total)", gt=0)
+    friction_presliding_damping_ratio: float = _f(1.0, "", "LuGre bristle damping σ1 as a ratio of critical", min=0)
+    friction_presliding_elastic_fraction: float = _f(
+        0.7,
+        "",
+        "elastic limit z_ba of the bristles as a fraction of the Coulomb deflection F_C/σ0",
+        min=0,
+        lt=1,
+    )
+    friction_stick_velocity_mm_s: float = _f(1e-3, "mm/s", "Karnopp stick band half-width", gt=0)
+
+    # --- drives -------------------------------------------------------------------------------------------
+    current_loop_enabled: bool = _f(True, "", "false: ideal current loop (torque = command at once)")
+    current_loop_time_constant_ms: float = _f(0.3, "ms", "first-order current/torque loop", gt=0)
+    torque_limit_permille: float = _f(1000.0, "permille", "drive torque saturation", gt=0)
+    speed_limit_enabled: bool = _f(True, "", "false: no back-EMF torque-speed limit")
+    no_load_speed_mm_s: float = _f(330.0, "mm/s", "speed where driving torque falls to zero", gt=0)
+    command_delay_samples: int = _f(1, "samples", "samples from torque command to drive (EtherCAT)", min=0, max=5)
+
+    # --- sensors (table 2.1) --------------------------------------------------------------------------
+    quantization_enabled: bool = _f(True, "", "false: exact sensor values and non-integer torques")
+    start_position_mm: float = _f(0.0, "mm", "global cart position on the rail at t=0")
+
+    # --- optional effects -------------------------------------------------------------------------------
+    position_force_n_per_mm: float = _f(0.0, "N/mm", "weak position-dependent force on the cart")
+
+
+#: SI quantities the numba core uses; built by :func:`rack_numeric`.
+RackNumeric = namedtuple(
+    "RackNumeric",
+    [
+        "m_c", "m_1", "m_2", "m_tot", "inv_m_c", "inv_m_1", "inv_m_2", "inv_m_tot", "rigid",
+        "half_gap_1", "half_gap_2", "k_mesh", "c_mesh_1", "c_mesh_2", "flank_1", "flank_2",
+        "fric_on", "lugre", "f_break", "f_coulomb", "v_stribeck", "f_viscous", "f_quadratic",
+        "share_c", "share_m", "v_stick", "sigma0", "z_ba", "sigma1_c", "sigma1_1", "sigma1_2",
+        "cl_on", "tau_cl", "tau_lim", "sl_on", "v_noload", "delay",
+        "quant", "s_lin_m", "s_mot_m", "start_m", "k_pos", "kf",
+    ],
+)  # fmt: skip
+
+
+def rack_numeric(p: RackParams) -> RackNumeric:
+    """Convert :class:`RackParams` to the SI tuple of the numba core.
+
+    The mesh damping coefficient follows from the damping ratio and the reduced mass of motor and cart,
+    c = 2 ζ sqrt(k μ), μ = m_m m_c / (m_m + m_c).  Each body carries its share of the friction and of the
+    bristle stiffness σ0 (so all bodies have the same pre-sliding displacement), with σ1 = 2 ζ_f sqrt(σ0 m).
+    """
+    k = p.mesh_stiffness_n_per_um * 1e6
+    mu1 = p.motor1_mass_kg * p.cart_mass_kg / (p.motor1_mass_kg + p.cart_mass_kg)
+    mu2 = p.motor2_mass_kg * p.cart_mass_kg / (p.motor2_mass_kg + p.cart_mass_kg)
+    share_m = 0.5 * (1.0 - p.friction_rail_fraction)
+    share_c = p.friction_rail_fraction
+    sigma0 = p.friction_presliding_stiffness_n_per_um * 1e6
+    zeta_f = p.friction_presliding_damping_ratio
+    # with rigid meshes the cart's bristles carry the whole rack
+    m_c_eff = p.cart_mass_kg if p.backlash_enabled else p.cart_mass_kg + p.motor1_mass_kg + p.motor2_mass_kg
+    return RackNumeric(
+        m_c=p.cart_mass_kg,
+        m_1=p.motor1_mass_kg,
+        m_2=p.motor2_mass_kg,
+        m_tot=p.cart_mass_kg + p.motor1_mass_kg + p.motor2_mass_kg,
+        inv_m_c=1.0 / p.cart_mass_kg,
+        inv_m_1=1.0 / p.motor1_mass_kg,
+        inv_m_2=1.0 / p.motor2_mass_kg,
+        inv_m_tot=1.0 / (p.cart_mass_kg + p.motor1_mass_kg + p.motor2_mass_kg),
+        rigid=0.0 if p.backlash_enabled else 1.0,
+        half_gap_1=0.5 * p.gap_motor1_um * 1e-6,
+        half_gap_2=0.5 * p.gap_motor2_um * 1e-6,
+        k_mesh=k,
+        c_mesh_1=2.0 * p.mesh_damping_ratio * math.sqrt(k * mu1),
+        c_mesh_2=2.0 * p.mesh_damping_ratio * math.sqrt(k * mu2),
+        flank_1=float(p.initial_flank_m1),
+        flank_2=float(p.initial_flank_m2),
+        fric_on=1.0 if p.friction_enabled else 0.0,
+        lugre=1.0 if p.friction_model == "lugre" else 0.0,
+        f_break=p.friction_breakaway_n,
+        f_coulomb=p.friction_coulomb_n,
+        v_stribeck=p.friction_stribeck_velocity_mm_s * 1e-3,
+        f_viscous=p.friction_viscous_n_per_mm_s * 1e3,
+        f_quadratic=p.friction_quadratic_n_per_mm2_s2 * 1e6,
+        share_c=share_c,
+        share_m=share_m,
+        v_stick=p.friction_stick_velocity_mm_s * 1e-3,
+        sigma0=sigma0,
+        z_ba=p.friction_presliding_elastic_fraction * p.friction_coulomb_n / sigma0,
+        sigma1_c=2.0 * zeta_f * math.sqrt(sigma0 * share_c * m_c_eff),
+        sigma1_1=2.0 * zeta_f * math.sqrt(sigma0 * share_m * p.motor1_mass_kg),
+        sigma1_2=2.0 * zeta_f * math.sqrt(sigma0 * share_m * p.motor2_mass_kg),
+        cl_on=1.0 if p.current_loop_enabled else 0.0,
+        tau_cl=p.current_loop_time_constant_ms * 1e-3,
+        tau_lim=p.torque_limit_permille,
+        sl_on=1.0 if p.speed_limit_enabled else 0.0,
+        v_noload=p.no_load_speed_mm_s * 1e-3,
+        delay=float(p.command_delay_samples),
+        quant=1.0 if p.quantization_enabled else 0.0,
+        s_lin_m=LIN_ENCODER_MM_PER_TICK * 1e-3,
+        s_mot_m=MOTOR_ENCODER_MM_PER_TICK * 1e-3,
+        start_m=p.start_position_mm * 1e-3,
+        k_pos=p.position_force_n_per_mm * 1e3,
+        kf=N_PER_PERMILLE,
+    )
+
+
+def rack_field_names() -> list[str]:
+    """Names of the user-facing parameters (for listing and validation)."""
+    return [f.name for f in fields(RackParams)]

@@ -1,0 +1,343 @@
+"""The simulation core: the 1 kHz controller of chapters 4-5 closed around the substepped rack of chapter 2.
+
+One implementation serves every use (single runs, identification, sweeps, benchmarks): :func:`simulate_core` is
+compiled by numba (``cache=True`` keeps start-up short; ``nogil=True`` lets threads run batches on all cores).
+:func:`simulate` is the Python entry point: it packs parameters, calls the core and returns a DataFrame.
+
+Order of events in sample k (t_k = k h):
+
+1. read the sensors at t_k in their raw types (table 2.1): linear encoder (UDINT), motor encoders (DINT),
+   measured torques (INT);
+2. p(k) from the linear encoder relative to the start; v_uflt (eq. 4.1, v_uflt(0) = 0), v_flt (eq. 4.2);
+3. position P (eq. 4.5) with v_traj fed forward, velocity PI (eqs. 4.3/4.4; forward-Euler integral updated
+   after use and held while |τ_totref| is saturated), feed-forward τ_fric (eqs. 4.6-4.9) + τ_dyn (eq. 4.10);
+4. the strategy turns τ_totref into the two motor torques (the seam of chapter 5); an open-loop override may
+   replace them (identification experiments);
+5. INT conversion and saturation; the command reaches the drives ``command_delay_samples`` later;
+6. the rack is integrated over [t_k, t_k+1) in ``substeps`` equal substeps with the external force of sample k.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+from numba import njit
+
+from .control.feedforward import friction_magnitude_permille, sign_fric_s, sign_fric_v, tau_dyn_permille
+from .control.params import ControllerNumeric
+from .control.pi import integral_gain_permille_per_mm, integral_update_permille, proportional_part_permille
+from .control.velocity import velocity_lowpass_mm_s, velocity_unfiltered_mm_s
+from .rack.dynamics import rack_substep
+from .rack.mesh import mesh_contact_side
+from .rack.motor import current_loop_alpha
+from .rack.params import RackNumeric
+from .rack.sensors import int_permille, linear_encoder_ticks, motor_encoder_ticks, udint_delta_ticks
+from .strategies.base import (
+    MEM_LAMBDA,
+    MEM_SIGN,
+    N_SIG,
+    SIG_A_TRAJ,
+    SIG_DELTA1,
+    SIG_DELTA2,
+    SIG_E_S,
+    SIG_F_SIGN,
+    SIG_K,
+    SIG_P_ERROR,
+    SIG_TAU_FF,
+    SIG_TAU_I,
+    SIG_TAU_P,
+    SIG_TAU_TOTREF,
+    SIG_V_FLT,
+    SIG_V_TOTREF,
+    SIG_V_TRAJ,
+)
+
+COLUMNS = (
+    "t_s", "p_traj_mm", "v_traj_mm_s", "a_traj_mm_s2", "j_traj_mm_s3", "s_traj_mm",
+    "p_mm", "p_true_mm", "p_error_mm", "v_flt_mm_s", "v_totref_mm_s",
+    "tau_ref_permille", "tau_fric_permille", "tau_dyn_permille", "tau_ff_permille", "tau_totref_permille",
+    "tau_m1_cmd_permille", "tau_m2_cmd_permille", "tau_m1_applied_permille", "tau_m2_applied_permille",
+    "tau_m1_meas_permille", "tau_m2_meas_permille", "enc_diff_m1_um", "enc_diff_m2_um",
+    "gap_pos_m1_um", "gap_pos_m2_um", "contact_m1", "contact_m2", "in_contact",
+    "v_m1_mm_s", "v_m2_mm_s", "f_ext_n", "lambda", "sign_trqctrl",
+)  # fmt: skip
+(
+    C_T, C_PT, C_VT, C_AT, C_JT, C_ST, C_P, C_PTRUE, C_PERR, C_VFLT, C_VTOT, C_TREF, C_TFRIC, C_TDYN, C_TFF,
+    C_TTOT, C_T1C, C_T2C, C_T1A, C_T2A, C_T1M, C_T2M, C_ED1, C_ED2, C_G1, C_G2, C_K1, C_K2, C_INC, C_V1, C_V2,
+    C_FEXT, C_LAM, C_SGN,
+) = range(len(COLUMNS))  # fmt: skip
+N_COL = len(COLUMNS)
+
+STATUS_OK = 0
+STATUS_NAN = 1
+STATUS_RUNAWAY = 2
+_RUNAWAY_SPEED_M_S = 5.0  # 17x the top speed: only a numerical blow-up gets there
+_RUNAWAY_PENETRATION_M = 1e-3  # 1 mm into a steel flank means ~30 kN: not physical
+
+
+class SimulationDiverged(RuntimeError):
+    """The integration produced NaN or a runaway state; carries the sample and time where it happened."""
+
+    def __init__(self, status: int, k: int, h_s: float):
+        what = "NaN in the rack state" if status == STATUS_NAN else "runaway state (speed or flank penetration)"
+        super().__init__(f"simulation diverged at t = {k * h_s:.3f} s (sample {k}): {what}")
+        self.status, self.k = status, k
+
+
+# fastmath without nnan/ninf: the divergence checks must still see NaN and inf.
+_FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f_sign, out):
+    """Run the closed loop over ``traj.shape[0]`` samples; fill ``out`` (one row per sample).
+
+    Parameters
+    ----------
+    rp : RackNumeric
+    cp : ControllerNumeric
+    step_fn : numba function ``(sig, prm, mem) -> (tau_m1, tau_m2)``
+        The compensation strategy (see :mod:`dualmotor_cli.strategies.base`).
+    prm, mem : float64 arrays
+        Strategy parameters and persistent state (``mem`` is updated in place).
+    traj : float64 array (N, 5)
+        p, v, a, j, s_traj at each sample [mm, mm/s, mm/s^2, mm/s^3, mm].
+    f_ext : float64 array (N,)
+        External force on the cart during each sample [N].
+    tau_override : float64 array (N, 2)
+        Open-loop torque commands [permille]; NaN leaves the controller's command.
+    n_sub : int
+        Substeps per sample.
+    f_sign : float
+        Sign of the disturbance of the scenario (given to the strategy).
+    out : float64 array (N, N_COL)
+
+    Returns
+    -------
+    (int, int)
+        Status (0 ok, 1 NaN, 2 runaway) and the last sample simulated.
+    """
+    n = traj.shape[0]
+    h = cp.h
+    dt = h / n_sub
+    alpha_cl = 1.0
+    if rp.cl_on > 0.0:
+        alpha_cl = 1.0 - math.exp(-dt / rp.tau_cl)
+    d = int(rp.delay)
+    buf1 = np.zeros(8)
+    buf2 = np.zeros(8)
+    sig = np.zeros(N_SIG)
+    sig[SIG_F_SIGN] = f_sign
+    sig[SIG_DELTA1] = cp.delta1
+    sig[SIG_DELTA2] = cp.delta2
+
+    # Both pinions start touching their initial flank with zero force (thesis section 1.2).
+    s = (0.0, 0.0, rp.flank_1 * rp.half_gap_1, 0.0, rp.flank_2 * rp.half_gap_2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    if rp.rigid > 0.0:
+        s = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    lin0 = linear_encoder_ticks(rp.start_m, rp.s_lin_m)
+    mot0_1 = motor_encoder_ticks(s[2] + rp.start_m, rp.s_mot_m)
+    mot0_2 = motor_encoder_ticks(s[4] + rp.start_m, rp.s_mot_m)
+    p_prev = 0.0
+    v_flt = 0.0
+    i_part = 0.0
+    sgn_f = 0.0
+    for k in range(n):
+        x_c, v_c, x_1, v_1, x_2, v_2, t_1, t_2 = s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7]
+        # 1-2. sensors and velocity estimate
+        if rp.quant > 0.0:
+            p = udint_delta_ticks(linear_encoder_ticks(x_c + rp.start_m, rp.s_lin_m), lin0) * rp.s_lin_m * 1e3
+            m1 = (motor_encoder_ticks(x_1 + rp.start_m, rp.s_mot_m) - mot0_1) * rp.s_mot_m * 1e3
+            m2 = (motor_encoder_ticks(x_2 + rp.start_m, rp.s_mot_m) - mot0_2) * rp.s_mot_m * 1e3
+            t1_meas = int_permille(t_1, 32767.0)
+            t2_meas = int_permille(t_2, 32767.0)
+        else:
+            p = x_c * 1e3
+            m1 = (x_1 - (rp.flank_1 * rp.half_gap_1 if rp.rigid == 0.0 else 0.0)) * 1e3
+            m2 = (x_2 - (rp.flank_2 * rp.half_gap_2 if rp.rigid == 0.0 else 0.0)) * 1e3
+            t1_meas = t_1
+            t2_meas = t_2
+        if k == 0:
+            p_prev = p
+        v_flt = velocity_lowpass_mm_s(v_flt, velocity_unfiltered_mm_s(p, p_prev, h), cp.alpha_v)
+        p_prev = p
+
+        # 3. cascade control and feed-forward
+        p_t = traj[k, 0]
+        v_t = traj[k, 1]
+        a_t = traj[k, 2]
+        s_t = traj[k, 4]
+        e_p = p_t - p
+        e_s = s_t - p
+        v_totref = cp.k_p * e_p * cp.pos_on + v_t * cp.vff_on
+        e_v = v_totref - v_flt
+        tau_p = proportional_part_permille(v_totref, v_flt, cp)
+        tau_ref = tau_p + i_part
+        tau_fric = 0.0
+        if cp.fric_on > 0.0:
+            if cp.fric_sign_s > 0.0:
+                sgn = sign_fric_s(e_s, cp.delta1, cp.delta2)
+            else:
+                sgn_f = sign_fric_v(v_t, sgn_f, cp.delta_v)
+                sgn = sgn_f
+            tau_fric = sgn * friction_magnitude_permille(abs(v_flt), cp)
+        tau_dyn = 0.0
+        if cp.dyn_on > 0.0:
+            tau_dyn = tau_dyn_permille(p_t + rp.start_m * 1e3, v_t, a_t, cp.b1, cp.b2, cp.b3)
+        tau_ff = tau_fric + tau_dyn
+        tau_tot = tau_ref + tau_ff
+
+        # 4. the strategy decides the two motor torques
+        sig[SIG_TAU_TOTREF] = tau_tot
+        sig[SIG_TAU_P] = tau_p
+        sig[SIG_TAU_I] = i_part
+        sig[SIG_TAU_FF] = tau_ff
+        sig[SIG_V_TRAJ] = v_t
+        sig[SIG_A_TRAJ] = a_t
+        sig[SIG_P_ERROR] = e_p
+        sig[SIG_E_S] = e_s
+        sig[SIG_V_FLT] = v_flt
+        sig[SIG_V_TOTREF] = v_totref
+        sig[SIG_K] = k
+        tau1, tau2 = step_fn(sig, prm, mem)
+        if not math.isnan(tau_override[k, 0]):
+            tau1 = tau_override[k, 0]
+        if not math.isnan(tau_override[k, 1]):
+            tau2 = tau_override[k, 1]
+        i_part = integral_update_permille(i_part, e_v, integral_gain_permille_per_mm(v_totref, cp), tau_tot, cp)
+
+        # 5. INT commands, saturated; transport delay to the drives
+        if rp.quant > 0.0:
+            c1 = int_permille(tau1, rp.tau_lim)
+            c2 = int_permille(tau2, rp.tau_lim)
+        else:
+            c1 = min(max(tau1, -rp.tau_lim), rp.tau_lim)
+            c2 = min(max(tau2, -rp.tau_lim), rp.tau_lim)
+        buf1[k % 8] = c1
+        buf2[k % 8] = c2
+        a1 = buf1[(k - d) % 8] if k >= d else 0.0
+        a2 = buf2[(k - d) % 8] if k >= d else 0.0
+
+        # record the sample (state at t_k)
+        row = out[k]
+        row[C_T] = k * h
+        row[C_PT] = p_t
+        row[C_VT] = v_t
+        row[C_AT] = a_t
+        row[C_JT] = traj[k, 3]
+        row[C_ST] = s_t
+        row[C_P] = p
+        row[C_PTRUE] = x_c * 1e3
+        row[C_PERR] = e_p
+        row[C_VFLT] = v_flt
+        row[C_VTOT] = v_totref
+        row[C_TREF] = tau_ref
+        row[C_TFRIC] = tau_fric
+        row[C_TDYN] = tau_dyn
+        row[C_TFF] = tau_ff
+        row[C_TTOT] = tau_tot
+        row[C_T1C] = c1
+        row[C_T2C] = c2
+        row[C_T1A] = t_1
+        row[C_T2A] = t_2
+        row[C_T1M] = t1_meas
+        row[C_T2M] = t2_meas
+        row[C_ED1] = (m1 - p) * 1e3
+        row[C_ED2] = (m2 - p) * 1e3
+        d1 = x_1 - x_c
+        d2 = x_2 - x_c
+        row[C_G1] = d1 * 1e6
+        row[C_G2] = d2 * 1e6
+        k1 = mesh_contact_side(d1, rp.half_gap_1) if rp.rigid == 0.0 else 1
+        k2 = mesh_contact_side(d2, rp.half_gap_2) if rp.rigid == 0.0 else 1
+        row[C_K1] = k1
+        row[C_K2] = k2
+        row[C_INC] = (1 if k1 != 0 else 0) + (2 if k2 != 0 else 0)
+        row[C_V1] = v_1 * 1e3
+        row[C_V2] = v_2 * 1e3
+        row[C_FEXT] = f_ext[k]
+        row[C_LAM] = mem[MEM_LAMBDA]
+        row[C_SGN] = mem[MEM_SIGN]
+
+        # 6. the rack over [t_k, t_k+1)
+        fe = f_ext[k]
+        for _ in range(n_sub):
+            s = rack_substep(s, a1, a2, fe, rp, dt, alpha_cl)
+
+        x_c, v_c, x_1, v_1, x_2, v_2 = s[0], s[1], s[2], s[3], s[4], s[5]
+        if not (math.isfinite(x_c) and math.isfinite(x_1) and math.isfinite(x_2)):
+            return STATUS_NAN, k
+        if abs(v_c) > _RUNAWAY_SPEED_M_S or abs(v_1) > _RUNAWAY_SPEED_M_S or abs(v_2) > _RUNAWAY_SPEED_M_S:
+            return STATUS_RUNAWAY, k
+        if rp.rigid == 0.0 and (
+            abs(x_1 - x_c) > rp.half_gap_1 + _RUNAWAY_PENETRATION_M
+            or abs(x_2 - x_c) > rp.half_gap_2 + _RUNAWAY_PENETRATION_M
+        ):
+            return STATUS_RUNAWAY, k
+    return STATUS_OK, n - 1
+
+
+def simulate(
+    rack: RackNumeric,
+    controller: ControllerNumeric,
+    strategy,
+    strategy_params,
+    traj: np.ndarray,
+    *,
+    f_ext_n: np.ndarray | None = None,
+    tau_override_permille: np.ndarray | None = None,
+    substeps: int = 20,
+    f_sign: float = 0.0,
+) -> pd.DataFrame:
+    """Simulate the closed loop and return the time series (columns :data:`COLUMNS`).
+
+    Parameters
+    ----------
+    rack, controller : RackNumeric, ControllerNumeric
+        From :func:`dualmotor_cli.rack.rack_numeric` and :func:`dualmotor_cli.control.controller_numeric`.
+    strategy : Strategy
+        A registered strategy (:func:`dualmotor_cli.strategies.get_strategy`).
+    strategy_params : dataclass instance
+        Its parameters.
+    traj : array (N, 5)
+        p, v, a, j, s_traj per sample.
+    f_ext_n : array (N,), optional
+        External force per sample [N] (default none).
+    tau_override_permille : array (N, 2), optional
+        Open-loop torque commands; NaN entries leave the controller in charge.
+    substeps : int
+        Rack substeps per 1 ms sample.
+    f_sign : float
+        Sign of the scenario's disturbance, for strategies that set their initial sign from it.
+
+    Raises
+    ------
+    SimulationDiverged
+        On NaN or a runaway state; no partial result is returned.
+    """
+    traj = np.ascontiguousarray(traj, dtype=np.float64)
+    n = traj.shape[0]
+    f_ext = np.zeros(n) if f_ext_n is None else np.ascontiguousarray(f_ext_n, dtype=np.float64)
+    over = (
+        np.full((n, 2), np.nan)
+        if tau_override_permille is None
+        else np.ascontiguousarray(tau_override_permille, dtype=np.float64)
+    )
+    if f_ext.shape != (n,) or over.shape != (n, 2):
+        raise ValueError("f_ext_n must have shape (N,) and tau_override_permille (N, 2), N = len(traj)")
+    if substeps < 1:
+        raise ValueError("substeps must be >= 1")
+    out = np.empty((n, N_COL))
+    mem = strategy.initial_memory()
+    status, k = simulate_core(
+        rack, controller, strategy.step, strategy.params_array(strategy_params), mem, traj, f_ext, over,
+        int(substeps), float(f_sign), out,
+    )  # fmt: skip
+    if status != STATUS_OK:
+        raise SimulationDiverged(status, k, controller.h)
+    return pd.DataFrame(out, columns=list(COLUMNS))
+
+
+__all__ = ["COLUMNS", "SimulationDiverged", "current_loop_alpha", "simulate", "simulate_core"]
