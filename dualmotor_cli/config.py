@@ -398,9 +398,7 @@ def apply_preset(
     return out
 
 
-def _record_preset(
-    provenance: Provenance, preset: Mapping, explicit: Mapping, prefix: str, source: str
-) -> None:
+def _record_preset(provenance: Provenance, preset: Mapping, explicit: Mapping, prefix: str, source: str) -> None:
     for k, v in preset.items():
         key = _join(prefix, k)
         if k not in explicit:
@@ -590,8 +588,7 @@ def _coerce(value: Any, tp: Any, key: str, meta: Mapping, provenance: Provenance
                     provenance,
                 )
             items = [
-                _coerce(v, a, f"{key}[{i}]", meta, provenance)
-                for i, (v, a) in enumerate(zip(value, args, strict=True))
+                _coerce(v, a, f"{key}[{i}]", meta, provenance) for i, (v, a) in enumerate(zip(value, args, strict=True))
             ]
         else:
             items = [_coerce(v, args[0], f"{key}[{i}]", meta, provenance) for i, v in enumerate(value)]
@@ -603,9 +600,7 @@ def _coerce(value: Any, tp: Any, key: str, meta: Mapping, provenance: Provenance
             return dict(value)
         ktype, vtype = args
         return {
-            _coerce(k, ktype, _join(key, k), {}, provenance): _coerce(
-                v, vtype, _join(key, k), meta, provenance
-            )
+            _coerce(k, ktype, _join(key, k), {}, provenance): _coerce(v, vtype, _join(key, k), meta, provenance)
             for k, v in value.items()
         }
     if isinstance(tp, type) and isinstance(value, tp):
@@ -755,9 +750,7 @@ def to_plain(obj: Any) -> Any:
     if isinstance(obj, numbers.Real):
         return float(obj)
     if isinstance(obj, Mapping):
-        return {
-            (k if isinstance(k, (str, int, float, bool)) else str(k)): to_plain(v) for k, v in obj.items()
-        }
+        return {(k if isinstance(k, (str, int, float, bool)) else str(k)): to_plain(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
         return [to_plain(v) for v in obj]
     if isinstance(obj, Path):
@@ -858,8 +851,6 @@ def _field_docs(cls: type, prefix: str, default_obj: Any) -> list[FieldDoc]:
             rows.extend(_field_docs(tp, key, default if isinstance(default, tp) else None))
             continue
         rows.append(
-            FieldDoc(
-                key, _type_name(tp), default, str(f.metadata.get("unit", "")), str(f.metadata.get("doc", ""))
-            )
+            FieldDoc(key, _type_name(tp), default, str(f.metadata.get("unit", "")), str(f.metadata.get("doc", "")))
         )
     return rows

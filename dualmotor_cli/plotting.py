@@ -51,17 +51,13 @@ def figure_run(ts: pd.DataFrame, title: str) -> Figure:
     ax_err, ax_tau, ax_enc = fig.subplots(3, 1, sharex=True)
     fig.suptitle(title)
 
-    ax_err.axhspan(
-        -SETTLING_BAND_UM, SETTLING_BAND_UM, color="tab:green", alpha=0.2, lw=0, label="±0.1 µm band"
-    )
+    ax_err.axhspan(-SETTLING_BAND_UM, SETTLING_BAND_UM, color="tab:green", alpha=0.2, lw=0, label="±0.1 µm band")
     ax_err.plot(t, ts["p_error_mm"].to_numpy(dtype=float) * 1e3, color="tab:blue", lw=1.0, label="p_error")
     ax_err.set_ylabel("position error [µm]")
 
     ax_tau.plot(t, ts["tau_m1_cmd_permille"].to_numpy(dtype=float), lw=1.0, label="τ_m1 cmd")
     ax_tau.plot(t, ts["tau_m2_cmd_permille"].to_numpy(dtype=float), lw=1.0, label="τ_m2 cmd")
-    ax_tau.plot(
-        t, ts["tau_totref_permille"].to_numpy(dtype=float), "k--", lw=1.0, alpha=0.7, label="τ_totref"
-    )
+    ax_tau.plot(t, ts["tau_totref_permille"].to_numpy(dtype=float), "k--", lw=1.0, alpha=0.7, label="τ_totref")
     ax_tau.set_ylabel("torque [‰]")
 
     ax_enc.plot(t, ts["enc_diff_m1_um"].to_numpy(dtype=float), lw=1.0, label="motor 1")

@@ -31,7 +31,6 @@ from .control.pi import integral_gain_permille_per_mm, integral_update_permille,
 from .control.velocity import velocity_lowpass_mm_s, velocity_unfiltered_mm_s
 from .rack.dynamics import rack_substep
 from .rack.mesh import mesh_contact_side
-from .rack.motor import current_loop_alpha
 from .rack.params import RackNumeric
 from .rack.sensors import int_permille, linear_encoder_ticks, motor_encoder_ticks, udint_delta_ticks
 from .strategies.base import (
@@ -123,8 +122,10 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
     h = cp.h
     dt = h / n_sub
     alpha_cl = 1.0
+    avg_cl = 0.0
     if rp.cl_on > 0.0:
         alpha_cl = 1.0 - math.exp(-dt / rp.tau_cl)
+        avg_cl = rp.tau_cl / dt * alpha_cl
     d = int(rp.delay)
     buf1 = np.zeros(8)
     buf2 = np.zeros(8)
@@ -144,8 +145,14 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
     v_flt = 0.0
     i_part = 0.0
     sgn_f = 0.0
+    half_dt = 0.5 * dt
     for k in range(n):
-        x_c, v_c, x_1, v_1, x_2, v_2, t_1, t_2 = s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7]
+        # Semi-implicit Euler's positions lead the true ones by v dt/2 (a half-substep time shift); read the
+        # sensors at t_k itself so sampled positions are second-order accurate in the substep.
+        x_c = s[0] - half_dt * s[1]
+        x_1 = s[2] - half_dt * s[3]
+        x_2 = s[4] - half_dt * s[5]
+        v_1, v_2, t_1, t_2 = s[3], s[5], s[6], s[7]
         # 1-2. sensors and velocity estimate
         if rp.quant > 0.0:
             p = udint_delta_ticks(linear_encoder_ticks(x_c + rp.start_m, rp.s_lin_m), lin0) * rp.s_lin_m * 1e3
@@ -264,7 +271,7 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
         # 6. the rack over [t_k, t_k+1)
         fe = f_ext[k]
         for _ in range(n_sub):
-            s = rack_substep(s, a1, a2, fe, rp, dt, alpha_cl)
+            s = rack_substep(s, a1, a2, fe, rp, dt, alpha_cl, avg_cl)
 
         x_c, v_c, x_1, v_1, x_2, v_2 = s[0], s[1], s[2], s[3], s[4], s[5]
         if not (math.isfinite(x_c) and math.isfinite(x_1) and math.isfinite(x_2)):
@@ -340,4 +347,4 @@ def simulate(
     return pd.DataFrame(out, columns=list(COLUMNS))
 
 
-__all__ = ["COLUMNS", "SimulationDiverged", "current_loop_alpha", "simulate", "simulate_core"]
+__all__ = ["COLUMNS", "SimulationDiverged", "simulate", "simulate_core"]

@@ -12,7 +12,7 @@ integrated exactly, so the all-effects-off rack matches a zero-order-hold discre
 
 from numba import njit
 
-from .friction import karnopp_friction_n, lugre_step
+from .friction import karnopp_friction_n, lugre_alpha, lugre_force_n, lugre_z_update
 from .mesh import mesh_force_n
 from .motor import available_torque_permille, current_loop_step_permille
 
@@ -26,9 +26,10 @@ def _body_step(x, v, z, f_other, share, sigma1, inv_mass, rp, dt):
         v_new = v + dt * f_other * inv_mass
         return x + dt * v_new, v_new, z
     if rp.lugre > 0.0:
-        fr, z = lugre_step(v, z, share, sigma1, rp, dt)
+        alpha, g = lugre_alpha(v, z, rp)
+        fr = lugre_force_n(v, z, share, sigma1, alpha, g, rp)
         v_new = v + dt * (f_other + fr) * inv_mass
-        return x + dt * v_new, v_new, z
+        return x + dt * v_new, v_new, lugre_z_update(z, v_new, alpha, g, rp, dt)
     fr, stuck = karnopp_friction_n(v, f_other, share, rp)
     if stuck:
         return x, 0.0, z
@@ -39,7 +40,7 @@ def _body_step(x, v, z, f_other, share, sigma1, inv_mass, rp, dt):
 
 
 @njit(cache=True, inline="always")
-def rack_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl):
+def rack_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl):
     """Advance the rack by one substep.
 
     Parameters
@@ -55,7 +56,10 @@ def rack_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl):
     dt_s : float
         Substep [s].
     alpha_cl : float
-        Per-substep gain of the current loop (1 for an ideal loop).
+        Per-substep gain of the current loop, 1 - exp(-dt/T) (1 for an ideal loop).
+    avg_cl : float
+        Weight of the initial torque in the substep average, (T/dt)(1 - exp(-dt/T)); see
+        :func:`dualmotor_cli.rack.motor.current_loop_coefficients` (0 for an ideal loop).
 
     Returns
     -------
@@ -63,14 +67,13 @@ def rack_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl):
         The new state.
     """
     x_c, v_c, x_1, v_1, x_2, v_2, t_1, t_2, z_c, z_1, z_2 = s
-    t_1 = current_loop_step_permille(
-        t_1, available_torque_permille(cmd1_permille, v_1, rp.tau_lim, rp.v_noload, rp.sl_on), alpha_cl
-    )
-    t_2 = current_loop_step_permille(
-        t_2, available_torque_permille(cmd2_permille, v_2, rp.tau_lim, rp.v_noload, rp.sl_on), alpha_cl
-    )
-    f_1 = rp.kf * t_1
-    f_2 = rp.kf * t_2
+    # The force over the substep is the current loop's average torque, which keeps the step second order.
+    tgt_1 = available_torque_permille(cmd1_permille, v_1, rp.tau_lim, rp.v_noload, rp.sl_on)
+    tgt_2 = available_torque_permille(cmd2_permille, v_2, rp.tau_lim, rp.v_noload, rp.sl_on)
+    f_1 = rp.kf * (tgt_1 + (t_1 - tgt_1) * avg_cl)
+    f_2 = rp.kf * (tgt_2 + (t_2 - tgt_2) * avg_cl)
+    t_1 = current_loop_step_permille(t_1, tgt_1, alpha_cl)
+    t_2 = current_loop_step_permille(t_2, tgt_2, alpha_cl)
     f_cart = f_ext_n + rp.k_pos * (x_c + rp.start_m)
 
     if rp.rigid > 0.0:

@@ -40,43 +40,57 @@ def sliding_friction_n(v_abs_m_s, rp):
 
 
 @njit(cache=True, inline="always")
-def lugre_step(v_m_s, z_m, share, sigma1, rp, dt_s):
-    """Advance one body's bristle state over a substep and return (friction force [N], new z [m]).
+def lugre_alpha(v_m_s, z_m, rp):
+    """Elasto-plastic α(z, v) and the Stribeck level g(|v|) [N per unit share].
 
-    Elasto-plastic LuGre (Dupont, Hayward, Armstrong & Altpeter 2002):
-    dz/dt = v (1 - α(z, v) σ0 z / (g(v) sign v)).  α = 0 while |z| is below the elastic limit z_ba or the
-    bristles unload (sign z ≠ sign v): the contact is then a pure spring, which removes plain LuGre's drift
-    under small oscillations (the integrator's INT torque steps would otherwise let the cart creep back
-    without moving).  α rises smoothly (smoothstep) to 1 at the sliding deflection z_ss = g/σ0, where the
-    model is LuGre.  z_ba = fraction · F_C/σ0 stays below z_ss at every speed.  With α frozen over the
-    substep the equation is linear in z and is integrated exactly, which stays stable however fast the
-    bristles are compared with the substep.  F = -(share (σ0 z + F_v v + F_q v |v|) + σ1 dz/dt).
+    α = 0 while |z| is below the elastic limit z_ba or the bristles unload (sign z ≠ sign v): the contact is then
+    a pure spring.  α rises smoothly (smoothstep) to 1 at the sliding deflection z_ss = g/σ0.
     """
-    va = abs(v_m_s)
-    z_new = z_m + v_m_s * dt_s  # elastic: the bristles follow the body
-    zdot = v_m_s
     za = abs(z_m)
     if z_m * v_m_s > 0.0 and za > rp.z_ba:
-        g = stribeck_n(va, rp.f_break, rp.f_coulomb, rp.v_stribeck)  # per unit share, like σ0
+        g = stribeck_n(abs(v_m_s), rp.f_break, rp.f_coulomb, rp.v_stribeck)
         z_ss = g / rp.sigma0
         if za >= z_ss:
-            alpha = 1.0
-        else:
-            u = (za - rp.z_ba) / (z_ss - rp.z_ba)
-            alpha = u * u * (3.0 - 2.0 * u)
-        r = alpha * rp.sigma0 * va * dt_s / g
-        z_eq = z_ss / alpha if v_m_s > 0.0 else -z_ss / alpha
-        if r > 30.0:
-            z_new = z_eq
-        elif r < 1e-4:
-            z_new = z_m + (z_eq - z_m) * r  # exp(-r) to first order
-        else:
-            z_new = z_eq + (z_m - z_eq) * math.exp(-r)
-        if alpha == 1.0 and abs(z_new) > z_ss:
-            z_new = z_ss if v_m_s > 0.0 else -z_ss
-        zdot = (z_new - z_m) / dt_s
-    f = share * (rp.sigma0 * z_new + rp.f_viscous * v_m_s + rp.f_quadratic * v_m_s * va) + sigma1 * zdot
-    return -f, z_new
+            return 1.0, g
+        u = (za - rp.z_ba) / (z_ss - rp.z_ba)
+        return u * u * (3.0 - 2.0 * u), g
+    return 0.0, 1.0
+
+
+@njit(cache=True, inline="always")
+def lugre_force_n(v_m_s, z_m, share, sigma1, alpha, g, rp):
+    """Friction force [N] on a body with bristle state z (elasto-plastic LuGre, Dupont et al. 2002).
+
+    F = -(share (σ0 z + F_v v + F_q v |v|) + σ1 dz/dt), dz/dt = v (1 - α σ0 z / (g sign v)).
+    """
+    zdot = v_m_s
+    if alpha > 0.0:
+        zdot = v_m_s - alpha * rp.sigma0 * abs(v_m_s) * z_m / g
+    return -(share * (rp.sigma0 * z_m + rp.f_viscous * v_m_s + rp.f_quadratic * v_m_s * abs(v_m_s)) + sigma1 * zdot)
+
+
+@njit(cache=True, inline="always")
+def lugre_z_update(z_m, v_m_s, alpha, g, rp, dt_s):
+    """Advance the bristle state over a substep at speed ``v_m_s`` with α frozen.
+
+    The ODE is then linear in z and is integrated exactly, which stays stable however fast the bristles are
+    compared with the substep; in the elastic region the bristles follow the body (z and x move in lockstep).
+    """
+    if alpha == 0.0:
+        return z_m + v_m_s * dt_s
+    va = abs(v_m_s)
+    z_ss = g / rp.sigma0
+    r = alpha * rp.sigma0 * va * dt_s / g
+    z_eq = z_ss / alpha if v_m_s > 0.0 else -z_ss / alpha
+    if r > 30.0:
+        z_new = z_eq
+    elif r < 1e-4:
+        z_new = z_m + (v_m_s - alpha * rp.sigma0 * va * z_m / g) * dt_s
+    else:
+        z_new = z_eq + (z_m - z_eq) * math.exp(-r)
+    if alpha == 1.0 and abs(z_new) > z_ss:
+        z_new = z_ss if v_m_s > 0.0 else -z_ss
+    return z_new
 
 
 @njit(cache=True, inline="always")

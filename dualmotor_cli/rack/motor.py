@@ -43,11 +43,17 @@ def available_torque_permille(tau_cmd_permille, v_motor_m_s, tau_lim_permille, v
     return t
 
 
-def current_loop_alpha(dt_s: float, time_constant_s: float, enabled: bool) -> float:
-    """Exact per-substep gain of the first-order current loop, 1 - exp(-dt/T); 1 for an ideal loop."""
+def current_loop_coefficients(dt_s: float, time_constant_s: float, enabled: bool) -> tuple[float, float]:
+    """Exact substep coefficients of the first-order current loop for a target held over the substep.
+
+    Returns ``(alpha, avg)``: the torque moves by ``alpha = 1 - exp(-dt/T)`` of the way to its target, and its
+    average over the substep is ``target + (tau_start - target) * avg`` with ``avg = (T/dt) alpha``.
+    An ideal loop gives (1, 0).
+    """
     if not enabled:
-        return 1.0
-    return 1.0 - math.exp(-dt_s / time_constant_s)
+        return 1.0, 0.0
+    alpha = 1.0 - math.exp(-dt_s / time_constant_s)
+    return alpha, time_constant_s / dt_s * alpha
 
 
 @njit(cache=True, inline="always")

@@ -1,0 +1,171 @@
+"""Command-line interface: a thin Typer layer over :mod:`dualmotor_cli.runner` and friends.
+
+Exit codes: 0 success, 2 bad input (configuration, files, options), 3 the simulation diverged.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from . import runner
+from .commands import trajectory as trajectory_cmd
+from .config import ConfigError
+from .sim import SimulationDiverged
+
+app = typer.Typer(
+    help="dualmotor: simulate and compare dual-motor backlash compensation on a rack-and-pinion joint.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+run_app = typer.Typer(help="Run an experiment on the simulated rack and write its results.", no_args_is_help=True)
+list_app = typer.Typer(help="List what can be configured.", no_args_is_help=True)
+app.add_typer(run_app, name="run")
+app.add_typer(list_app, name="list")
+app.add_typer(trajectory_cmd.app, name="trajectory")
+
+console = Console()
+err_console = Console(stderr=True, highlight=False, soft_wrap=True)
+
+EXIT_BAD_INPUT = 2
+EXIT_DIVERGED = 3
+
+
+def fail(message: str, code: int = EXIT_BAD_INPUT) -> typer.Exit:
+    """Print one line on stderr and return the Exit to raise."""
+    err_console.print(f"error: {message}", markup=False)
+    return typer.Exit(code)
+
+
+ConfigOpt = Annotated[
+    list[Path] | None, typer.Option("--config", "-c", help="extra YAML file (repeatable; later ones override)")
+]
+SetOpt = Annotated[list[str] | None, typer.Option("--set", "-s", help="override a key: key.path=value (repeatable)")]
+OutOpt = Annotated[Path, typer.Option("--out", "-o", help="results root; the run goes to OUT/<experiment>-<hash>")]
+DurationOpt = Annotated[float | None, typer.Option("--duration", help="simulated time [s]")]
+SubstepsOpt = Annotated[int | None, typer.Option("--substeps", help="rack substeps per 1 ms sample")]
+StrategyOpt = Annotated[
+    str | None, typer.Option("--strategy", help="compensation strategy (dualmotor list strategies)")
+]
+ExpDirOpt = Annotated[Path | None, typer.Option("--experiments", help="directory with the experiment YAML files")]
+
+
+def metrics_table(metrics: dict, title: str) -> Table:
+    table = Table(title=title, show_header=True, header_style="bold")
+    table.add_column("metric")
+    table.add_column("value", justify="right")
+    for key in (
+        "iae_mm_s",
+        "max_abs_error_mm",
+        "overshoot_mm",
+        "settling_time_s",
+        "final_error_mm",
+        "max_abs_torque_permille",
+        "gap_crossings_m1",
+        "gap_crossings_m2",
+        "copper_loss_proxy",
+    ):
+        if key in metrics:
+            v = metrics[key]
+            table.add_row(key, "n/a (not settled)" if v is None else f"{v:.6g}")
+    return table
+
+
+def _run(experiment: str, config, sets, out, duration, substeps, strategy, exp_dir) -> None:
+    sets = list(sets or [])
+    if duration is not None:
+        sets.append(f"simulation.duration_s={duration}")
+    if substeps is not None:
+        sets.append(f"simulation.substeps={substeps}")
+    if strategy is not None:
+        sets.append(f"strategy.name={strategy}")
+    try:
+        result = runner.run_experiment(experiment, config or [], sets, out_root=out, exp_dir=exp_dir)
+    except ConfigError as exc:
+        raise fail(str(exc)) from None
+    except SimulationDiverged as exc:
+        raise fail(f"{exc}; nothing was written", EXIT_DIVERGED) from None
+    except (OSError, ValueError) as exc:
+        raise fail(str(exc)) from None
+    console.print(metrics_table(result.metrics, f"{experiment} ({result.config.strategy.name})"))
+    console.print(f"results: [bold]{result.path}[/bold]")
+
+
+def _make_run_command(experiment: str, doc: str):
+    def command(
+        config: ConfigOpt = None,
+        set_: SetOpt = None,
+        out: OutOpt = Path("results"),
+        duration: DurationOpt = None,
+        substeps: SubstepsOpt = None,
+        strategy: StrategyOpt = None,
+        experiments: ExpDirOpt = None,
+    ) -> None:
+        _run(experiment, config, set_, out, duration, substeps, strategy, experiments)
+
+    command.__doc__ = doc
+    return command
+
+
+for _name, _doc in (
+    ("step", "Finite-jerk step of figure 6.2 (j 300, a 200, v 200 mm/s, 300 mm)."),
+    ("step-infinite-jerk", "Infinite-jerk step (eqs. 3.1-3.9) with the figure 6.2 limits."),
+    ("cosine", "Cosine trajectory of figure 6.4 (A = 90 mm, T = 3 s)."),
+):
+    run_app.command(_name)(_make_run_command(_name, _doc))
+
+
+@list_app.command("strategies")
+def list_strategies() -> None:
+    """Print the registered compensation strategies and their parameters."""
+    from .config import field_docs
+    from .strategies import REGISTRY
+
+    for s in REGISTRY.values():
+        console.print(f"[bold]{s.name}[/bold]: {s.doc}" + (f"  [dim]({s.source})[/dim]" if s.source else ""))
+        for fd in field_docs(s.params_cls):
+            unit = f" [{fd.unit}]" if fd.unit else ""
+            console.print(f"    strategy.{s.name}.{fd.key} = {fd.default!r}{unit}  {fd.doc}")
+
+
+@list_app.command("parameters")
+def list_parameters(section: Annotated[str, typer.Argument(help="rack, controller, trajectory, scenario, simulation")]):
+    """Print the keys of one configuration section with units, defaults and meaning."""
+    from .config import field_docs
+
+    classes = {k: v for k, v in runner.SCHEMA.items() if isinstance(v, type)}
+    classes["controller"] = runner.ControllerParams
+    if section not in classes:
+        raise fail(f"unknown section {section!r}; known: {', '.join(classes)}")
+    for fd in field_docs(classes[section]):
+        unit = f" [{fd.unit}]" if fd.unit else ""
+        console.print(f"{section}.{fd.key} = {fd.default!r}{unit}  {fd.doc}")
+
+
+@list_app.command("experiments")
+def list_experiments(experiments: ExpDirOpt = None) -> None:
+    """Print the experiments that `dualmotor run` knows."""
+    try:
+        for name in runner.experiment_names(experiments):
+            console.print(name)
+    except ConfigError as exc:
+        raise fail(str(exc)) from None
+
+
+def main() -> None:
+    """Console-script entry point."""
+    try:
+        app()
+    except KeyboardInterrupt:
+        err_console.print("interrupted")
+        sys.exit(130)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,16 @@
+# The controller of thesis chapter 4. The gains come from the named preset (tables 4.1-4.5); table_4_5, the
+# cascade with friction feed-forward, is the one the thesis used in chapters 5-6. Any key set explicitly here,
+# in a later --config file or with --set overrides the preset's value.
+controller:
+  preset: table_4_5
+  velocity_filter_omega_rad_s: 2000     # eq. 4.2
+  velocity_feedforward_enabled: true    # v_totref = v_ref + v_traj (section 4.3)
+  anti_windup_enabled: true
+  friction_sign: v                      # sign_fric/v (eq. 4.9), the thesis's final choice (section 4.3, ch. 7)
+  friction_delta1_mm: 0.01              # δ_1, δ_2 of sign_fric/s (eq. 4.8): not reported in the thesis
+  friction_delta2_mm: 0.1
+  friction_poly1_permille: [-3.40, 65.1]            # eq. 4.7, |v| < 4.65 mm/s
+  friction_poly2_permille: [-0.000233, 0.345, 47.7] # eq. 4.7, |v| >= 4.65 mm/s
+  friction_breakpoint_mm_s: 4.65
+  delta_v_mm_s: 1.0e-10                 # section 3.3
+  dynamic_b: [-0.00244, -0.0120, 0.493] # eq. 4.12

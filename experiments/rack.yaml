@@ -1,0 +1,60 @@
+# The simulated test rack (thesis chapter 2). Units are in the key names.
+# Sources: "thesis" = the master thesis this project implements (section/figure cited); "derived" = computed
+# from thesis numbers (the derivation is in dualmotor_cli/constants.py); "calibrated" = chosen so that the
+# identification experiments (`dualmotor identify all`) give back the thesis's measurements.
+rack:
+  # --- bodies -------------------------------------------------------------------------------------------
+  # Total effective mass from b3 = 0.493 permille per mm/s^2 (eq. 4.12) with both motors fed the same torque:
+  # 2 * 0.388 N/permille * 0.493 * 1000 = 383 kg (derived). Split between cart and the two motors' reflected
+  # rotor+gear inertia (m = J / (0.81655 mm)^2): a middle split; light motors make the rig rattle while
+  # decelerating, heavy ones give large standstill limit cycles (exploratory study, docs/rack-model.md).
+  cart_mass_kg: 243.0
+  motor1_mass_kg: 70.0
+  motor2_mass_kg: 70.0
+
+  # --- backlash (thesis section 2.3, figure 2.4, eq. 2.1) ----------------------------------------------
+  backlash_enabled: true
+  gap_motor1_um: 256.9          # thesis: Δp_1
+  gap_motor2_um: 163.4          # thesis: Δp_2
+  mesh_stiffness_n_per_um: 30.0 # steel flank contact; gives a 120 Hz motor-on-cart mode
+  mesh_damping_ratio: 0.7       # well damped: below ~0.5 the meshes rattle on deceleration
+  initial_flank_m1: 1           # thesis section 1.2: both motors start in contact
+  initial_flank_m2: 1
+
+  # --- friction (thesis figure 4.3, eq. 4.7, section 4.4) ----------------------------------------------
+  # eq. 4.7 is the stationary torque per motor with both motors driving, so the total friction force is
+  # 2 * 0.388 N/permille * mag_fric(v): Coulomb ~ 47.7 permille -> 37.0 N, viscous 0.345 -> 0.268 N/(mm/s),
+  # quadratic -0.000233 -> -1.81e-4 N/(mm/s)^2 (derived from polynomial 2). The breakaway force is the
+  # single-motor static friction, 143 permille on one motor = 55.5 N (section 4.4); the Stribeck decay from
+  # it to Coulomb by ~5 mm/s reproduces polynomial 1.
+  friction_enabled: true
+  friction_model: lugre
+  friction_breakaway_n: 55.5
+  friction_coulomb_n: 37.0
+  friction_stribeck_velocity_mm_s: 2.0
+  friction_viscous_n_per_mm_s: 0.2678
+  friction_quadratic_n_per_mm2_s2: -1.808e-4
+  friction_rail_fraction: 0.9   # most friction on the rail: more in the motors brings the rattle back
+  # Pre-sliding: ~5 um of elastic deflection before breakaway (typical of profile rail guides); without it
+  # the cart sticks microns from target while the integrator winds slowly, unlike the thesis's ~1 s settling.
+  friction_presliding_stiffness_n_per_um: 10.0
+  friction_presliding_damping_ratio: 1.0
+  friction_presliding_elastic_fraction: 0.7
+  friction_stick_velocity_mm_s: 1.0e-3   # Karnopp model only
+
+  # --- drives (thesis section 2.1-2.2) ---------------------------------------------------------------------
+  current_loop_enabled: true
+  current_loop_time_constant_ms: 0.3
+  torque_limit_permille: 1000   # thesis table 2.1: INT permille, |tau| <= u_max
+  # The torque available in the direction of motion falls linearly to zero at 330 mm/s, so both motors at full
+  # torque balance the friction near 288 mm/s (thesis section 2.2: v_max ~ 288 mm/s).
+  speed_limit_enabled: true
+  no_load_speed_mm_s: 330.0
+  command_delay_samples: 1      # EtherCAT: a command reaches the drive one cycle later
+
+  # --- sensors (thesis table 2.1) ------------------------------------------------------------------
+  quantization_enabled: true
+  start_position_mm: 0.0
+
+  # --- optional effects ------------------------------------------------------------------------------------
+  position_force_n_per_mm: 0.0  # b1 of eq. 4.12 is tiny: no position-dependent force by default

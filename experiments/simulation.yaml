@@ -1,0 +1,3 @@
+simulation:
+  duration_s: 10.0
+  substeps: 20      # per 1 ms sample; halving the substep changes the step metrics by < 1% (tests)
