@@ -135,9 +135,9 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
     sig[SIG_DELTA2] = cp.delta2
 
     # Both pinions start touching their initial flank with zero force (thesis section 1.2).
-    s = (0.0, 0.0, rp.flank_1 * rp.half_gap_1, 0.0, rp.flank_2 * rp.half_gap_2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    if rp.rigid > 0.0:
-        s = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    x1_0 = rp.flank_1 * rp.half_gap_1 if rp.rigid == 0.0 else 0.0
+    x2_0 = rp.flank_2 * rp.half_gap_2 if rp.rigid == 0.0 else 0.0
+    s = (0.0, 0.0, x1_0, 0.0, x2_0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     lin0 = linear_encoder_ticks(rp.start_m, rp.s_lin_m)
     mot0_1 = motor_encoder_ticks(s[2] + rp.start_m, rp.s_mot_m)
     mot0_2 = motor_encoder_ticks(s[4] + rp.start_m, rp.s_mot_m)
@@ -158,12 +158,14 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
             p = udint_delta_ticks(linear_encoder_ticks(x_c + rp.start_m, rp.s_lin_m), lin0) * rp.s_lin_m * 1e3
             m1 = (motor_encoder_ticks(x_1 + rp.start_m, rp.s_mot_m) - mot0_1) * rp.s_mot_m * 1e3
             m2 = (motor_encoder_ticks(x_2 + rp.start_m, rp.s_mot_m) - mot0_2) * rp.s_mot_m * 1e3
-            t1_meas = int_permille(t_1, 32767.0)
-            t2_meas = int_permille(t_2, 32767.0)
         else:
             p = x_c * 1e3
             m1 = (x_1 - (rp.flank_1 * rp.half_gap_1 if rp.rigid == 0.0 else 0.0)) * 1e3
             m2 = (x_2 - (rp.flank_2 * rp.half_gap_2 if rp.rigid == 0.0 else 0.0)) * 1e3
+        if rp.tquant > 0.0:
+            t1_meas = int_permille(t_1, 32767.0)
+            t2_meas = int_permille(t_2, 32767.0)
+        else:
             t1_meas = t_1
             t2_meas = t_2
         if k == 0:
@@ -216,7 +218,7 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
         i_part = integral_update_permille(i_part, e_v, integral_gain_permille_per_mm(v_totref, cp), tau_tot, cp)
 
         # 5. INT commands, saturated; transport delay to the drives
-        if rp.quant > 0.0:
+        if rp.tquant > 0.0:
             c1 = int_permille(tau1, rp.tau_lim)
             c2 = int_permille(tau2, rp.tau_lim)
         else:

@@ -39,7 +39,7 @@ rack:
   # the cart sticks microns from target while the integrator winds slowly, unlike the thesis's ~1 s settling.
   friction_presliding_stiffness_n_per_um: 10.0
   friction_presliding_damping_ratio: 1.0
-  friction_presliding_elastic_fraction: 0.7
+  friction_presliding_elastic_fraction: 0.9
   friction_stick_velocity_mm_s: 1.0e-3   # Karnopp model only
 
   # --- drives (thesis section 2.1-2.2) ---------------------------------------------------------------------

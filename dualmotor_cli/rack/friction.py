@@ -40,14 +40,17 @@ def sliding_friction_n(v_abs_m_s, rp):
 
 
 @njit(cache=True, inline="always")
-def lugre_alpha(v_m_s, z_m, rp):
+def lugre_alpha(v_m_s, z_m, z_peak_m, rp):
     """Elasto-plastic α(z, v) and the Stribeck level g(|v|) [N per unit share].
 
-    α = 0 while |z| is below the elastic limit z_ba or the bristles unload (sign z ≠ sign v): the contact is then
-    a pure spring.  α rises smoothly (smoothstep) to 1 at the sliding deflection z_ss = g/σ0.
+    α = 0 while the bristles unload (sign z ≠ sign v), while |z| is below the elastic limit z_ba, and while they
+    reload below the deflection ``z_peak_m`` where they last turned back (Masing's rule: reloading follows the
+    elastic line to the turning point).  Beyond that α follows the virgin curve, rising smoothly (smoothstep)
+    to 1 at the sliding deflection z_ss = g/σ0.  The turning-point memory keeps the micro-oscillations that
+    every INT torque step excites from ratcheting the bristles (plastic drift) while the cart stands still.
     """
     za = abs(z_m)
-    if z_m * v_m_s > 0.0 and za > rp.z_ba:
+    if z_m * v_m_s > 0.0 and za > rp.z_ba and za >= z_peak_m:
         g = stribeck_n(abs(v_m_s), rp.f_break, rp.f_coulomb, rp.v_stribeck)
         z_ss = g / rp.sigma0
         if za >= z_ss:
@@ -91,6 +94,16 @@ def lugre_z_update(z_m, v_m_s, alpha, g, rp, dt_s):
     if alpha == 1.0 and abs(z_new) > z_ss:
         z_new = z_ss if v_m_s > 0.0 else -z_ss
     return z_new
+
+
+@njit(cache=True, inline="always")
+def lugre_peak_update(z_peak_m, z_old_m, z_new_m, alpha):
+    """Turning-point memory: follows |z| while the bristles flow plastically, forgets it when z changes sign."""
+    if z_old_m * z_new_m <= 0.0:
+        return 0.0
+    if alpha > 0.0:
+        return abs(z_new_m)
+    return z_peak_m
 
 
 @njit(cache=True, inline="always")

@@ -72,7 +72,8 @@ class RackParams:
     command_delay_samples: int = _f(1, "samples", "samples from torque command to drive (EtherCAT)", min=0, max=5)
 
     # --- sensors (table 2.1) --------------------------------------------------------------------------
-    quantization_enabled: bool = _f(True, "", "false: exact sensor values and non-integer torques")
+    quantization_enabled: bool = _f(True, "", "false: exact encoder positions (no ticks)")
+    torque_quantization_enabled: bool = _f(True, "", "false: torque commands and measurements not rounded to INT")
     start_position_mm: float = _f(0.0, "mm", "global cart position on the rail at t=0")
 
     # --- optional effects -------------------------------------------------------------------------------
@@ -88,7 +89,7 @@ RackNumeric = namedtuple(
         "fric_on", "lugre", "f_break", "f_coulomb", "v_stribeck", "f_viscous", "f_quadratic",
         "share_c", "share_m", "v_stick", "sigma0", "z_ba", "sigma1_c", "sigma1_1", "sigma1_2",
         "cl_on", "tau_cl", "tau_lim", "sl_on", "v_noload", "delay",
-        "quant", "s_lin_m", "s_mot_m", "start_m", "k_pos", "kf",
+        "quant", "tquant", "s_lin_m", "s_mot_m", "start_m", "k_pos", "kf",
     ],
 )  # fmt: skip
 
@@ -148,6 +149,7 @@ def rack_numeric(p: RackParams) -> RackNumeric:
         v_noload=p.no_load_speed_mm_s * 1e-3,
         delay=float(p.command_delay_samples),
         quant=1.0 if p.quantization_enabled else 0.0,
+        tquant=1.0 if p.torque_quantization_enabled else 0.0,
         s_lin_m=LIN_ENCODER_MM_PER_TICK * 1e-3,
         s_mot_m=MOTOR_ENCODER_MM_PER_TICK * 1e-3,
         start_m=p.start_position_mm * 1e-3,
