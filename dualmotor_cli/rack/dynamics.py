@@ -4,7 +4,8 @@ State tuple ``s = (x_c, v_c, x_1, v_1, x_2, v_2, tau_1, tau_2, z_c, z_1, z_2, zp
 and speed [m, m/s],
 each motor's rack-equivalent position and speed, measured so that ``x_i - x_c`` is the pinion's place in its
 gap relative to the gap's centre, each drive's applied torque [permille], the LuGre bristle deflection of
-rail, motor 1 and motor 2 [m], and each one's last turning-point deflection [m].  The step is a pure function: state in, state out.
+rail, motor 1 and motor 2 [m], and each one's last turning-point deflection [m].  The step is a pure function:
+state in, state out.
 
 Integration is semi-implicit (symplectic) Euler, which keeps the stiff flank contacts stable at 20 substeps per
 millisecond.  With rigid meshes and no friction the rack is one body under a force held over the substep,

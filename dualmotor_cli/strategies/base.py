@@ -5,10 +5,21 @@ function ``step(sig, prm, mem) -> (tau_m1, tau_m2)`` [permille, before INT conve
 strategy's parameters as floats, ``mem`` its persistent state; by convention ``mem[MEM_LAMBDA]`` and
 ``mem[MEM_SIGN]`` hold the switching variable λ and sign_trqctrl so they are recorded for every strategy.
 The control loop does not know which strategy runs: the step function is an argument of the numba core.
+
+Conventions every strategy keeps (see ``docs/strategies.md``):
+
+- torques are per motor in permille of u_max; ``sig[SIG_TAU_TOTREF]`` is the torque reference *each* motor
+  gets without compensation, so the total demand on the cart is ``2 τ_totref``;
+- ``mem[MEM_LAMBDA]`` in [0, 1] is the degree of torque control (λ of eq. 5.1; for the bias strategies the
+  fraction of the nominal bias that is applied), ``mem[MEM_SIGN]`` the sign of motor 2's opposing torque
+  (sign_trqctrl of eq. 5.1; for the bias strategies -1 while motor 2 pulls against motor 1), 0 when none;
+- the ±torque limit is applied by the core after the step; a strategy that would saturate one motor says in
+  its docstring what it does about it.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, fields
 
@@ -47,12 +58,18 @@ class Strategy:
     source: str = ""
 
     def params_array(self, params) -> np.ndarray:
-        """Parameters as the float vector ``prm`` (fields in declaration order, choices mapped to indices)."""
+        """Parameters as the float vector ``prm``.
+
+        Fields in declaration order; a string is replaced by its index in the field's ``choices``, a bool by
+        0/1, ``None`` (a "use the default from the signals" value) by NaN.
+        """
         out = []
         for f in fields(params):
             v = getattr(params, f.name)
             choices = f.metadata.get("choices")
-            if isinstance(v, str):
+            if v is None:
+                out.append(math.nan)
+            elif isinstance(v, str):
                 out.append(float(tuple(choices).index(v)))
             else:
                 out.append(float(v))
@@ -60,3 +77,8 @@ class Strategy:
 
     def initial_memory(self) -> np.ndarray:
         return np.zeros(N_MEM, dtype=np.float64)
+
+
+def param_index(params_cls: type) -> dict[str, int]:
+    """Position of each parameter in ``prm`` (the step functions hard-code these; tests check them)."""
+    return {f.name: i for i, f in enumerate(fields(params_cls))}
