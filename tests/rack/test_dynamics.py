@@ -1,0 +1,174 @@
+"""One rack substep (rack/dynamics.py): gap crossing, momentum, impact energy, friction at rest, rigid mode."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from dualmotor_cli.rack import RackParams, rack_numeric
+from dualmotor_cli.rack.dynamics import N_STATE, rack_substep
+from dualmotor_cli.rack.mesh import mesh_contact_side
+from dualmotor_cli.rack.motor import current_loop_coefficients
+
+DT = 1e-3 / 20
+IDEAL = (1.0, 0.0)  # current-loop coefficients of an ideal loop
+
+FREE = dict(friction_enabled=False, current_loop_enabled=False, speed_limit_enabled=False)
+
+
+def _start(rp, flank1=None, flank2=None):
+    f1 = rp.flank_1 if flank1 is None else flank1
+    f2 = rp.flank_2 if flank2 is None else flank2
+    return _state(0.0, 0.0, f1 * rp.half_gap_1, 0.0, f2 * rp.half_gap_2, 0.0)
+
+
+def _state(*head):
+    """A state tuple: the given leading entries (x_c, v_c, x_1, v_1, x_2, v_2, ...), zeros after them."""
+    return tuple(float(h) for h in head) + (0.0,) * (N_STATE - len(head))
+
+
+def _run(s, rp, n, cmd1=0.0, cmd2=0.0, f_ext=0.0, cl=IDEAL):
+    states = [s]
+    for _ in range(n):
+        s = rack_substep(s, cmd1, cmd2, f_ext, rp, DT, cl[0], cl[1])
+        states.append(s)
+    return np.array(states)
+
+
+def _momentum(rp, st):
+    return rp.m_c * st[..., 1] + rp.m_1 * st[..., 3] + rp.m_2 * st[..., 5]
+
+
+@pytest.fixture(scope="module")
+def crossing():
+    """Motor 1 starts on its far flank and drives 200 permille; motor 2 idles on its forward flank."""
+    rp = rack_numeric(RackParams(**FREE, initial_flank_m1=-1))
+    st = _run(_start(rp), rp, 4000, cmd1=200.0)
+    return rp, st
+
+
+def test_motor_crosses_gap_then_pushes(crossing):
+    rp, st = crossing
+    f = rp.kf * 200.0
+    a1 = f / rp.m_1
+    gap = 2.0 * rp.half_gap_1
+    d1 = st[:, 2] - st[:, 0]
+    side1 = np.array([mesh_contact_side(d, rp.half_gap_1) for d in d1])
+    # semi-implicit Euler from rest under a constant force: x_n = a dt^2 n (n+1) / 2; the cart is untouched
+    # until the pinion has crossed the whole gap
+    n_cross = next(n for n in range(10**6) if a1 * DT * DT * n * (n + 1) / 2 > gap)
+    t_cross = math.sqrt(2 * gap / a1)
+    assert n_cross * DT == pytest.approx(t_cross, abs=2 * DT)
+    before = slice(0, n_cross + 1)
+    assert np.all(st[before, 0] == 0.0) and np.all(st[before, 1] == 0.0)
+    assert np.all(st[before, 5] == 0.0)
+    n = np.arange(n_cross + 1)
+    assert np.allclose(st[before, 3], a1 * DT * n, rtol=1e-12, atol=0)
+    assert side1[0] == -1 and np.all(side1[1:n_cross] == 0)
+    assert st[n_cross + 1, 1] > 0.0  # contact: the cart starts to move
+    assert side1[n_cross + 1] == 1
+    # then motor 1 pushes the cart forward, and the cart takes motor 2 along by its rear flank
+    side2 = np.array([mesh_contact_side(d, rp.half_gap_2) for d in st[:, 4] - st[:, 0]])
+    assert side2[0] == 1 and np.any(side2 == 0)
+    assert side2[-1] == -1 and side1[-1] == 1
+    assert np.all(np.diff(st[n_cross + 1 :, 0]) > 0.0)
+    # at the end the three bodies move together, accelerated by the one motor
+    v = st[-1, [1, 3, 5]]
+    assert np.ptp(v) < 0.02 * v.mean()
+    acc = (st[-1, 1] - st[-401, 1]) / (400 * DT)
+    assert acc == pytest.approx(f / rp.m_tot, rel=0.05)
+
+
+def test_momentum_changes_only_by_motor_impulse(crossing):
+    rp, st = crossing
+    t = np.arange(st.shape[0]) * DT
+    p = _momentum(rp, st)
+    assert np.allclose(p, rp.kf * 200.0 * t, rtol=1e-9, atol=1e-12)
+
+
+def test_momentum_with_varying_torques_and_external_force():
+    rp = rack_numeric(RackParams(**FREE))
+    rng = np.random.default_rng(1)
+    s = _start(rp)
+    impulse = 0.0
+    p0 = _momentum(rp, np.array(s))
+    for _ in range(50):
+        c1, c2 = rng.uniform(-600, 600, 2)
+        fe = rng.uniform(-100, 100)
+        for _ in range(20):
+            s = rack_substep(s, c1, c2, fe, rp, DT, 1.0, 0.0)
+            impulse += (rp.kf * (c1 + c2) + fe) * DT
+    assert _momentum(rp, np.array(s)) - p0 == pytest.approx(impulse, rel=1e-9)
+    assert abs(impulse) > 1e-3  # not trivially zero
+
+
+def test_current_loop_impulse_is_the_exact_integral():
+    """With the first-order loop the motor's impulse is kf ∫ c (1 - exp(-t/T)) dt, not a substep late or early."""
+    rp = rack_numeric(RackParams(**{**FREE, "current_loop_enabled": True}))
+    T = rp.tau_cl
+    cl = current_loop_coefficients(DT, T, True)
+    c = 500.0
+    for n in (1, 3, 10, 40):
+        st = _run(_start(rp), rp, n, cmd1=c, cl=cl)
+        t = n * DT
+        impulse = rp.kf * c * (t - T * (1.0 - math.exp(-t / T)))
+        assert _momentum(rp, st[-1]) == pytest.approx(impulse, rel=1e-9)
+        assert st[-1, 6] == pytest.approx(c * (1.0 - math.exp(-t / T)), rel=1e-12)
+
+
+@pytest.mark.parametrize("zeta", [0.0, 0.7])
+def test_impact_energy(zeta):
+    """Motor 1 hits the cart at 10 mm/s: elastic for an undamped flank, dissipative with damping."""
+    rp = rack_numeric(RackParams(**FREE, mesh_damping_ratio=zeta))
+    v0 = 0.01
+    s = _state(0.0, 0.0, rp.half_gap_1 - 1e-7, v0, rp.half_gap_2, 0.0)
+    st = _run(s, rp, 400)  # 20 ms: contact lasts pi sqrt(mu/k) = 4.2 ms; motor 2 is left behind in its gap
+    side1 = np.array([mesh_contact_side(d, rp.half_gap_1) for d in st[:, 2] - st[:, 0]])
+    assert side1[-1] == 0 and np.any(side1 == 1)  # they touched and separated
+    assert np.all(st[:, 5] == 0.0)
+    ke0 = 0.5 * rp.m_1 * v0**2
+    ke = 0.5 * rp.m_1 * st[-1, 3] ** 2 + 0.5 * rp.m_c * st[-1, 1] ** 2
+    assert _momentum(rp, st[-1]) == pytest.approx(rp.m_1 * v0, rel=1e-12)
+    if zeta == 0.0:
+        assert ke == pytest.approx(ke0, rel=1e-3)
+        m1, mc = rp.m_1, rp.m_c
+        assert st[-1, 3] == pytest.approx((m1 - mc) / (m1 + mc) * v0, rel=1e-3)
+        assert st[-1, 1] == pytest.approx(2 * m1 / (m1 + mc) * v0, rel=1e-3)
+    else:
+        assert ke < 0.8 * ke0
+
+
+@pytest.mark.parametrize("model", ["lugre", "karnopp"])
+def test_rack_at_rest_with_zero_torque_stays_at_rest(model):
+    rp = rack_numeric(RackParams(friction_model=model))
+    s0 = _start(rp)
+    cl = current_loop_coefficients(DT, rp.tau_cl, True)
+    st = _run(s0, rp, 2000, cl=cl)
+    assert np.all(st[-1] == np.array(s0))
+    assert np.all(st[:, [1, 3, 5]] == 0.0)
+
+
+def test_friction_holds_below_breakaway_and_slides_above():
+    rp = rack_numeric(RackParams())
+    cl = current_loop_coefficients(DT, rp.tau_cl, True)
+    hold = rp.share_c * rp.f_break  # the cart moves away from both pinions: only its rail friction resists
+    st = _run(_start(rp), rp, 10000, f_ext=0.6 * hold, cl=cl)
+    assert 0.0 < st[-1, 0] < 10e-6  # pre-sliding: a few um, then it holds
+    assert abs(st[-1, 1]) < 1e-6
+    assert np.max(np.abs(st[5000:, 0] - st[-1, 0])) < 0.05e-6
+    st = _run(_start(rp), rp, 10000, f_ext=1.3 * hold, cl=cl)
+    assert st[-1, 0] > 1e-3 and st[-1, 1] > 1e-3  # breaks away and slides
+
+
+def test_rigid_frictionless_is_exact_under_constant_force():
+    rp = rack_numeric(RackParams(**FREE, backlash_enabled=False))
+    c1, c2, fe = 300.0, -120.0, 25.0
+    st = _run(_start(rp), rp, 2000, cmd1=c1, cmd2=c2, f_ext=fe)
+    a = (rp.kf * (c1 + c2) + fe) / rp.m_tot
+    t = np.arange(st.shape[0]) * DT
+    assert np.allclose(st[:, 0], 0.5 * a * t**2, rtol=1e-12, atol=1e-18)
+    assert np.allclose(st[:, 1], a * t, rtol=1e-12, atol=1e-18)
+    # one body: the motors' positions and speeds are the cart's
+    assert np.all(st[1:, 2] == st[1:, 0]) and np.all(st[1:, 5] == st[1:, 1])

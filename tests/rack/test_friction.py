@@ -1,0 +1,219 @@
+"""Friction (rack/friction.py) against its closed forms: Stribeck curve, LuGre steady state and pre-sliding, Karnopp."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from dualmotor_cli.rack import RackParams, rack_numeric
+from dualmotor_cli.rack.friction import (
+    karnopp_friction_n,
+    lugre_alpha,
+    lugre_force_n,
+    lugre_peak_update,
+    lugre_z_update,
+    sliding_friction_n,
+    stribeck_n,
+)
+
+RP = rack_numeric(RackParams())
+DT = 1e-3 / 20  # the simulator's default substep
+
+
+def lugre_step(v, z, share, sigma1, rp, dt, zp=0.0):
+    """One body's friction over a substep at speed v, composed as rack.dynamics does.
+
+    Returns (force [N], new z [m], new turning-point deflection [m]); callers that ignore the memory pass none
+    and start from a virgin bristle (zp = 0).
+    """
+    alpha, g = lugre_alpha(v, z, zp, rp)
+    z_new = lugre_z_update(z, v, alpha, g, rp, dt)
+    return lugre_force_n(v, z, share, sigma1, alpha, g, rp), z_new, lugre_peak_update(zp, z, z_new, alpha)
+
+
+def _curve(v_abs: float) -> float:
+    """F(v) = F_C + (F_S - F_C) exp(-|v|/v_S) + F_v |v| + F_q v^2 from the defaults in their user units."""
+    p = RackParams()
+    v_mm = v_abs * 1e3
+    return (
+        p.friction_coulomb_n
+        + (p.friction_breakaway_n - p.friction_coulomb_n) * math.exp(-v_mm / p.friction_stribeck_velocity_mm_s)
+        + p.friction_viscous_n_per_mm_s * v_mm
+        + p.friction_quadratic_n_per_mm2_s2 * v_mm**2
+    )
+
+
+@pytest.mark.parametrize("v", [0.0, 1e-9, 1e-7, 1e-4, 1e-3, 2e-3, 5e-3, 0.02, 0.08, 0.1, 0.2, 0.3])
+def test_sliding_friction_matches_formula(v):
+    assert sliding_friction_n(v, RP) == pytest.approx(_curve(v), rel=1e-12, abs=1e-12)
+
+
+def test_stribeck_limits():
+    # v -> 0: the breakaway force; beyond the Stribeck region: Coulomb plus viscous and quadratic
+    assert sliding_friction_n(0.0, RP) == pytest.approx(55.5, rel=1e-15)
+    assert stribeck_n(0.0, RP.f_break, RP.f_coulomb, RP.v_stribeck) == 55.5
+    for v in (0.1, 0.2, 0.3):
+        assert sliding_friction_n(v, RP) == pytest.approx(37.0 + 267.8 * v - 180.8 * v * v, rel=1e-12)
+    # monotone decay through the Stribeck region, continuous at the shortcuts' thresholds
+    vs = np.linspace(0.0, 50 * RP.v_stribeck, 2001)
+    g = np.array([stribeck_n(v, RP.f_break, RP.f_coulomb, RP.v_stribeck) for v in vs])
+    assert np.all(np.diff(g) <= 0.0)
+    for x in (1e-4, 40.0):
+        lo = stribeck_n(x * RP.v_stribeck * (1 - 1e-12), RP.f_break, RP.f_coulomb, RP.v_stribeck)
+        hi = stribeck_n(x * RP.v_stribeck * (1 + 1e-12), RP.f_break, RP.f_coulomb, RP.v_stribeck)
+        assert abs(lo - hi) < 1e-11
+
+
+def _slide(v, share, sigma1, n, z0=0.0, zp0=0.0, with_peak=False):
+    z, zp = z0, zp0
+    forces = []
+    for _ in range(n):
+        f, z, zp = lugre_step(v, z, share, sigma1, RP, DT, zp)
+        forces.append(f)
+    if with_peak:
+        return np.array(forces), z, zp
+    return np.array(forces), z
+
+
+@pytest.mark.parametrize("v", [1e-4, 1e-3, 5e-3, 0.05, 0.2, -0.002, -0.1])
+@pytest.mark.parametrize("body", ["cart", "motor"])
+def test_lugre_steady_sliding_gives_share_of_curve(v, body):
+    share, sigma1 = (RP.share_c, RP.sigma1_c) if body == "cart" else (RP.share_m, RP.sigma1_1)
+    # the bristles approach their sliding deflection g(v)/σ0 exponentially with the distance slid, on the
+    # scale of that deflection: slide 40 times it
+    n = int(math.ceil(40 * (RP.f_break / RP.sigma0) / (abs(v) * DT))) + 50
+    forces, z = _slide(v, share, sigma1, n)
+    expected = -math.copysign(share * sliding_friction_n(abs(v), RP), v)
+    assert forces[-1] == pytest.approx(expected, rel=1e-9)
+    g = stribeck_n(abs(v), RP.f_break, RP.f_coulomb, RP.v_stribeck)
+    assert z == pytest.approx(math.copysign(g / RP.sigma0, v), rel=1e-9)
+    # slow enough that the bristles cannot jump past their sliding deflection in one substep: the friction
+    # opposes the motion all along
+    if abs(v) * DT < 0.25 * RP.z_ba:
+        assert np.all(forces * v <= 0.0)
+
+
+def test_lugre_presliding_is_a_spring():
+    share, sigma1 = RP.share_c, RP.sigma1_c
+    assert RP.z_ba == pytest.approx(0.7 * 37.0 / 1e7)
+    v = 1e-4  # 5 nm per substep: 400 substeps stay below z_ba = 2.59 um
+    z = 0.0
+    for _ in range(400):
+        z_before = z
+        f, z, _ = lugre_step(v, z, share, sigma1, RP, DT)
+        # elastic region: the bristles follow the body (dz/dt = v), F = -(share (σ0 z + F_v v + F_q v|v|) + σ1 v)
+        assert z - z_before == pytest.approx(v * DT, rel=1e-6)
+        assert f == pytest.approx(
+            -(share * (RP.sigma0 * z_before + RP.f_viscous * v + RP.f_quadratic * v * v) + sigma1 * v), rel=1e-12
+        )
+    assert z == pytest.approx(400 * v * DT, rel=1e-12)
+    assert z < RP.z_ba
+    # at rest the force is the pure spring σ0 share z, and nothing moves
+    f0, z0, _ = lugre_step(0.0, z, share, sigma1, RP, DT)
+    assert z0 == z
+    assert f0 == pytest.approx(-share * RP.sigma0 * z, rel=1e-14)
+
+
+def test_lugre_unloading_is_elastic():
+    share, sigma1 = RP.share_c, RP.sigma1_c
+    v = 0.01
+    _, z_slide = _slide(v, share, sigma1, 2000)
+    z_ss = stribeck_n(v, RP.f_break, RP.f_coulomb, RP.v_stribeck) / RP.sigma0
+    assert z_slide == pytest.approx(z_ss, rel=1e-12)
+    f_before, _, _ = lugre_step(0.0, z_slide, share, sigma1, RP, DT)
+    # reverse by 1 um in small steps: the force falls with the bristle stiffness, no sliding on the way
+    z = z_slide
+    n = 200
+    vb = -1e-6 / (n * DT)
+    for _ in range(n):
+        _, z, _ = lugre_step(vb, z, share, sigma1, RP, DT)
+    assert z == pytest.approx(z_slide - 1e-6, rel=1e-12)
+    f_after, _, _ = lugre_step(0.0, z, share, sigma1, RP, DT)
+    stiffness = (f_after - f_before) / 1e-6  # force [N] on the body per metre moved back
+    assert stiffness == pytest.approx(share * RP.sigma0, rel=1e-9)
+
+
+def test_lugre_no_drift_under_zero_mean_oscillation():
+    share, sigma1 = RP.share_c, RP.sigma1_c
+    z0 = 0.3 * RP.z_ba
+    n_per = 400  # 20 ms period
+    amp_m = 0.3 * RP.z_ba  # stays inside the elastic region: |z| <= 0.9 z_ba
+    k = np.arange(20 * n_per)
+    # speeds whose sum is zero over each period: displacement amp (1 - cos)
+    x = amp_m * (1.0 - np.cos(2 * np.pi * (k + 1) / n_per))
+    x_prev = amp_m * (1.0 - np.cos(2 * np.pi * k / n_per))
+    vs = (x - x_prev) / DT
+    z = z0
+    zmax = 0.0
+    for v in vs:
+        _, z, _ = lugre_step(v, z, share, sigma1, RP, DT)
+        zmax = max(zmax, abs(z))
+    assert zmax < RP.z_ba
+    assert z == pytest.approx(z0 + x[-1], abs=1e-18)  # back where it started: no creep
+    assert abs(z - z0) < 1e-15
+
+
+def test_lugre_no_drift_after_sliding():
+    """Unload-reload cycles from the sliding deflection return to it (turning-point memory): no ratcheting."""
+    share, sigma1 = RP.share_c, RP.sigma1_c
+    _, z_s, zp = _slide(0.01, share, sigma1, 2000, with_peak=True)
+    assert z_s > RP.z_ba and zp == pytest.approx(z_s)
+    n_per = 200
+    amp_m = 0.4e-6  # back and forth by 0.8 um, beyond the elastic limit measured from the sliding state
+    k = np.arange(10 * n_per)
+    x = amp_m * (np.cos(2 * np.pi * (k + 1) / n_per) - 1.0)  # first backward, then forward to the start
+    x_prev = amp_m * (np.cos(2 * np.pi * k / n_per) - 1.0)
+    z = z_s
+    for v in (x - x_prev) / DT:
+        _, z, zp = lugre_step(v, z, share, sigma1, RP, DT, zp)
+    assert z == pytest.approx(z_s, rel=1e-9)
+
+
+def test_lugre_plastic_beyond_elastic_limit():
+    """Past z_ba in the direction of motion the bristles slip: z grows less than the displacement."""
+    share, sigma1 = RP.share_c, RP.sigma1_c
+    v = 1e-3
+    n = int(2 * RP.f_break / RP.sigma0 / (v * DT))
+    _, z = _slide(v, share, sigma1, n)
+    assert z < n * v * DT
+    assert z <= RP.f_break / RP.sigma0 + 1e-18
+
+
+def test_karnopp_sticks_below_breakaway_and_slides_above():
+    share = RP.share_c
+    limit = share * RP.f_break
+    for f_other in (0.0, 10.0, -30.0, 0.999 * limit, -limit):
+        f, stuck = karnopp_friction_n(0.0, f_other, share, RP)
+        assert stuck
+        assert f == -f_other  # holds the body exactly
+    for f_other in (1.001 * limit, 200.0, -1.001 * limit):
+        f, stuck = karnopp_friction_n(0.5 * RP.v_stick, f_other, share, RP)
+        assert not stuck
+        assert f == pytest.approx(-math.copysign(limit, f_other), rel=1e-12)
+        assert abs(f) < abs(f_other)  # the net force accelerates the body: it breaks away
+    for v in (2 * RP.v_stick, 0.05, -0.05):
+        f, stuck = karnopp_friction_n(v, 1e6, share, RP)
+        assert not stuck
+        assert f == pytest.approx(-math.copysign(share * sliding_friction_n(abs(v), RP), v), rel=1e-12)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=AssertionError,
+    reason="core bug: lugre_z_update (alpha == 0, elastic) lets z step past the sliding deflection g(v)/σ0 in"
+    " one substep; the next substep pulls z back and σ1·dz/dt pushes the body along its motion (kN spikes)",
+)
+@pytest.mark.parametrize(
+    "z0_v",
+    [(0.0, 0.05), (0.0, -0.05), ("sliding+", -0.03)],
+    ids=["start-forward", "start-backward", "reversal"],
+)
+def test_lugre_friction_never_pushes_along_the_motion(z0_v):
+    """dz/dt = v (1 - α σ0 z / g(v)) keeps |z| <= max(|z0|, g/σ0): friction never does positive work at constant v."""
+    z0, v = z0_v
+    if z0 == "sliding+":
+        z0 = stribeck_n(0.01, RP.f_break, RP.f_coulomb, RP.v_stribeck) / RP.sigma0
+    forces, _ = _slide(v, RP.share_c, RP.sigma1_c, 20, z0)
+    assert np.all(forces * v <= 0.0), forces
