@@ -10,6 +10,7 @@ Library use (the CLI calls exactly this)::
 
 from __future__ import annotations
 
+import json
 import os
 import sys
 from collections.abc import Iterable, Mapping, Sequence
@@ -23,11 +24,11 @@ import pandas as pd
 from . import config as cfgmod
 from .config import ConfigError
 from .control.params import PRESETS, ControllerParams, controller_numeric
-from .fileio import atomic_dir
+from .fileio import atomic_dir, json_safe
 from .metrics import compute_metrics
 from .rack.params import RackParams, rack_numeric
 from .scenarios import ScenarioParams, force_profile_n, force_sign
-from .sim import simulate
+from .sim import COLUMNS, PreparedRun, prepare, run_prepared
 from .strategies import REGISTRY, get_strategy
 from .trajectories import TrajectorySpec, sample_trajectory, trajectory_end_s
 
@@ -179,6 +180,21 @@ def trajectory_array(samples) -> np.ndarray:
     return np.column_stack([samples.p_mm, samples.v_mm_s, samples.a_mm_s2, j, samples.s_mm])
 
 
+def prepare_run(cfg: RunConfig) -> PreparedRun:
+    """Turn a resolved configuration into the packed arrays of the simulation core."""
+    samples = sample_trajectory(cfg.trajectory, cfg.simulation.duration_s)
+    return prepare(
+        rack_numeric(cfg.rack),
+        controller_numeric(cfg.controller),
+        get_strategy(cfg.strategy.name),
+        cfg.strategy.params,
+        trajectory_array(samples),
+        f_ext_n=force_profile_n(samples.t_s, cfg.scenario),
+        substeps=cfg.simulation.substeps,
+        f_sign=force_sign(cfg.scenario),
+    )
+
+
 def simulate_run(cfg: RunConfig) -> tuple[pd.DataFrame, dict]:
     """Simulate a resolved run in memory; returns the time series and its metrics.
 
@@ -187,20 +203,7 @@ def simulate_run(cfg: RunConfig) -> tuple[pd.DataFrame, dict]:
     SimulationDiverged
         If the integration produced NaN or a runaway state.
     """
-    samples = sample_trajectory(cfg.trajectory, cfg.simulation.duration_s)
-    traj = trajectory_array(samples)
-    f_ext = force_profile_n(samples.t_s, cfg.scenario)
-    strategy = get_strategy(cfg.strategy.name)
-    ts = simulate(
-        rack_numeric(cfg.rack),
-        controller_numeric(cfg.controller),
-        strategy,
-        cfg.strategy.params,
-        traj,
-        f_ext_n=f_ext,
-        substeps=cfg.simulation.substeps,
-        f_sign=force_sign(cfg.scenario),
-    )
+    ts = pd.DataFrame(run_prepared(prepare_run(cfg)), columns=list(COLUMNS))
     metrics = compute_metrics(
         ts, trajectory_end_s=trajectory_end_s(cfg.trajectory), delta_v_mm_s=cfg.trajectory.delta_v_mm_s
     )
@@ -229,16 +232,11 @@ def write_run(result: RunResult, out_root: str | os.PathLike = "results", *, fig
     final = run_dir(result.config, out_root)
     with atomic_dir(final) as tmp:
         result.timeseries.to_csv(tmp / "timeseries.csv", index=False)
-        cfgmod_yaml = (
+        (tmp / "config.yaml").write_text(
             f"# dualmotor resolved configuration of experiment {result.config.experiment!r}\n"
             f"# reproduce: dualmotor run {result.config.experiment} --config {final / 'config.yaml'}\n"
             + cfgmod.dump_yaml(result.config.plain())
         )
-        (tmp / "config.yaml").write_text(cfgmod_yaml)
-        import json
-
-        from .fileio import json_safe
-
         (tmp / "metrics.json").write_text(json.dumps(json_safe(result.metrics), indent=2) + "\n")
         if figure:
             fig = figure_run(result.timeseries, f"{result.config.experiment} ({result.config.strategy.name})")

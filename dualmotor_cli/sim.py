@@ -20,10 +20,13 @@ Order of events in sample k (t_k = k h):
 from __future__ import annotations
 
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from numba import njit
+from numba import njit, typeof, types
 
 from .control.feedforward import friction_magnitude_permille, sign_fric_s, sign_fric_v, tau_dyn_permille
 from .control.params import ControllerNumeric
@@ -89,7 +92,28 @@ class SimulationDiverged(RuntimeError):
 _FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+#: Signature of every strategy's step function: (sig, prm, mem) -> (tau_m1, tau_m2).
+STEP_SIG = types.UniTuple(types.float64, 2)(types.float64[::1], types.float64[::1], types.float64[::1])
+# The core takes the strategy as a first-class function of that signature rather than as a dispatcher: a
+# dispatcher argument would make numba key its cache on the function's address, so no process would ever
+# reuse the compiled core (13 s of compilation at every start).  With an explicit signature it is compiled
+# once and cached; the call through a function pointer costs a few ns per 1 ms sample.
+_CORE_SIG = types.UniTuple(types.int64, 2)(
+    typeof(RackNumeric(*([0.0] * len(RackNumeric._fields)))),
+    typeof(ControllerNumeric(*([0.0] * len(ControllerNumeric._fields)))),
+    types.FunctionType(STEP_SIG),
+    types.float64[::1],
+    types.float64[::1],
+    types.float64[:, ::1],
+    types.float64[::1],
+    types.float64[:, ::1],
+    types.int64,
+    types.float64,
+    types.float64[:, ::1],
+)
+
+
+@njit(_CORE_SIG, cache=True, nogil=True, fastmath=_FASTMATH)
 def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f_sign, out):
     """Run the closed loop over ``traj.shape[0]`` samples; fill ``out`` (one row per sample).
 
@@ -145,10 +169,11 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
     v_flt = 0.0
     i_part = 0.0
     sgn_f = 0.0
-    half_dt = 0.5 * dt
+    # Semi-implicit Euler's positions lead the true ones by v dt/2 (a half-substep time shift); read the
+    # sensors at t_k itself so sampled positions are second-order accurate in the substep.  The rigid,
+    # frictionless rack is integrated exactly and needs no shift.
+    half_dt = 0.0 if (rp.rigid > 0.0 and rp.fric_on == 0.0) else 0.5 * dt
     for k in range(n):
-        # Semi-implicit Euler's positions lead the true ones by v dt/2 (a half-substep time shift); read the
-        # sensors at t_k itself so sampled positions are second-order accurate in the substep.
         x_c = s[0] - half_dt * s[1]
         x_1 = s[2] - half_dt * s[3]
         x_2 = s[4] - half_dt * s[5]
@@ -288,6 +313,83 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
     return STATUS_OK, n - 1
 
 
+@dataclass
+class PreparedRun:
+    """Everything the core needs for one run, packed and allocated (see :func:`prepare`)."""
+
+    rack: RackNumeric
+    controller: ControllerNumeric
+    step: object
+    prm: np.ndarray
+    mem: np.ndarray
+    traj: np.ndarray
+    f_ext: np.ndarray
+    over: np.ndarray
+    substeps: int
+    f_sign: float
+    out: np.ndarray
+
+
+def prepare(
+    rack: RackNumeric,
+    controller: ControllerNumeric,
+    strategy,
+    strategy_params,
+    traj: np.ndarray,
+    *,
+    f_ext_n: np.ndarray | None = None,
+    tau_override_permille: np.ndarray | None = None,
+    substeps: int = 20,
+    f_sign: float = 0.0,
+) -> PreparedRun:
+    """Pack the arguments of the core (see :func:`simulate` for their meaning) and allocate its record."""
+    traj = np.ascontiguousarray(traj, dtype=np.float64)
+    if traj.ndim != 2 or traj.shape[1] != 5:
+        raise ValueError("traj must have shape (N, 5): p, v, a, j, s_traj")
+    n = traj.shape[0]
+    f_ext = np.zeros(n) if f_ext_n is None else np.ascontiguousarray(f_ext_n, dtype=np.float64)
+    if tau_override_permille is None:
+        over = np.full((n, 2), np.nan)
+    else:
+        over = np.ascontiguousarray(tau_override_permille, dtype=np.float64)
+    if f_ext.shape != (n,) or over.shape != (n, 2):
+        raise ValueError("f_ext_n must have shape (N,) and tau_override_permille (N, 2), N = len(traj)")
+    if int(substeps) < 1:
+        raise ValueError("substeps must be >= 1")
+    step = strategy.step
+    if hasattr(step, "compile"):
+        step.compile(STEP_SIG)  # no-op once compiled; makes the dispatcher usable as a first-class function
+    return PreparedRun(
+        rack, controller, step, strategy.params_array(strategy_params), strategy.initial_memory(),
+        traj, f_ext, over, int(substeps), float(f_sign), np.empty((n, N_COL)),
+    )  # fmt: skip
+
+
+def run_prepared(p: PreparedRun) -> np.ndarray:
+    """Run a prepared simulation (the core releases the GIL); returns the (N, N_COL) record.
+
+    Raises
+    ------
+    SimulationDiverged
+        On NaN or a runaway state.
+    """
+    status, k = simulate_core(
+        p.rack, p.controller, p.step, p.prm, p.mem, p.traj, p.f_ext, p.over, p.substeps, p.f_sign, p.out
+    )
+    if status != STATUS_OK:
+        raise SimulationDiverged(status, k, p.controller.h)
+    return p.out
+
+
+def run_batch(runs: list[PreparedRun], jobs: int | None = None) -> list[np.ndarray]:
+    """Run many prepared simulations on ``jobs`` threads (default: all cores); the core runs without the GIL."""
+    jobs = jobs or os.cpu_count() or 1
+    if jobs == 1:
+        return [run_prepared(r) for r in runs]
+    with ThreadPoolExecutor(max_workers=jobs) as pool:
+        return list(pool.map(run_prepared, runs))
+
+
 def simulate(
     rack: RackNumeric,
     controller: ControllerNumeric,
@@ -326,27 +428,20 @@ def simulate(
     SimulationDiverged
         On NaN or a runaway state; no partial result is returned.
     """
-    traj = np.ascontiguousarray(traj, dtype=np.float64)
-    n = traj.shape[0]
-    f_ext = np.zeros(n) if f_ext_n is None else np.ascontiguousarray(f_ext_n, dtype=np.float64)
-    over = (
-        np.full((n, 2), np.nan)
-        if tau_override_permille is None
-        else np.ascontiguousarray(tau_override_permille, dtype=np.float64)
-    )
-    if f_ext.shape != (n,) or over.shape != (n, 2):
-        raise ValueError("f_ext_n must have shape (N,) and tau_override_permille (N, 2), N = len(traj)")
-    if substeps < 1:
-        raise ValueError("substeps must be >= 1")
-    out = np.empty((n, N_COL))
-    mem = strategy.initial_memory()
-    status, k = simulate_core(
-        rack, controller, strategy.step, strategy.params_array(strategy_params), mem, traj, f_ext, over,
-        int(substeps), float(f_sign), out,
+    p = prepare(
+        rack, controller, strategy, strategy_params, traj, f_ext_n=f_ext_n,
+        tau_override_permille=tau_override_permille, substeps=substeps, f_sign=f_sign,
     )  # fmt: skip
-    if status != STATUS_OK:
-        raise SimulationDiverged(status, k, controller.h)
-    return pd.DataFrame(out, columns=list(COLUMNS))
+    return pd.DataFrame(run_prepared(p), columns=list(COLUMNS))
 
 
-__all__ = ["COLUMNS", "SimulationDiverged", "simulate", "simulate_core"]
+__all__ = [
+    "COLUMNS",
+    "PreparedRun",
+    "SimulationDiverged",
+    "prepare",
+    "run_batch",
+    "run_prepared",
+    "simulate",
+    "simulate_core",
+]

@@ -193,16 +193,6 @@ def _assert_agrees(df, ref, what: str) -> None:
         assert err <= REL_TOL * scale, f"{what}: {col} differs by {err:.3e} (scale {scale:.3e})"
 
 
-#: sim.py (since f2b2b43) reads the sensors at x - v dt/2 to undo semi-implicit Euler's half-substep lead, also
-#: in rigid frictionless mode where rack_substep integrates exactly (x += dt (v + v_new) / 2) and leads by nothing:
-#: the controller then sees the position of t_k - dt/2 and the loop no longer matches the zero-order hold (errors
-#: ~1e-3 relative in τ_totref, depending on ``substeps``).  Remove this marker when the core is fixed.
-RIGID_SAMPLING_BUG = pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="core bug: sim.py shifts sensor readings by -v dt/2 in rigid frictionless mode, which is exact",
-)
-
 N_COS = 3000  # 3 s: one and a half periods of the cosine, the force step at 1.2 s
 
 CASES = [
@@ -224,7 +214,6 @@ def cosine_runs():
     return runs
 
 
-@RIGID_SAMPLING_BUG
 @pytest.mark.parametrize("case", CASES, ids=lambda c: f"delay{c[0]}-dyn{int(c[1])}-start{c[2]:g}")
 def test_simulator_matches_state_space_recursion(cosine_runs, case):
     df, rack, ctrl, u = cosine_runs[case]
@@ -290,7 +279,6 @@ def test_external_force_step_has_zero_steady_state_error():
     assert y["tau"] == pytest.approx(tau_ss, rel=1e-9)
 
 
-@RIGID_SAMPLING_BUG
 def test_reference_weight_matches_recursion():
     traj, f_ext, u = _cosine_inputs(2000, t_step_s=1.0)
     rack, ctrl = _linear_rack(1), _controller(True, "reference_weight", 0.65)
@@ -304,7 +292,6 @@ def test_reference_weight_matches_recursion():
     assert np.max(np.abs(plain["tau_totref_permille"] - df["tau_totref_permille"].to_numpy())) > 1.0
 
 
-@RIGID_SAMPLING_BUG
 def test_gain_scheduled_matches_time_varying_recursion():
     traj, f_ext, u = _cosine_inputs(2000, t_step_s=1.0)
     rack = _linear_rack(1)

@@ -83,6 +83,11 @@ class ControllerParams:
             raise ValueError("friction_delta2_mm must be > friction_delta1_mm (eq. 4.8 needs δ_1 < δ_2)")
 
 
+def _floats(t):
+    """Every field as a float, so the numba core has one fixed signature."""
+    return type(t)(*map(float, t))
+
+
 ControllerNumeric = namedtuple(
     "ControllerNumeric",
     [
@@ -96,33 +101,35 @@ ControllerNumeric = namedtuple(
 def controller_numeric(c: ControllerParams) -> ControllerNumeric:
     """Convert :class:`ControllerParams` to the float tuple of the numba core (thesis units: mm, s, permille)."""
     h = SAMPLE_TIME_S
-    return ControllerNumeric(
-        h=h,
-        pos_on=float(c.position_loop_enabled),
-        vff_on=float(c.velocity_feedforward_enabled),
-        k_p=c.k_p_per_s,
-        alpha_v=math.exp(-c.velocity_filter_omega_rad_s * h),
-        pi_variant=float(PI_VARIANTS.index(c.pi_variant)),
-        k_v=c.k_v_permille_per_mm_s,
-        k_iv=c.k_iv_permille_per_mm,
-        k_iv_slope=c.k_iv_slope_permille_s_per_mm2,
-        k_iv_offset=c.k_iv_offset_permille_per_mm,
-        beta_v=c.beta_v if c.pi_variant == "reference_weight" else 1.0,
-        aw_on=float(c.anti_windup_enabled),
-        tau_lim=c.torque_limit_permille,
-        fric_on=float(c.friction_ff_enabled),
-        fric_sign_s=1.0 if c.friction_sign == "s" else 0.0,
-        delta1=c.friction_delta1_mm,
-        delta2=c.friction_delta2_mm,
-        p1_1=c.friction_poly1_permille[0],
-        p1_0=c.friction_poly1_permille[1],
-        p2_2=c.friction_poly2_permille[0],
-        p2_1=c.friction_poly2_permille[1],
-        p2_0=c.friction_poly2_permille[2],
-        v_break=c.friction_breakpoint_mm_s,
-        delta_v=c.delta_v_mm_s,
-        dyn_on=float(c.dynamic_ff_enabled),
-        b1=c.dynamic_b[0],
-        b2=c.dynamic_b[1],
-        b3=c.dynamic_b[2],
+    return _floats(
+        ControllerNumeric(
+            h=h,
+            pos_on=float(c.position_loop_enabled),
+            vff_on=float(c.velocity_feedforward_enabled),
+            k_p=c.k_p_per_s,
+            alpha_v=math.exp(-c.velocity_filter_omega_rad_s * h),
+            pi_variant=float(PI_VARIANTS.index(c.pi_variant)),
+            k_v=c.k_v_permille_per_mm_s,
+            k_iv=c.k_iv_permille_per_mm,
+            k_iv_slope=c.k_iv_slope_permille_s_per_mm2,
+            k_iv_offset=c.k_iv_offset_permille_per_mm,
+            beta_v=c.beta_v if c.pi_variant == "reference_weight" else 1.0,
+            aw_on=float(c.anti_windup_enabled),
+            tau_lim=c.torque_limit_permille,
+            fric_on=float(c.friction_ff_enabled),
+            fric_sign_s=1.0 if c.friction_sign == "s" else 0.0,
+            delta1=c.friction_delta1_mm,
+            delta2=c.friction_delta2_mm,
+            p1_1=c.friction_poly1_permille[0],
+            p1_0=c.friction_poly1_permille[1],
+            p2_2=c.friction_poly2_permille[0],
+            p2_1=c.friction_poly2_permille[1],
+            p2_0=c.friction_poly2_permille[2],
+            v_break=c.friction_breakpoint_mm_s,
+            delta_v=c.delta_v_mm_s,
+            dyn_on=float(c.dynamic_ff_enabled),
+            b1=c.dynamic_b[0],
+            b2=c.dynamic_b[1],
+            b3=c.dynamic_b[2],
+        )
     )

@@ -80,7 +80,14 @@ def lugre_z_update(z_m, v_m_s, alpha, g, rp, dt_s):
     compared with the substep; in the elastic region the bristles follow the body (z and x move in lockstep).
     """
     if alpha == 0.0:
-        return z_m + v_m_s * dt_s
+        z_new = z_m + v_m_s * dt_s
+        if z_new * v_m_s > 0.0 and abs(z_new) > rp.z_ba:
+            # a fast substep must not carry the bristles past their sliding deflection (friction would then
+            # push the body on the next substep)
+            z_lim = stribeck_n(abs(v_m_s), rp.f_break, rp.f_coulomb, rp.v_stribeck) / rp.sigma0
+            if abs(z_new) > z_lim:
+                z_new = z_lim if v_m_s > 0.0 else -z_lim
+        return z_new
     va = abs(v_m_s)
     z_ss = g / rp.sigma0
     r = alpha * rp.sigma0 * va * dt_s / g

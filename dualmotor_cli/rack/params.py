@@ -81,6 +81,11 @@ class RackParams:
 
 
 #: SI quantities the numba core uses; built by :func:`rack_numeric`.
+def _floats(t):
+    """Every field as a float, so the numba core has one fixed signature."""
+    return type(t)(*map(float, t))
+
+
 RackNumeric = namedtuple(
     "RackNumeric",
     [
@@ -110,51 +115,53 @@ def rack_numeric(p: RackParams) -> RackNumeric:
     zeta_f = p.friction_presliding_damping_ratio
     # with rigid meshes the cart's bristles carry the whole rack
     m_c_eff = p.cart_mass_kg if p.backlash_enabled else p.cart_mass_kg + p.motor1_mass_kg + p.motor2_mass_kg
-    return RackNumeric(
-        m_c=p.cart_mass_kg,
-        m_1=p.motor1_mass_kg,
-        m_2=p.motor2_mass_kg,
-        m_tot=p.cart_mass_kg + p.motor1_mass_kg + p.motor2_mass_kg,
-        inv_m_c=1.0 / p.cart_mass_kg,
-        inv_m_1=1.0 / p.motor1_mass_kg,
-        inv_m_2=1.0 / p.motor2_mass_kg,
-        inv_m_tot=1.0 / (p.cart_mass_kg + p.motor1_mass_kg + p.motor2_mass_kg),
-        rigid=0.0 if p.backlash_enabled else 1.0,
-        half_gap_1=0.5 * p.gap_motor1_um * 1e-6,
-        half_gap_2=0.5 * p.gap_motor2_um * 1e-6,
-        k_mesh=k,
-        c_mesh_1=2.0 * p.mesh_damping_ratio * math.sqrt(k * mu1),
-        c_mesh_2=2.0 * p.mesh_damping_ratio * math.sqrt(k * mu2),
-        flank_1=float(p.initial_flank_m1),
-        flank_2=float(p.initial_flank_m2),
-        fric_on=1.0 if p.friction_enabled else 0.0,
-        lugre=1.0 if p.friction_model == "lugre" else 0.0,
-        f_break=p.friction_breakaway_n,
-        f_coulomb=p.friction_coulomb_n,
-        v_stribeck=p.friction_stribeck_velocity_mm_s * 1e-3,
-        f_viscous=p.friction_viscous_n_per_mm_s * 1e3,
-        f_quadratic=p.friction_quadratic_n_per_mm2_s2 * 1e6,
-        share_c=share_c,
-        share_m=share_m,
-        v_stick=p.friction_stick_velocity_mm_s * 1e-3,
-        sigma0=sigma0,
-        z_ba=p.friction_presliding_elastic_fraction * p.friction_coulomb_n / sigma0,
-        sigma1_c=2.0 * zeta_f * math.sqrt(sigma0 * share_c * m_c_eff),
-        sigma1_1=2.0 * zeta_f * math.sqrt(sigma0 * share_m * p.motor1_mass_kg),
-        sigma1_2=2.0 * zeta_f * math.sqrt(sigma0 * share_m * p.motor2_mass_kg),
-        cl_on=1.0 if p.current_loop_enabled else 0.0,
-        tau_cl=p.current_loop_time_constant_ms * 1e-3,
-        tau_lim=p.torque_limit_permille,
-        sl_on=1.0 if p.speed_limit_enabled else 0.0,
-        v_noload=p.no_load_speed_mm_s * 1e-3,
-        delay=float(p.command_delay_samples),
-        quant=1.0 if p.quantization_enabled else 0.0,
-        tquant=1.0 if p.torque_quantization_enabled else 0.0,
-        s_lin_m=LIN_ENCODER_MM_PER_TICK * 1e-3,
-        s_mot_m=MOTOR_ENCODER_MM_PER_TICK * 1e-3,
-        start_m=p.start_position_mm * 1e-3,
-        k_pos=p.position_force_n_per_mm * 1e3,
-        kf=N_PER_PERMILLE,
+    return _floats(
+        RackNumeric(
+            m_c=p.cart_mass_kg,
+            m_1=p.motor1_mass_kg,
+            m_2=p.motor2_mass_kg,
+            m_tot=p.cart_mass_kg + p.motor1_mass_kg + p.motor2_mass_kg,
+            inv_m_c=1.0 / p.cart_mass_kg,
+            inv_m_1=1.0 / p.motor1_mass_kg,
+            inv_m_2=1.0 / p.motor2_mass_kg,
+            inv_m_tot=1.0 / (p.cart_mass_kg + p.motor1_mass_kg + p.motor2_mass_kg),
+            rigid=0.0 if p.backlash_enabled else 1.0,
+            half_gap_1=0.5 * p.gap_motor1_um * 1e-6,
+            half_gap_2=0.5 * p.gap_motor2_um * 1e-6,
+            k_mesh=k,
+            c_mesh_1=2.0 * p.mesh_damping_ratio * math.sqrt(k * mu1),
+            c_mesh_2=2.0 * p.mesh_damping_ratio * math.sqrt(k * mu2),
+            flank_1=float(p.initial_flank_m1),
+            flank_2=float(p.initial_flank_m2),
+            fric_on=1.0 if p.friction_enabled else 0.0,
+            lugre=1.0 if p.friction_model == "lugre" else 0.0,
+            f_break=p.friction_breakaway_n,
+            f_coulomb=p.friction_coulomb_n,
+            v_stribeck=p.friction_stribeck_velocity_mm_s * 1e-3,
+            f_viscous=p.friction_viscous_n_per_mm_s * 1e3,
+            f_quadratic=p.friction_quadratic_n_per_mm2_s2 * 1e6,
+            share_c=share_c,
+            share_m=share_m,
+            v_stick=p.friction_stick_velocity_mm_s * 1e-3,
+            sigma0=sigma0,
+            z_ba=p.friction_presliding_elastic_fraction * p.friction_coulomb_n / sigma0,
+            sigma1_c=2.0 * zeta_f * math.sqrt(sigma0 * share_c * m_c_eff),
+            sigma1_1=2.0 * zeta_f * math.sqrt(sigma0 * share_m * p.motor1_mass_kg),
+            sigma1_2=2.0 * zeta_f * math.sqrt(sigma0 * share_m * p.motor2_mass_kg),
+            cl_on=1.0 if p.current_loop_enabled else 0.0,
+            tau_cl=p.current_loop_time_constant_ms * 1e-3,
+            tau_lim=p.torque_limit_permille,
+            sl_on=1.0 if p.speed_limit_enabled else 0.0,
+            v_noload=p.no_load_speed_mm_s * 1e-3,
+            delay=float(p.command_delay_samples),
+            quant=1.0 if p.quantization_enabled else 0.0,
+            tquant=1.0 if p.torque_quantization_enabled else 0.0,
+            s_lin_m=LIN_ENCODER_MM_PER_TICK * 1e-3,
+            s_mot_m=MOTOR_ENCODER_MM_PER_TICK * 1e-3,
+            start_m=p.start_position_mm * 1e-3,
+            k_pos=p.position_force_n_per_mm * 1e3,
+            kf=N_PER_PERMILLE,
+        )
     )
 
 

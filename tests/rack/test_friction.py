@@ -199,12 +199,6 @@ def test_karnopp_sticks_below_breakaway_and_slides_above():
         assert f == pytest.approx(-math.copysign(share * sliding_friction_n(abs(v), RP), v), rel=1e-12)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="core bug: lugre_z_update (alpha == 0, elastic) lets z step past the sliding deflection g(v)/σ0 in"
-    " one substep; the next substep pulls z back and σ1·dz/dt pushes the body along its motion (kN spikes)",
-)
 @pytest.mark.parametrize(
     "z0_v",
     [(0.0, 0.05), (0.0, -0.05), ("sliding+", -0.03)],
