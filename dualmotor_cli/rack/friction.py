@@ -52,7 +52,7 @@ def lugre_alpha(v_m_s, z_m, z_peak_m, rp):
     za = abs(z_m)
     if z_m * v_m_s > 0.0 and za > rp.z_ba and za >= z_peak_m:
         g = stribeck_n(abs(v_m_s), rp.f_break, rp.f_coulomb, rp.v_stribeck)
-        z_ss = g / rp.sigma0
+        z_ss = g * rp.inv_sigma0
         if za >= z_ss:
             return 1.0, g
         u = (za - rp.z_ba) / (z_ss - rp.z_ba)
@@ -76,28 +76,28 @@ def lugre_force_n(v_m_s, z_m, share, sigma1, alpha, g, rp):
 def lugre_z_update(z_m, v_m_s, alpha, g, rp, dt_s):
     """Advance the bristle state over a substep at speed ``v_m_s`` with α frozen.
 
-    The ODE is then linear in z and is integrated exactly, which stays stable however fast the bristles are
-    compared with the substep; in the elastic region the bristles follow the body (z and x move in lockstep).
+    The ODE is then linear in z and is integrated implicitly, which stays stable however fast the bristles
+    are compared with the substep; in the elastic region the bristles follow the body (z and x move in lockstep).
     """
     if alpha == 0.0:
         z_new = z_m + v_m_s * dt_s
         if z_new * v_m_s > 0.0 and abs(z_new) > rp.z_ba:
             # a fast substep must not carry the bristles past their sliding deflection (friction would then
             # push the body on the next substep)
-            z_lim = stribeck_n(abs(v_m_s), rp.f_break, rp.f_coulomb, rp.v_stribeck) / rp.sigma0
+            z_lim = stribeck_n(abs(v_m_s), rp.f_break, rp.f_coulomb, rp.v_stribeck) * rp.inv_sigma0
             if abs(z_new) > z_lim:
                 z_new = z_lim if v_m_s > 0.0 else -z_lim
         return z_new
     va = abs(v_m_s)
-    z_ss = g / rp.sigma0
+    z_ss = g * rp.inv_sigma0
     r = alpha * rp.sigma0 * va * dt_s / g
-    z_eq = z_ss / alpha if v_m_s > 0.0 else -z_ss / alpha
-    if r > 30.0:
-        z_new = z_eq
-    elif r < 1e-4:
+    if r < 1e-4:
         z_new = z_m + (v_m_s - alpha * rp.sigma0 * va * z_m / g) * dt_s
     else:
-        z_new = z_eq + (z_m - z_eq) * math.exp(-r)
+        # relaxation towards z_eq = ±z_ss/α at rate r per substep; backward Euler is L-stable and its error
+        # stays in the bristles' microsecond transient (the exact exponential costs a libm call per body)
+        z_eq = z_ss / alpha if v_m_s > 0.0 else -z_ss / alpha
+        z_new = (z_m + r * z_eq) / (1.0 + r)
     if alpha == 1.0 and abs(z_new) > z_ss:
         z_new = z_ss if v_m_s > 0.0 else -z_ss
     return z_new
