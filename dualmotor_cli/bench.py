@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import os
 import platform
 import sys
@@ -24,7 +23,7 @@ import numpy as np
 
 from . import runner
 from .fileio import atomic_write_json
-from .sim import prepare, run_batch, run_prepared
+from .sim import run_batch, run_prepared
 
 
 def _best(fn, repeat: int) -> float:
