@@ -10,7 +10,16 @@ import importlib
 
 from .base import Strategy
 
-_MODULES = ("none", "single_motor")
+_MODULES = (
+    "none",
+    "single_motor",
+    "thesis",
+    "position_error",
+    "distributed_integral",
+    "constant_preload",
+    "load_dependent_bias",
+    "full_preload",
+)
 
 REGISTRY: dict[str, Strategy] = {}
 for _m in _MODULES:
