@@ -17,6 +17,8 @@ from . import runner
 from .commands import trajectory as trajectory_cmd
 from .config import ConfigError
 from .sim import SimulationDiverged
+from .strategies import REGISTRY
+from .strategies.base import param_index
 
 app = typer.Typer(
     help="dualmotor: simulate and compare dual-motor backlash compensation on a rack-and-pinion joint.",
@@ -54,6 +56,30 @@ StrategyOpt = Annotated[
     str | None, typer.Option("--strategy", help="compensation strategy (dualmotor list strategies)")
 ]
 ExpDirOpt = Annotated[Path | None, typer.Option("--experiments", help="directory with the experiment YAML files")]
+LambdaOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--lambda",
+        metavar="none|v|s",
+        help="thesis switching variable λ: v (eq. 5.3), s (eq. 5.4); none = no compensation (strategy none)",
+    ),
+]
+SignOpt = Annotated[
+    str | None,
+    typer.Option("--sign", metavar="av|s", help="thesis torque-control sign: av (eq. 5.5) or s (eq. 5.6)"),
+]
+InitialSignOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--initial-sign",
+        metavar="same|opposite",
+        help="sign(τ_m2(0)) relative to the disturbance (chapter 6 weight tests)",
+    ),
+]
+
+LAMBDA_CHOICES = ("none", "v", "s")
+SIGN_CHOICES = ("av", "s")
+INITIAL_SIGN_CHOICES = ("same", "opposite")
 
 
 def metrics_table(metrics: dict, title: str) -> Table:
@@ -77,15 +103,76 @@ def metrics_table(metrics: dict, title: str) -> Table:
     return table
 
 
-def _run(experiment: str, config, sets, out, duration, substeps, strategy, exp_dir) -> None:
+def _check_choice(option: str, value: str | None, choices: tuple[str, ...]) -> None:
+    if value is not None and value not in choices:
+        raise fail(f"{option} must be one of {', '.join(choices)}, got {value!r}")
+
+
+def _strategy_sets(strategy, lambda_, sign) -> list[str]:
+    """``--set`` overrides for ``--strategy``, ``--lambda``, ``--sign``.
+
+    ``--lambda v|s`` and ``--sign`` select the thesis strategy (chapter 5) and configure it; ``--lambda none``
+    is no compensation (strategy ``none``) unless ``--strategy`` names another strategy.
+    """
+    _check_choice("--lambda", lambda_, LAMBDA_CHOICES)
+    _check_choice("--sign", sign, SIGN_CHOICES)
+    thesis_opts = lambda_ in ("v", "s") or sign is not None
+    if strategy is not None and strategy != "thesis" and thesis_opts:
+        raise fail(f"--lambda v|s and --sign configure the thesis strategy, not --strategy {strategy}")
+    if strategy is None and lambda_ == "none":
+        if sign is not None:
+            raise fail("--sign needs --lambda v|s: --lambda none is no compensation")
+        return ["strategy.name=none"]
+    sets = []
+    if strategy is not None:
+        sets.append(f"strategy.name={strategy}")
+    elif thesis_opts:
+        sets.append("strategy.name=thesis")
+    if lambda_ is not None and (strategy in (None, "thesis")):
+        sets.append(f"strategy.thesis.switching={lambda_}")
+    if sign is not None:
+        sets.append(f"strategy.thesis.sign={sign}")
+    return sets
+
+
+def _initial_sign_set(experiment, config, sets, exp_dir, initial_sign) -> str:
+    """``strategy.<active>.initial_sign=...`` for ``--initial-sign``, after checking it can take effect."""
+    _check_choice("--initial-sign", initial_sign, INITIAL_SIGN_CHOICES)
+    cfg = runner.resolve(experiment, config or [], sets, exp_dir=exp_dir)
+    name = cfg.strategy.name
+    if not hasattr(cfg.strategy.params, "initial_sign"):
+        takes = ", ".join(n for n, s in REGISTRY.items() if "initial_sign" in param_index(s.params_cls))
+        raise fail(
+            f"--initial-sign sets the initial sign of motor 2's torque control ({takes}); strategy {name} has "
+            "none (its pinions start on rack.initial_flank_m1/m2)"
+        )
+    if cfg.scenario.force_n == 0:
+        raise fail("--initial-sign is relative to the disturbance, but scenario.force_n is 0")
+    return f"strategy.{name}.initial_sign={initial_sign}"
+
+
+def _run(
+    experiment: str,
+    config,
+    sets,
+    out,
+    duration,
+    substeps,
+    strategy,
+    exp_dir,
+    lambda_=None,
+    sign=None,
+    initial_sign=None,
+) -> None:
     sets = list(sets or [])
     if duration is not None:
         sets.append(f"simulation.duration_s={duration}")
     if substeps is not None:
         sets.append(f"simulation.substeps={substeps}")
-    if strategy is not None:
-        sets.append(f"strategy.name={strategy}")
+    sets.extend(_strategy_sets(strategy, lambda_, sign))
     try:
+        if initial_sign is not None:
+            sets.append(_initial_sign_set(experiment, config, sets, exp_dir, initial_sign))
         result = runner.run_experiment(experiment, config or [], sets, out_root=out, exp_dir=exp_dir)
     except ConfigError as exc:
         raise fail(str(exc)) from None
@@ -105,9 +192,12 @@ def _make_run_command(experiment: str, doc: str):
         duration: DurationOpt = None,
         substeps: SubstepsOpt = None,
         strategy: StrategyOpt = None,
+        lambda_: LambdaOpt = None,
+        sign: SignOpt = None,
+        initial_sign: InitialSignOpt = None,
         experiments: ExpDirOpt = None,
     ) -> None:
-        _run(experiment, config, set_, out, duration, substeps, strategy, experiments)
+        _run(experiment, config, set_, out, duration, substeps, strategy, experiments, lambda_, sign, initial_sign)
 
     command.__doc__ = doc
     return command
