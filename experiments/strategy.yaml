@@ -1,4 +1,57 @@
-# Which compensation strategy decides the motor torques (thesis chapter 5). `none`: both motors get the same
-# torque reference. Each strategy has its own section below, named like the strategy.
+# Which compensation strategy decides the motor torques (thesis chapter 5, its predecessors of section 1.2 and
+# what drive vendors ship). `none`: both motors get the same torque reference τ_totref. Each strategy has its
+# own section below, named like the strategy; only the section of the active one is used (all are validated).
+# Torques are per motor in permille of u_max; τ_totref is what each motor gets without compensation, so the
+# total demand on the cart is 2 τ_totref. Details, equations and sources: docs/strategies.md.
+# CLI: --strategy NAME; the thesis's also through --lambda none|v|s --sign av|s --initial-sign same|opposite.
 strategy:
   name: none
+
+  # Thesis chapter 5: motor 1 τ_totref, motor 2 eq. 5.1 τ_totref (1 - λ|sign|) + λ sign τ_trqctrl.
+  thesis:
+    switching: s                 # λ: none | v (λ_v, eq. 5.3) | s (λ_s, eq. 5.4); the thesis's most promising (ch. 8)
+    sign: av                     # sign_trqctrl: av (eq. 5.5) | s (eq. 5.6); av with λ_s is the thesis's pick (ch. 8)
+    tau_trqctrl_permille: 143.0  # single-motor static friction τ_m1/fric (section 4.4), chosen in section 5.1
+    delta_vmin_mm_s: 0.0         # section 5.1
+    delta_vmax_mm_s: 1.0         # section 5.1
+    delta_pmin_mm: null          # null: the controller's friction δ_1 (section 5.1: δ_pmin = δ_1)
+    delta_pmax_mm: null          # null: δ_2 (δ_pmax = δ_2)
+    delta_v_mm_s: 1.0e-10        # section 5.2
+    delta_a_mm_s2: 1.0e-10       # section 5.2
+    initial_sign: none           # sign(τ_m2(0)) relative to the disturbance (section 6.2): none | same | opposite
+    # Eqs. 5.3/5.4 as printed give λ = 0 at the stationary point; the text wants λ = 1 there (docs).
+    lambda_as_printed: false
+
+  # Schiffer 2009, Halt 2009: integral action on motor 1 only, motor 2 opposes when the position error is small.
+  position-error:
+    error: s                     # s: e_s = s_traj - p (a position step's error) | p: p_traj - p (tracking error)
+    tau_trqctrl_permille: 143.0  # as the thesis's τ_trqctrl
+    e_min_mm: null               # null: δ_1; |e| below it motor 2 fully opposes
+    e_max_mm: null               # null: δ_2; |e| from it motor 2 is in regular control (P + feed-forward)
+    integral_factor_m1: 2.0      # motor 1 gets 2 τ_I: all the integral action both motors had
+    initial_sign: none
+
+  # Cairén 2013 (Schiffer's second solution): the whole controller output (one integral) on the cart, motor 2
+  # always opposing with ±τ_trqctrl, its sign switched on the demand 2 τ_totref.
+  distributed-integral:
+    tau_trqctrl_permille: 143.0
+    switch_band_permille: 143.0  # hysteresis; = τ_trqctrl: motor 2 flips only when motor 1 alone would reverse
+    torque_limit_permille: 1000.0  # as rack.torque_limit_permille
+    initial_sign: none
+
+  # Fanuc tandem preload, Heidenhain tensioning torque, Fagor PRELOAD, SEW axis-group tension:
+  # τ_m1 = τ_totref + P, τ_m2 = τ_totref - P (2P pulling match at rest, load shared when |τ_totref| > P).
+  constant-preload:
+    preload_permille: 143.0      # P; = τ_trqctrl so the bias strategies hold the gap like the thesis's
+    torque_limit_permille: 1000.0  # the preload fades near it, so the sum 2 τ_totref is kept
+
+  # Kollmorgen rack drives: the bias (10-25 % of continuous current) fades as the demand grows.
+  load-dependent-bias:
+    bias_permille: 143.0         # P_0 at zero demand
+    bias_end_permille: 286.0     # |τ_totref| at which the bias has faded to 0 (our choice: 2 P_0)
+    torque_limit_permille: 1000.0
+
+  # Each motor drives one direction only: τ_m1 = P + 2 max(τ_totref, 0), τ_m2 = -P + 2 min(τ_totref, 0).
+  full-preload:
+    preload_permille: 143.0
+    torque_limit_permille: 1000.0  # the bias is shed near it; at most one motor's torque in each direction
