@@ -9,8 +9,6 @@ names the option, and exit code 2.
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from pathlib import Path
 from typing import Annotated
 
@@ -20,6 +18,7 @@ from rich.console import Console
 from rich.table import Table
 
 from dualmotor_cli.constants import SAMPLE_TIME_S
+from dualmotor_cli.fileio import atomic_write_text
 from dualmotor_cli.trajectories import (
     SAMPLE_COLUMNS,
     StepProfile,
@@ -35,32 +34,6 @@ app = typer.Typer(
 )
 
 _DEFAULTS = TrajectorySpec()
-
-
-def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
-    """Write ``text`` to ``path`` atomically: a temporary file in the same directory, then ``os.replace``.
-
-    Parent directories are created.  If writing fails the temporary file is removed and an existing file at
-    ``path`` is left untouched.  (Local helper for now; it moves to ``dualmotor_cli/fileio.py``.)
-    """
-    target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp_name, 0o666 & ~umask)
-        os.replace(tmp_name, target)
-    except BaseException:
-        try:
-            os.unlink(tmp_name)
-        except FileNotFoundError:
-            pass
-        raise
 
 
 def _fail(message: str) -> typer.Exit:
