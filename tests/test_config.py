@@ -426,9 +426,7 @@ def test_apply_preset_unknown_name():
 
 
 def test_dump_writes_floats_that_read_back_as_floats():
-    text = C.dump_yaml(
-        {"a": 1e-10, "b": 1e20, "c": 0.1, "d": [1e-10, 2.0], "e": "1e-4", "f": "yes", "g": None}
-    )
+    text = C.dump_yaml({"a": 1e-10, "b": 1e20, "c": 0.1, "d": [1e-10, 2.0], "e": "1e-4", "f": "yes", "g": None})
     back = yaml.safe_load(text)
     assert back == {"a": 1e-10, "b": 1e20, "c": 0.1, "d": [1e-10, 2.0], "e": "1e-4", "f": "yes", "g": None}
     assert "1.0e-10" in text
@@ -470,9 +468,7 @@ racks = st.builds(
 
 
 @settings(max_examples=150)
-@given(
-    r=racks, s=st.builds(Sim, duration_s=st.floats(min_value=1e-9, max_value=1e9), seed=st.integers(0, 2**63))
-)
+@given(r=racks, s=st.builds(Sim, duration_s=st.floats(min_value=1e-9, max_value=1e9), seed=st.integers(0, 2**63)))
 def test_round_trip_dump_load_validate(r, s, tmp_path_factory):
     resolved = {"rack": r, "simulation": s}
     text = C.dump_yaml(C.to_plain(resolved))
