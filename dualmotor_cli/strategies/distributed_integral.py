@@ -74,15 +74,13 @@ def distributed_integral_step(sig, prm, mem):
     lim = prm[P_LIM]
     t2 = sgn * tau
     t1 = u - t2
-    if t1 > lim:
-        t1 = lim
-    elif t1 < -lim:
-        t1 = -lim
-    t2 = u - t1
-    lam = 0.0
-    if tau > 0.0 and sgn != 0.0:
-        lam = sgn * t2 / tau
-        lam = 0.0 if lam < 0.0 else lam
+    lam = 1.0 if (sgn != 0.0 and tau > 0.0) else 0.0
+    if abs(t1) > lim:
+        t1 = lim if t1 > 0.0 else -lim
+        t2 = u - t1
+        if lam > 0.0:
+            lam = sgn * t2 / tau
+            lam = 0.0 if lam < 0.0 else lam
     mem[MEM_LAMBDA] = lam
     return t1, t2
 
