@@ -1,0 +1,104 @@
+"""The run commands' strategy options: --strategy, --lambda, --sign, --initial-sign (cli.py)."""
+
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from dualmotor_cli.cli import _strategy_sets, app
+
+
+@pytest.fixture(scope="module")
+def cli():
+    return CliRunner()
+
+
+def _single_run_dir(out):
+    dirs = [p for p in out.iterdir() if p.is_dir()]
+    assert len(dirs) == 1
+    return dirs[0]
+
+
+def test_run_step_lambda_s_sign_av_writes_signals_and_energy(cli, tmp_path):
+    res = cli.invoke(app, ["run", "step", "--lambda", "s", "--sign", "av", "--duration", "5", "--out", str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    d = _single_run_dir(tmp_path)
+    cfg = yaml.safe_load((d / "config.yaml").read_text())
+    assert cfg["strategy"]["name"] == "thesis"
+    assert (cfg["strategy"]["thesis"]["switching"], cfg["strategy"]["thesis"]["sign"]) == ("s", "av")
+    m = json.loads((d / "metrics.json").read_text())
+    for key in ("copper_loss_proxy", "mechanical_work_m1_j", "mechanical_work_m2_j"):
+        assert isinstance(m[key], float)
+    ts = pd.read_csv(d / "timeseries.csv", usecols=["t_s", "lambda", "sign_trqctrl", "contact_m1", "contact_m2"])
+    assert ts["lambda"].iloc[-1] == 1.0 and ts["sign_trqctrl"].iloc[-1] == -1.0
+    assert ts["contact_m2"].iloc[-1] == -1.0
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["--lambda", "x"],
+        ["--sign", "q"],
+        ["--initial-sign", "up"],
+        ["--strategy", "full-preload", "--lambda", "v"],
+        ["--strategy", "none", "--sign", "s"],
+        ["--lambda", "none", "--sign", "av"],
+        ["--strategy", "nope"],
+        ["--initial-sign", "same"],  # strategy none has no torque-control sign
+        ["--lambda", "s", "--initial-sign", "same"],  # no disturbance to be relative to
+    ],
+)
+def test_bad_strategy_options_fail_with_one_line_and_exit_2(cli, tmp_path, args):
+    res = cli.invoke(app, ["run", "step", *args, "--out", str(tmp_path)])
+    assert res.exit_code == 2
+    lines = [ln for ln in res.output.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error: ")
+    assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize(
+    ("strategy", "lambda_", "sign", "expected"),
+    [
+        (None, None, None, []),
+        (None, "none", None, ["strategy.name=none"]),
+        (None, "v", None, ["strategy.name=thesis", "strategy.thesis.switching=v"]),
+        (None, "s", "s", ["strategy.name=thesis", "strategy.thesis.switching=s", "strategy.thesis.sign=s"]),
+        (None, None, "s", ["strategy.name=thesis", "strategy.thesis.sign=s"]),
+        ("thesis", "none", None, ["strategy.name=thesis", "strategy.thesis.switching=none"]),
+        ("constant-preload", "none", None, ["strategy.name=constant-preload"]),
+        ("full-preload", None, None, ["strategy.name=full-preload"]),
+    ],
+)
+def test_option_mapping(strategy, lambda_, sign, expected):
+    assert _strategy_sets(strategy, lambda_, sign) == expected
+
+
+def test_initial_sign_with_a_disturbance(cli, tmp_path):
+    args = ["run", "step", "--lambda", "s", "--initial-sign", "opposite", "--duration", "1", "--out", str(tmp_path)]
+    args += ["--set", "trajectory.kind=hold", "--set", "scenario.force_n=140", "--set", "scenario.t_on_s=0.5"]
+    res = cli.invoke(app, args)
+    assert res.exit_code == 0, res.output
+    d = _single_run_dir(tmp_path)
+    assert yaml.safe_load((d / "config.yaml").read_text())["strategy"]["thesis"]["initial_sign"] == "opposite"
+    ts = pd.read_csv(d / "timeseries.csv", usecols=["t_s", "sign_trqctrl", "tau_m2_cmd_permille"])
+    assert ts["sign_trqctrl"].iloc[0] == -1.0 and ts["tau_m2_cmd_permille"].iloc[0] == -143.0
+
+
+def test_every_run_command_has_the_options(cli):
+    for cmd in ("step", "step-infinite-jerk", "cosine"):
+        res = cli.invoke(app, ["run", cmd, "--help"])
+        assert res.exit_code == 0
+        for opt in ("--strategy", "--lambda", "--sign", "--initial-sign"):
+            assert opt in res.output
+
+
+def test_list_strategies_prints_each_with_its_parameters(cli):
+    res = cli.invoke(app, ["list", "strategies"], terminal_width=200)
+    assert res.exit_code == 0
+    for name in ("thesis", "position-error", "distributed-integral", "constant-preload", "full-preload"):
+        assert f"{name}:" in res.output
+    assert "strategy.thesis.switching" in res.output and "strategy.load-dependent-bias.bias_permille" in res.output
