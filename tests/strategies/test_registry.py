@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import dataclasses
+import json
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -85,3 +89,46 @@ def test_motor2_opposes_motor1_at_standstill_and_pays_for_it(run, name):
     assert rest["contact_m2"].nunique() == 1 and rest["contact_m2"].iloc[0] == rest["sign_trqctrl"].iloc[0]
     assert (rest["in_contact"] == 3).all()
     assert m["copper_loss_proxy"] > 1.5 * none["copper_loss_proxy"]
+
+
+_REFERENCE = """
+import json, sys
+import numpy as np
+from dualmotor_cli.strategies import REGISTRY
+from dualmotor_cli.strategies.base import N_SIG
+out = {}
+for name, s in REGISTRY.items():
+    prm, mem, rows = s.params_array(s.params_cls()), s.initial_memory(), []
+    rng = np.random.default_rng(11)
+    for k in range(200):
+        sig = np.zeros(N_SIG)
+        sig[:10] = rng.normal(0.0, [300, 100, 100, 100, 50, 100, 0.05, 0.05, 50, 50])
+        sig[10], sig[11], sig[12], sig[13] = k, -1.0, 0.01, 0.1
+        t1, t2 = s.step(sig, prm, mem)
+        rows.append([float(t1), float(t2), *map(float, mem)])
+    out[name] = rows
+json.dump(out, sys.stdout)
+"""
+
+
+def _outputs(step_of):
+    return json.loads(step_of(_REFERENCE))
+
+
+def test_compiled_steps_agree_with_the_python_source():
+    """Catches a stale numba cache: a cached step does not notice an edited helper it inlined (docs).
+
+    The reference runs the same code with ``NUMBA_DISABLE_JIT=1`` in a subprocess: plain Python throughout.
+    """
+
+    def run(script, **env):
+        res = subprocess.run(
+            [sys.executable, "-c", script], env={**os.environ, **env}, capture_output=True, text=True, check=True
+        )
+        return res.stdout
+
+    compiled = _outputs(run)
+    python = _outputs(lambda script: run(script, NUMBA_DISABLE_JIT="1"))
+    assert set(compiled) == set(python) == set(NAMES)
+    for name in NAMES:
+        assert np.allclose(compiled[name], python[name], rtol=1e-12, atol=1e-12), name
