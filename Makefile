@@ -4,7 +4,7 @@ VENV    ?= .venv
 BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
 
-.PHONY: demo test lint format bench install clean
+.PHONY: demo test lint format bench install clean clean-cache
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -33,5 +33,10 @@ format: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python -m dualmotor_cli.bench
 
-clean:
+# numba caches compiled code beside the sources; a cached function does not notice edits to helpers it
+# inlined from another file, so developers editing the core clear the cache with this.
+clean-cache:
+	find dualmotor_cli -name '*.nbi' -delete -o -name '*.nbc' -delete
+
+clean: clean-cache
 	rm -rf $(VENV) build *.egg-info

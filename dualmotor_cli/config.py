@@ -805,7 +805,7 @@ def dump_yaml(plain: Any) -> str:
         Dumper=_Dumper,
         sort_keys=False,
         default_flow_style=False,
-        allow_unicode=True,
+        allow_unicode=False,  # escape non-ASCII: a raw NEL (\x85) would read back as a line break
         width=110,
     )
 
