@@ -49,6 +49,7 @@ from .strategies.base import (
     SIG_P_ERROR,
     SIG_TAU_FF,
     SIG_TAU_I,
+    SIG_TAU_LIM,
     SIG_TAU_P,
     SIG_TAU_TOTREF,
     SIG_V_FLT,
@@ -157,6 +158,7 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
     sig[SIG_F_SIGN] = f_sign
     sig[SIG_DELTA1] = cp.delta1
     sig[SIG_DELTA2] = cp.delta2
+    sig[SIG_TAU_LIM] = rp.tau_lim
 
     # Both pinions start touching their initial flank with zero force (thesis section 1.2).
     x1_0 = rp.flank_1 * rp.half_gap_1 if rp.rigid == 0.0 else 0.0

@@ -36,22 +36,18 @@ strategy:
   distributed-integral:
     tau_trqctrl_permille: 143.0
     switch_band_permille: 143.0  # hysteresis; = τ_trqctrl: motor 2 flips only when motor 1 alone would reverse
-    torque_limit_permille: 1000.0  # as rack.torque_limit_permille
     initial_sign: none
 
   # Fanuc tandem preload, Heidenhain tensioning torque, Fagor PRELOAD, SEW axis-group tension:
   # τ_m1 = τ_totref + P, τ_m2 = τ_totref - P (2P pulling match at rest, load shared when |τ_totref| > P).
   constant-preload:
     preload_permille: 143.0      # P; = τ_trqctrl so the bias strategies hold the gap like the thesis's
-    torque_limit_permille: 1000.0  # the preload fades near it, so the sum 2 τ_totref is kept
 
   # Kollmorgen rack drives: the bias (10-25 % of continuous current) fades as the demand grows.
   load-dependent-bias:
     bias_permille: 143.0         # P_0 at zero demand
     bias_end_permille: 286.0     # |τ_totref| at which the bias has faded to 0 (our choice: 2 P_0)
-    torque_limit_permille: 1000.0
 
   # Each motor drives one direction only: τ_m1 = P + 2 max(τ_totref, 0), τ_m2 = -P + 2 min(τ_totref, 0).
   full-preload:
     preload_permille: 143.0
-    torque_limit_permille: 1000.0  # the bias is shed near it; at most one motor's torque in each direction

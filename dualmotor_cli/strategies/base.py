@@ -40,6 +40,7 @@ SIG_K = 10  # sample index
 SIG_F_SIGN = 11  # sign of the disturbance force scenario (+1/-1, 0 if none), for --initial-sign
 SIG_DELTA1 = 12  # δ_1 of the friction sign (eq. 4.8) [mm]
 SIG_DELTA2 = 13  # δ_2 [mm]
+SIG_TAU_LIM = 14  # the drives' torque limit (rack.torque_limit_permille) [permille]
 N_SIG = 16
 
 MEM_LAMBDA = 0

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 from numba import njit
 
 from ._common import bias_within_limit, opposing_sign
-from .base import MEM_LAMBDA, MEM_SIGN, SIG_TAU_TOTREF, Strategy
+from .base import MEM_LAMBDA, MEM_SIGN, SIG_TAU_LIM, SIG_TAU_TOTREF, Strategy
 from .thesis import TAU_TRQCTRL_PERMILLE
 
 
@@ -42,19 +42,16 @@ class ConstantPreloadParams:
     preload_permille: float = _f(
         TAU_TRQCTRL_PERMILLE, "permille", "bias P added to motor 1, taken from motor 2 (2P at standstill)", min=0
     )
-    torque_limit_permille: float = _f(
-        1000.0, "permille", "drive limit the preload fades at (the drives' rack.torque_limit_permille)", gt=0
-    )
 
 
-P_BIAS, P_LIM = range(2)
+P_BIAS = 0
 
 
 @njit(cache=True)
 def constant_preload_step(sig, prm, mem):
     t = sig[SIG_TAU_TOTREF]
     bias = prm[P_BIAS]
-    b = bias_within_limit(bias, t, prm[P_LIM])
+    b = bias_within_limit(bias, t, sig[SIG_TAU_LIM])
     t1 = t + b
     t2 = t - b
     mem[MEM_LAMBDA] = b / bias if bias > 0.0 else 0.0

@@ -15,8 +15,9 @@ loop gain is that of regular control), while motor 2 holds a constant counter-to
 demand: λ = 1 at all times.  Both pinions cross their gaps when the demand reverses (motor 2 flips, motor 1
 follows u); the hysteresis ``switch_band_permille`` keeps that from chattering while u hovers around 0.
 
-Saturation: if |τ_m1| would exceed ``torque_limit_permille`` motor 1 is held at the limit and motor 2 takes
-the rest (it stops opposing), so the sum stays u up to both motors' limit.  λ is then the fraction of
+Saturation: if |τ_m1| would exceed the drives' limit (``rack.torque_limit_permille``, ``sig[SIG_TAU_LIM]``)
+motor 1 is held at the limit and motor 2 takes the rest (it stops opposing), so the sum stays u up to both
+motors' limit.  λ is then the fraction of
 τ_trqctrl still opposing.  sign_trqctrl records s.
 """
 
@@ -27,7 +28,7 @@ from dataclasses import dataclass, field
 from numba import njit
 
 from ._common import INITIAL_SIGNS, apply_initial_sign
-from .base import MEM_LAMBDA, MEM_SIGN, SIG_TAU_TOTREF, Strategy
+from .base import MEM_LAMBDA, MEM_SIGN, SIG_TAU_LIM, SIG_TAU_TOTREF, Strategy
 from .thesis import TAU_TRQCTRL_PERMILLE
 
 
@@ -48,15 +49,12 @@ class DistributedIntegralParams:
         "hysteresis on the demand 2 τ_totref before motor 2 flips (= τ_trqctrl: when motor 1 would reverse)",
         min=0,
     )
-    torque_limit_permille: float = _f(
-        1000.0, "permille", "motor 1's limit (the drives' rack.torque_limit_permille)", gt=0
-    )
     initial_sign: str = _f(
         "none", "", "motor 2's sign at t=0 relative to the disturbance: none, same, opposite", choices=INITIAL_SIGNS
     )
 
 
-P_TAU, P_BAND, P_LIM, P_INIT = range(4)
+P_TAU, P_BAND, P_INIT = range(3)
 
 
 @njit(cache=True)
@@ -71,7 +69,7 @@ def distributed_integral_step(sig, prm, mem):
         sgn = 1.0
     mem[MEM_SIGN] = sgn
     tau = prm[P_TAU]
-    lim = prm[P_LIM]
+    lim = sig[SIG_TAU_LIM]
     t2 = sgn * tau
     t1 = u - t2
     lam = 1.0 if (sgn != 0.0 and tau > 0.0) else 0.0

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 from numba import njit
 
 from ._common import bias_within_limit, opposing_sign
-from .base import MEM_LAMBDA, MEM_SIGN, SIG_TAU_TOTREF, Strategy
+from .base import MEM_LAMBDA, MEM_SIGN, SIG_TAU_LIM, SIG_TAU_TOTREF, Strategy
 from .thesis import TAU_TRQCTRL_PERMILLE
 
 
@@ -37,19 +37,16 @@ class FullPreloadParams:
     """Motor 1 forward only (≥ P'), motor 2 backward only (≤ -P'); the loaded motor takes the demand."""
 
     preload_permille: float = _f(TAU_TRQCTRL_PERMILLE, "permille", "bias P each motor holds at rest", min=0)
-    torque_limit_permille: float = _f(
-        1000.0, "permille", "drive limit the bias is shed at (the drives' rack.torque_limit_permille)", gt=0
-    )
 
 
-P_BIAS, P_LIM = range(2)
+P_BIAS = 0
 
 
 @njit(cache=True)
 def full_preload_step(sig, prm, mem):
     u = 2.0 * sig[SIG_TAU_TOTREF]
     bias = prm[P_BIAS]
-    b = bias_within_limit(bias, u, prm[P_LIM])
+    b = bias_within_limit(bias, u, sig[SIG_TAU_LIM])
     t1 = b + (u if u > 0.0 else 0.0)
     t2 = -b + (u if u < 0.0 else 0.0)
     mem[MEM_LAMBDA] = b / bias if bias > 0.0 else 0.0

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 from numba import njit
 
 from ._common import bias_within_limit, opposing_sign
-from .base import MEM_LAMBDA, MEM_SIGN, SIG_TAU_TOTREF, Strategy
+from .base import MEM_LAMBDA, MEM_SIGN, SIG_TAU_LIM, SIG_TAU_TOTREF, Strategy
 from .thesis import TAU_TRQCTRL_PERMILLE
 
 
@@ -41,12 +41,9 @@ class LoadDependentBiasParams:
     bias_end_permille: float = _f(
         2.0 * TAU_TRQCTRL_PERMILLE, "permille", "|τ_totref| at which the bias has faded to 0", gt=0
     )
-    torque_limit_permille: float = _f(
-        1000.0, "permille", "drive limit the bias is also capped at (rack.torque_limit_permille)", gt=0
-    )
 
 
-P_BIAS, P_END, P_LIM = range(3)
+P_BIAS, P_END = range(2)
 
 
 @njit(cache=True)
@@ -54,7 +51,7 @@ def load_dependent_bias_step(sig, prm, mem):
     t = sig[SIG_TAU_TOTREF]
     bias = prm[P_BIAS]
     fade = 1.0 - abs(t) / prm[P_END]
-    b = bias_within_limit(bias * fade if fade > 0.0 else 0.0, t, prm[P_LIM])
+    b = bias_within_limit(bias * fade if fade > 0.0 else 0.0, t, sig[SIG_TAU_LIM])
     t1 = t + b
     t2 = t - b
     mem[MEM_LAMBDA] = b / bias if bias > 0.0 else 0.0

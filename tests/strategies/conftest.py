@@ -24,13 +24,14 @@ SIG_NAMES = {
     "f_sign": base.SIG_F_SIGN,
     "delta1": base.SIG_DELTA1,
     "delta2": base.SIG_DELTA2,
+    "tau_lim": base.SIG_TAU_LIM,
 }
 
 
-def make_sig(k=1, delta1=0.01, delta2=0.1, **values) -> np.ndarray:
+def make_sig(k=1, delta1=0.01, delta2=0.1, tau_lim=1000.0, **values) -> np.ndarray:
     """A signal vector as the core fills it (k = 1 by default: not the first sample)."""
     sig = np.zeros(base.N_SIG)
-    for name, v in {"k": k, "delta1": delta1, "delta2": delta2, **values}.items():
+    for name, v in {"k": k, "delta1": delta1, "delta2": delta2, "tau_lim": tau_lim, **values}.items():
         sig[SIG_NAMES[name]] = v
     return sig
 

@@ -15,7 +15,6 @@ S = get_strategy("constant-preload")
 def test_parameter_positions_match_the_step_function():
     assert param_index(S.params_cls) == {
         "preload_permille": constant_preload.P_BIAS,
-        "torque_limit_permille": constant_preload.P_LIM,
     }
 
 

@@ -15,12 +15,11 @@ S = get_strategy("distributed-integral")
 
 def test_parameter_positions_match_the_step_function():
     idx = param_index(S.params_cls)
-    assert [idx[n] for n in ("tau_trqctrl_permille", "switch_band_permille", "torque_limit_permille")] == [
+    assert [idx[n] for n in ("tau_trqctrl_permille", "switch_band_permille")] == [
         distributed_integral.P_TAU,
         distributed_integral.P_BAND,
-        distributed_integral.P_LIM,
     ]
-    assert (idx["initial_sign"], len(idx)) == (distributed_integral.P_INIT, 4)
+    assert (idx["initial_sign"], len(idx)) == (distributed_integral.P_INIT, 3)
 
 
 def test_hand_computed_sequence_through_a_reversal(stepper):

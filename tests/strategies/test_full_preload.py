@@ -14,7 +14,6 @@ S = get_strategy("full-preload")
 def test_parameter_positions_match_the_step_function():
     assert param_index(S.params_cls) == {
         "preload_permille": full_preload.P_BIAS,
-        "torque_limit_permille": full_preload.P_LIM,
     }
 
 

@@ -17,7 +17,6 @@ def test_parameter_positions_match_the_step_function():
     assert param_index(S.params_cls) == {
         "bias_permille": load_dependent_bias.P_BIAS,
         "bias_end_permille": load_dependent_bias.P_END,
-        "torque_limit_permille": load_dependent_bias.P_LIM,
     }
 
 
