@@ -14,6 +14,7 @@ from rich.console import Console
 from rich.table import Table
 
 from . import runner
+from .commands import sweep
 from .commands import trajectory as trajectory_cmd
 from .config import ConfigError
 from .sim import SimulationDiverged
@@ -31,6 +32,7 @@ list_app = typer.Typer(help="List what can be configured.", no_args_is_help=True
 app.add_typer(run_app, name="run")
 app.add_typer(list_app, name="list")
 app.add_typer(trajectory_cmd.app, name="trajectory")
+app.add_typer(sweep.app, name="sweep")
 
 console = Console()
 err_console = Console(stderr=True, highlight=False, soft_wrap=True)

@@ -1,0 +1,273 @@
+"""``dualmotor sweep FILE``: run a sweep file's runs in parallel, write ``summary.csv`` and the report.
+
+Exit codes: 0 every run ok (and the report built); 1 a run failed or the report could not be built; 2 bad
+input (sweep file, options, an output directory that already holds a sweep); 3 a run diverged (and none failed
+otherwise); 130 interrupted (Ctrl-C), 143 terminated (SIGTERM): the summary then lists what finished and
+``--resume`` runs the rest.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import signal
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    SpinnerColumn,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+
+from dualmotor_cli import sweep as sweepmod
+from dualmotor_cli.config import ConfigError, parse_set
+
+app = typer.Typer(
+    help="Run a sweep file: experiments x strategies x variants x grids x repetitions, in parallel.",
+    context_settings={"allow_interspersed_args": True},
+    subcommand_metavar="",
+    no_args_is_help=True,
+)
+
+EXIT_RUN_FAILED = 1
+EXIT_BAD_INPUT = 2
+EXIT_DIVERGED = 3
+EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 143
+
+err_console = Console(stderr=True, highlight=False, soft_wrap=True)
+
+
+def _fail(message: str, code: int = EXIT_BAD_INPUT) -> typer.Exit:
+    err_console.print(f"error: {message}", markup=False)
+    return typer.Exit(code)
+
+
+class ReportUnavailable(Exception):
+    """The project has no report module (``dualmotor_cli.report``)."""
+
+
+def build_report(results_dir: Path) -> tuple[Path, Path]:
+    """``dualmotor_cli.report.write_report(results_dir)`` -> ``(md_path, html_path)``.
+
+    Raises
+    ------
+    ReportUnavailable
+        There is no ``dualmotor_cli.report`` module.
+    Exception
+        Whatever the report raises, or ImportError/AttributeError if the module exists but cannot provide
+        ``write_report``: a report that exists must build.
+    """
+    if importlib.util.find_spec("dualmotor_cli.report") is None:
+        raise ReportUnavailable("dualmotor_cli.report is not available")
+    from dualmotor_cli import report
+
+    md, html = report.write_report(results_dir)
+    return Path(md), Path(html)
+
+
+class _Display:
+    """Progress on stderr: a rich bar with ETA on a terminal, a few plain lines otherwise, failures only if quiet."""
+
+    def __init__(self, quiet: bool, label: str):
+        self.quiet = quiet
+        self.label = label
+        self.live = not quiet and err_console.is_terminal
+        self.progress: Progress | None = None
+        self.task = None
+        self.failed = 0
+        self.t0 = time.perf_counter()
+        self.next_note = 0.0
+        self.start_done = 0
+
+    def start(self, total: int, skipped: int, unresolved: int) -> None:
+        done = skipped + unresolved
+        self.total, self.start_done = total, done
+        self.t0 = time.perf_counter()
+        if skipped and not self.quiet:
+            err_console.print(f"{skipped} of {total} runs already complete (--resume)", markup=False)
+        if unresolved:
+            err_console.print(f"{unresolved} of {total} runs have a configuration that does not resolve:", markup=False)
+        if self.live:
+            self.progress = Progress(
+                SpinnerColumn(),
+                TextColumn("[bold]{task.description}"),
+                BarColumn(),
+                MofNCompleteColumn(),
+                TextColumn("{task.fields[failed]} failed"),
+                TimeElapsedColumn(),
+                TextColumn("ETA"),
+                TimeRemainingColumn(),
+                console=err_console,
+                transient=False,
+            )
+            self.progress.start()
+            self.task = self.progress.add_task(self.label, total=total, completed=done, failed=0)
+
+    def result(self, row: dict, done: int, total: int) -> None:
+        if row["status"] != sweepmod.STATUS_OK:
+            self.failed += 1
+            what = f"{row['experiment']} {row['strategy']}" + (f" {row['overrides']}" if row["overrides"] else "")
+            line = f"{row['status']}: {what} (repetition {row['repetition']}): {row['error']}"
+            (self.progress.console if self.progress else err_console).print(line, markup=False)
+        if self.progress is not None:
+            self.progress.update(self.task, completed=done, failed=self.failed)
+        elif not self.quiet and done > self.start_done:
+            elapsed = time.perf_counter() - self.t0
+            if done == total or elapsed >= self.next_note:
+                self.next_note = elapsed + 5.0
+                ran = done - self.start_done
+                eta = elapsed / ran * (total - done) if ran else float("nan")
+                err_console.print(
+                    f"[{done}/{total}] {self.failed} failed, {elapsed:.1f} s elapsed, ETA {eta:.0f} s", markup=False
+                )
+
+    def stop(self) -> None:
+        if self.progress is not None:
+            self.progress.stop()
+            self.progress = None
+
+
+def _dry_run(sweep: sweepmod.Sweep, out: Path, sets, exp_dir, resume: bool) -> None:
+    """Print the runs as tab-separated lines: the identifying columns and the run directory (or the error)."""
+    planned, duplicates = sweepmod.plan(sweepmod.expand(sweep, sets), out, exp_dir=exp_dir)
+    print(f"# sweep {sweep.name}: {len(planned)} runs -> {out}")
+    print("\t".join((*sweepmod.ID_COLUMNS, "run_dir")))
+    for run in planned:
+        if run.error is not None:
+            where = f"error: {run.error}"
+        else:
+            where = run.run_dir.name
+            if resume and (run.run_dir / "metrics.json").is_file():
+                where += " (complete)"
+        print("\t".join([*(str(run.ids[c]) for c in sweepmod.ID_COLUMNS), where]))
+    if duplicates:
+        print(f"# {len(duplicates)} more resolve to the same configuration as an earlier run and are listed once")
+
+
+@app.callback(invoke_without_command=True)
+def sweep(
+    file: Annotated[Path, typer.Argument(help="sweep file (YAML; format in docs/sweeps.md)", show_default=False)],
+    out: Annotated[
+        Path | None, typer.Option("--out", "-o", help="output directory [default: results/sweeps/<sweep name>]")
+    ] = None,
+    jobs: Annotated[
+        int | None, typer.Option("--jobs", "-j", min=1, help="worker processes [default: all cores]")
+    ] = None,
+    resume: Annotated[bool, typer.Option("--resume", help="run only what is missing (and what failed)")] = False,
+    force: Annotated[bool, typer.Option("--force", help="run everything again in a directory with a sweep")] = False,
+    figures: Annotated[bool, typer.Option("--figures/--no-figures", help="write each run's figure.png")] = False,
+    report: Annotated[bool, typer.Option("--report/--no-report", help="write report.md/report.html")] = True,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="no progress; only failures and the result")] = False,
+    set_: Annotated[
+        list[str] | None, typer.Option("--set", "-s", help="override for every run: key.path=value (repeatable)")
+    ] = None,
+    experiments: Annotated[
+        Path | None, typer.Option("--experiments", help="directory with the experiment YAML files")
+    ] = None,
+    dry_run: Annotated[
+        bool, typer.Option("--dry-run", help="list the runs and their directories, run nothing")
+    ] = False,
+) -> None:
+    """Run every run of a sweep file in parallel; write each run's directory, summary.csv and the report.
+
+    Each run is an experiment with --set overrides; its results go to OUT/<experiment>-<hash of its resolved
+    configuration>/ as with `dualmotor run`. summary.csv (one row per run: experiment, strategy, lambda, sign,
+    initial_sign, repetition, overrides, status, error, run_dir, elapsed_s and every metric) is rewritten as
+    runs finish. A failed run is reported and the others go on.
+    """
+    if resume and force:
+        raise _fail("--resume and --force exclude each other: --resume keeps finished runs, --force runs all again")
+    sets = list(set_ or [])
+    try:
+        spec = sweepmod.load_sweep(file, exp_dir=experiments)
+        for s in sets:
+            parse_set(s)
+    except ConfigError as exc:
+        raise _fail(str(exc)) from None
+    out_dir = out if out is not None else sweepmod.default_out_dir(spec)
+    if dry_run:
+        try:
+            _dry_run(spec, out_dir, sets, experiments, resume)
+        except ConfigError as exc:
+            raise _fail(str(exc)) from None
+        return
+
+    display = _Display(quiet, f"sweep {spec.name}")
+    received: list[int] = []
+
+    def on_signal(signum, frame):  # SIGTERM: stop like Ctrl-C, keep the summary consistent
+        received.append(signum)
+        raise KeyboardInterrupt
+
+    old_term = signal.signal(signal.SIGTERM, on_signal)
+    try:
+        outcome = sweepmod.run_sweep(
+            spec,
+            out_dir,
+            jobs=jobs,
+            resume=resume,
+            force=force,
+            figures=figures,
+            exp_dir=experiments,
+            extra_sets=sets,
+            on_start=display.start,
+            on_result=display.result,
+        )
+    except sweepmod.SweepExistsError:
+        raise _fail(
+            f"{out_dir} already holds a sweep ({sweepmod.SUMMARY_FILE}): --resume runs only what is missing, "
+            "--force runs everything again"
+        ) from None
+    except ConfigError as exc:
+        raise _fail(str(exc)) from None
+    except KeyboardInterrupt:  # before the runs started
+        display.stop()
+        err_console.print("interrupted", markup=False)
+        raise typer.Exit(EXIT_TERMINATED if received else EXIT_INTERRUPTED) from None
+    finally:
+        display.stop()
+        signal.signal(signal.SIGTERM, old_term)
+
+    n_ok = outcome.count(sweepmod.STATUS_OK)
+    n_failed = outcome.count(sweepmod.STATUS_FAILED)
+    n_div = outcome.count(sweepmod.STATUS_DIVERGED)
+    parts = [f"{len(outcome.rows)} of {outcome.total} runs", f"{n_ok} ok"]
+    if n_failed:
+        parts.append(f"{n_failed} failed")
+    if n_div:
+        parts.append(f"{n_div} diverged")
+    if outcome.skipped:
+        parts.append(f"{outcome.skipped} already complete")
+    if outcome.duplicates:
+        parts.append(f"{len(outcome.duplicates)} duplicates listed once")
+    err_console.print(
+        f"sweep {spec.name}: {', '.join(parts)} in {outcome.wall_s:.1f} s -> {outcome.summary_path}", markup=False
+    )
+    if outcome.interrupted:
+        again = f"dualmotor sweep {file} --resume" + (f" --out {out}" if out is not None else "")
+        err_console.print(f"interrupted; the summary lists what finished; continue with: {again}", markup=False)
+        raise typer.Exit(EXIT_TERMINATED if received else EXIT_INTERRUPTED)
+
+    report_failed = False
+    if report:
+        t0 = time.perf_counter()
+        try:
+            md, html = build_report(outcome.out_dir)
+            err_console.print(f"report: {md}, {html} ({time.perf_counter() - t0:.1f} s)", markup=False)
+        except ReportUnavailable as exc:
+            err_console.print(f"report skipped: {exc}", markup=False)
+        except Exception as exc:  # noqa: BLE001 - any failure to build the report fails the sweep
+            report_failed = True
+            err_console.print(f"error: report: {type(exc).__name__}: {' '.join(str(exc).split())}", markup=False)
+    if n_failed or report_failed:
+        raise typer.Exit(EXIT_RUN_FAILED)
+    if n_div:
+        raise typer.Exit(EXIT_DIVERGED)
