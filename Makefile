@@ -4,7 +4,7 @@ VENV    ?= .venv
 BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
 
-.PHONY: demo test lint format bench install clean clean-cache
+.PHONY: demo test lint format bench install clean clean-cache reproduce sweep ci-report
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -32,6 +32,31 @@ format: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python -m dualmotor_cli.bench
+
+# Sweeps (docs/sweeps.md). JOBS=N limits the worker processes (default: all cores); SWEEP_ARGS passes more options.
+JOBS       ?=
+SWEEP_ARGS ?=
+JOBS_OPT   := $(if $(JOBS),--jobs $(JOBS))
+
+# The whole thesis suite (chapter 6) into results/reproduce/: run directories, summary.csv, report.md/.html and
+# the figures. Starts from scratch; RESUME=1 continues one that was killed.
+REPRODUCE_OUT ?= results/reproduce
+reproduce: $(STAMP)
+	$(if $(RESUME),,rm -rf $(REPRODUCE_OUT))
+	$(BIN)/dualmotor sweep experiments/sweeps/thesis.yaml --out $(REPRODUCE_OUT) $(if $(RESUME),--resume) \
+		$(JOBS_OPT) $(SWEEP_ARGS)
+
+# Any sweep file: make sweep SWEEP=experiments/sweeps/example.yaml [SWEEP_ARGS='--resume'] -> results/sweeps/<name>/
+sweep: $(STAMP)
+	@test -n "$(SWEEP)" || { echo "usage: make sweep SWEEP=experiments/sweeps/<name>.yaml [JOBS=N] [SWEEP_ARGS='--resume']" >&2; exit 2; }
+	$(BIN)/dualmotor sweep $(SWEEP) $(JOBS_OPT) $(SWEEP_ARGS)
+
+# CI's reduced suite and its report into results/ci-report/ (.ci/run); fails if a run fails or diverges or the
+# report cannot be built.
+CI_REPORT_OUT ?= results/ci-report
+ci-report: $(STAMP)
+	rm -rf $(CI_REPORT_OUT)
+	$(BIN)/dualmotor sweep experiments/sweeps/ci.yaml --out $(CI_REPORT_OUT) --quiet $(JOBS_OPT) $(SWEEP_ARGS)
 
 # numba caches compiled code beside the sources; a cached function does not notice edits to helpers it
 # inlined from another file, so developers editing the core clear the cache with this.

@@ -30,7 +30,6 @@ from dualmotor_cli import sweep as sweepmod
 from dualmotor_cli.config import ConfigError, parse_set
 
 app = typer.Typer(
-    help="Run a sweep file: experiments x strategies x variants x grids x repetitions, in parallel.",
     context_settings={"allow_interspersed_args": True},
     subcommand_metavar="",
     no_args_is_help=True,
@@ -156,15 +155,23 @@ def _dry_run(sweep: sweepmod.Sweep, out: Path, sets, exp_dir, resume: bool) -> N
 def sweep(
     file: Annotated[Path, typer.Argument(help="sweep file (YAML; format in docs/sweeps.md)", show_default=False)],
     out: Annotated[
-        Path | None, typer.Option("--out", "-o", help="output directory [default: results/sweeps/<sweep name>]")
+        Path | None, typer.Option("--out", "-o", help="output directory (default: results/sweeps/<sweep name>)")
     ] = None,
     jobs: Annotated[
-        int | None, typer.Option("--jobs", "-j", min=1, help="worker processes [default: all cores]")
+        int | None, typer.Option("--jobs", "-j", min=1, help="worker processes (default: all cores)")
     ] = None,
     resume: Annotated[bool, typer.Option("--resume", help="run only what is missing (and what failed)")] = False,
     force: Annotated[bool, typer.Option("--force", help="run everything again in a directory with a sweep")] = False,
     figures: Annotated[bool, typer.Option("--figures/--no-figures", help="write each run's figure.png")] = False,
-    report: Annotated[bool, typer.Option("--report/--no-report", help="write report.md/report.html")] = True,
+    report: Annotated[
+        bool | None,
+        typer.Option(
+            "--report/--no-report",
+            help="write report.md/report.html; --report: fail if the report module is missing "
+            "(default: if dualmotor_cli.report exists)",
+            show_default=False,
+        ),
+    ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="no progress; only failures and the result")] = False,
     set_: Annotated[
         list[str] | None, typer.Option("--set", "-s", help="override for every run: key.path=value (repeatable)")
@@ -176,7 +183,7 @@ def sweep(
         bool, typer.Option("--dry-run", help="list the runs and their directories, run nothing")
     ] = False,
 ) -> None:
-    """Run every run of a sweep file in parallel; write each run's directory, summary.csv and the report.
+    """Run a sweep file (experiments x strategies x variants x grids x repetitions) in parallel.
 
     Each run is an experiment with --set overrides; its results go to OUT/<experiment>-<hash of its resolved
     configuration>/ as with `dualmotor run`. summary.csv (one row per run: experiment, strategy, lambda, sign,
@@ -257,13 +264,17 @@ def sweep(
         raise typer.Exit(EXIT_TERMINATED if received else EXIT_INTERRUPTED)
 
     report_failed = False
-    if report:
+    if report is not False:
         t0 = time.perf_counter()
         try:
             md, html = build_report(outcome.out_dir)
             err_console.print(f"report: {md}, {html} ({time.perf_counter() - t0:.1f} s)", markup=False)
         except ReportUnavailable as exc:
-            err_console.print(f"report skipped: {exc}", markup=False)
+            if report:  # asked for explicitly
+                report_failed = True
+                err_console.print(f"error: report: {exc}", markup=False)
+            else:
+                err_console.print(f"report skipped: {exc}", markup=False)
         except Exception as exc:  # noqa: BLE001 - any failure to build the report fails the sweep
             report_failed = True
             err_console.print(f"error: report: {type(exc).__name__}: {' '.join(str(exc).split())}", markup=False)

@@ -1,0 +1,46 @@
+# The thesis suite (chapter 6): every experiment with the strategy combinations the thesis evaluated.
+#   make reproduce   (= dualmotor sweep experiments/sweeps/thesis.yaml --out results/reproduce)
+# Format: docs/sweeps.md. One row per run in summary.csv; report.md/report.html from dualmotor_cli.report.
+name: thesis
+description: Thesis chapter 6 -- limit cycles (fig. 6.1), finite-jerk step (figs. 6.2-6.3), cosine (figs. 6.4-6.5),
+  140 N weight applied and removed with sign(τ_m2(0)) = ±sign(F_D), three repetitions (figs. 6.6-6.15); beyond the
+  thesis (section 8.1) smooth force pulses of several magnitudes and a stiffness ramp.
+
+# The four control settings of figures 6.2-6.7 (and 6.8-6.15): no compensation, λ_v with sign_trqctrl/av, λ_s with
+# sign_trqctrl/av (the thesis's pick, chapter 8) and λ_s with sign_trqctrl/s. λ_v with sign_trqctrl/s is in none.
+strategies:
+  none: [strategy.name=none]
+  lambda_v-av: [strategy.name=thesis, strategy.thesis.switching=v, strategy.thesis.sign=av]
+  lambda_s-av: [strategy.name=thesis, strategy.thesis.switching=s, strategy.thesis.sign=av]
+  lambda_s-s: [strategy.name=thesis, strategy.thesis.switching=s, strategy.thesis.sign=s]
+
+# sign(τ_m2(0)) relative to the disturbance (section 6.2), for every strategy: the force gets the sign (same) or
+# the opposite sign (opposite) of motor 2's torque at the instant it starts (experiments/weight.yaml).
+variants:
+  initial_sign:
+    same: [scenario.force_sign_relative_to_motor2=same]
+    opposite: [scenario.force_sign_relative_to_motor2=opposite]
+
+experiments:
+  # Figure 6.1: regular control versus full torque control at p_ref = 0 (λ = 1 at rest; the experiment's
+  # header: --lambda v --sign av).
+  limit-cycle:
+    strategies: [none, lambda_v-av]
+    variants: {}
+  # Figures 6.2-6.5: no disturbance, all four settings.
+  step:
+    variants: {}
+  cosine:
+    variants: {}
+  # Figures 6.6-6.7: 4 settings x 2 cases x 3 repetitions (scenario.seed = 0, 1, 2 jitters the hanging of the
+  # weight as the thesis's manual repetitions did).
+  weight:
+    repetitions: 3
+  # Beyond the thesis (section 8.1): smooth pulses of three magnitudes, and the stiffness ramp, for no
+  # compensation and the two λ with sign_trqctrl/av.
+  weight-sweep:
+    strategies: [none, lambda_v-av, lambda_s-av]
+    grid:
+      scenario.force_n: [50.0, 140.0, 300.0]
+  stiffness:
+    strategies: [none, lambda_v-av, lambda_s-av]
