@@ -34,6 +34,7 @@ __all__ = [
     "compute_metrics",
     "copper_loss_proxy",
     "copper_loss_proxy_permille2_s",
+    "backlash_traversal_metrics",
     "disturbance_metrics",
     "gap_crossings",
     "iae_mm_s",
@@ -42,6 +43,8 @@ __all__ = [
     "overshoot_mm",
     "require_columns",
     "settling_time_s",
+    "stiffness_metrics",
+    "switching_region_mask",
 ]
 
 #: Columns :func:`compute_metrics` reads.
@@ -445,4 +448,146 @@ def disturbance_metrics(ts: pd.DataFrame, t_on_s: float, t_off_s: float, band_mm
         out[prefix + "settled"] = bool(settled)
         for m in _MOTORS:
             out[f"{prefix}gap_crossings_m{m}"] = gap_crossings(ts[f"contact_m{m}"].to_numpy()[win])
+    return out
+
+
+# ------------------------------------------------------------------------------- chapter-6 analyses
+
+
+def switching_region_mask(
+    ts: pd.DataFrame,
+    *,
+    delta_v_mm_s: float = 1.0,
+    delta_p_mm: float = 0.1,
+    margin_s: float = 0.0,
+    delta_sign: float = 1e-10,
+) -> np.ndarray:
+    """Samples of the region where the thesis's switching functions are active (figures 6.2-6.5).
+
+    The region is a property of the *reference trajectory* alone, so it is the same for every strategy run on
+    the same trajectory, and an IAE over it can be normalised against the no-compensation run.  A sample k is
+    in the core region when both
+
+    - λ_v (eq. 5.3 with δ_vmax = ``delta_v_mm_s``) or λ_s (eq. 5.4 with δ_pmax = ``delta_p_mm``), evaluated on
+      the reference (p = p_traj), is non-zero: ``|v_traj| < delta_v_mm_s`` or ``|s_traj - p_traj| < delta_p_mm``;
+    - sign_trqctrl/av (eq. 5.5 with δ_v = δ_a = ``delta_sign``) of the reference is non-zero: the trajectory
+      is slowing down towards, or resting at, a stationary point it approached (it is 0 from the start until
+      the first deceleration and while speeding up), so eq. 5.1 would give τ_m2 ≠ τ_totref.
+
+    The core region is then widened by ``margin_s`` on both sides (every sample within ``margin_s`` of a core
+    sample).  A step's region runs from where p_traj comes within δ_pmax of p_f (0.126 s before the end of the
+    figure 6.2 step) to the end of the run; a cosine's is the last stretch before each turning point (22 ms for
+    A = 90 mm, T = 3 s, δ_pmax = 0.1 mm), ending at the turning point.
+    """
+    require_columns(ts, ("t_s", "v_traj_mm_s", "a_traj_mm_s2", "p_traj_mm", "s_traj_mm"))
+    t = _time(ts)
+    v = _col(ts, "v_traj_mm_s")
+    a = _col(ts, "a_traj_mm_s2")
+    near = (np.abs(v) < delta_v_mm_s) | (np.abs(_col(ts, "s_traj_mm") - _col(ts, "p_traj_mm")) < delta_p_mm)
+    fwd, bwd = v > delta_sign, v < -delta_sign
+    acc, dec = a > delta_sign, a < -delta_sign
+    active = (fwd & dec) | (bwd & acc)
+    idle = (fwd & acc) | (bwd & dec)
+    decided = np.flatnonzero(active | idle)
+    # sign_trqctrl/av held between decisions (0 before the first): non-zero where the last decision was active
+    last = np.full(t.size, -1)
+    last[decided] = decided
+    last = np.maximum.accumulate(last)
+    core = near & (last >= 0) & active[np.maximum(last, 0)]
+    if margin_s <= 0 or not core.any():
+        return core
+    tc = t[core]
+    i = np.clip(np.searchsorted(tc, t), 0, tc.size - 1)
+    j = np.clip(i - 1, 0, tc.size - 1)
+    dist = np.minimum(np.abs(tc[i] - t), np.abs(t - tc[j]))
+    return dist <= margin_s + 1e-12
+
+
+def backlash_traversal_metrics(ts: pd.DataFrame, t_on_s: float, t_off_s: float, gap_um: Sequence[float]) -> dict:
+    """Where the pinions went in their gaps while a force was applied and removed (figures 6.8-6.15).
+
+    The encoder differences are taken relative to their value at the last sample before ``t_on_s`` (the thesis
+    reset them to zero once the cart rested after its step).  For each window (``applied_``: t_on..t_off,
+    ``removed_``: from t_off) and motor i:
+
+    - ``<prefix>enc_diff_m<i>_excursion_um``: max |enc_diff - enc_diff(t_on)| in the window,
+    - ``<prefix>enc_diff_m<i>_end_um``: enc_diff - enc_diff(t_on) at the window's last sample,
+    - ``<prefix>traversed_m<i>``: True when the excursion exceeds half of the motor's gap ``gap_um[i-1]`` (the
+      pinion went to the other side of its gap at some point in the window).
+
+    Also ``lambda_min_applied`` / ``lambda_min_removed`` (the least λ in the window: 0 means motor 2 went fully
+    to regular control) and ``sign_trqctrl_changes`` (changes of sign_trqctrl from t_on on).
+    """
+    if not t_on_s < t_off_s:
+        raise ValueError(f"t_on_s ({t_on_s}) must be before t_off_s ({t_off_s})")
+    require_columns(ts, ("t_s", "enc_diff_m1_um", "enc_diff_m2_um", "lambda", "sign_trqctrl"))
+    t = _time(ts)
+    before = np.flatnonzero(t < t_on_s)
+    k0 = int(before[-1]) if before.size else 0
+    out: dict[str, Any] = {}
+    for prefix, start, stop in (("applied_", t_on_s, t_off_s), ("removed_", t_off_s, None)):
+        win = t >= start
+        if stop is not None:
+            win &= t < stop
+        for m in _MOTORS:
+            e = _col(ts, f"enc_diff_m{m}_um")
+            d = e[win] - e[k0]
+            exc = _max_abs(d)
+            out[f"{prefix}enc_diff_m{m}_excursion_um"] = exc
+            out[f"{prefix}enc_diff_m{m}_end_um"] = _num(d[-1]) if d.size else None
+            out[f"{prefix}traversed_m{m}"] = bool(exc is not None and exc > 0.5 * float(gap_um[m - 1]))
+        lam = _col(ts, "lambda")[win]
+        out[f"lambda_min_{prefix.rstrip('_')}"] = _num(lam.min()) if lam.size else None
+    sgn = _col(ts, "sign_trqctrl")[t >= t_on_s]
+    out["sign_trqctrl_changes"] = int(np.count_nonzero(np.diff(sgn) != 0)) if sgn.size > 1 else 0
+    return out
+
+
+def stiffness_metrics(ts: pd.DataFrame, t_from_s: float, t_to_s: float) -> dict:
+    """Deflection of the cart under a slow force ramp at standstill (section 8.1, as Halt 2009 measured).
+
+    The deflection is x = (p_mm - p_traj_mm) - (the same at the last sample before ``t_from_s``) [um], the
+    measured cart position relative to where it rested before the load; F = ``f_ext_n`` [N].  Over the samples
+    ``t_from_s <= t_s <= t_to_s`` (the ramp):
+
+    - ``stiffness_n_per_um`` = sum F^2 / sum (F x): the inverse of the least-squares slope of x against F through
+      the origin (the compliance), i.e. the stiffness that best explains the deflections seen during the ramp;
+    - ``stiffness_secant_n_per_um`` = max |F| / max |x|: the worst case, from the largest deflection;
+    - ``stiffness_max_deflection_um`` (signed, the x of largest |x|), ``stiffness_end_deflection_um`` (at the
+      ramp's end), ``stiffness_ramp_rate_n_per_s`` (mean dF/dt), ``stiffness_gap_crossings_m1``/``_m2``.
+
+    With integral action a held force is eventually taken up completely (the static stiffness of the loop is
+    infinite); under a ramp the deflection tends to a value proportional to the ramp rate, so the stiffness is
+    quoted with its ramp rate.  None where undefined (no force or no deflection).
+    """
+    require_columns(ts, ("t_s", "p_mm", "p_traj_mm", "f_ext_n", "contact_m1", "contact_m2"))
+    t = _time(ts)
+    before = np.flatnonzero(t < t_from_s)
+    k0 = int(before[-1]) if before.size else 0
+    x_all = (_col(ts, "p_mm") - _col(ts, "p_traj_mm")) * 1e3
+    win = (t >= t_from_s) & (t <= t_to_s)
+    x = x_all[win] - x_all[k0]
+    f = _col(ts, "f_ext_n")[win]
+    out: dict[str, Any] = {
+        "stiffness_n_per_um": None,
+        "stiffness_secant_n_per_um": None,
+        "stiffness_max_deflection_um": None,
+        "stiffness_end_deflection_um": None,
+        "stiffness_ramp_rate_n_per_s": None,
+        "stiffness_gap_crossings_m1": gap_crossings(ts["contact_m1"].to_numpy()[win]),
+        "stiffness_gap_crossings_m2": gap_crossings(ts["contact_m2"].to_numpy()[win]),
+    }
+    if x.size < 2:
+        return out
+    fx = float(np.sum(f * x))
+    if fx > 0:
+        out["stiffness_n_per_um"] = _num(float(np.sum(f * f)) / fx)
+    k = int(np.argmax(np.abs(x)))
+    if abs(x[k]) > 0:
+        out["stiffness_secant_n_per_um"] = _num(float(np.max(np.abs(f))) / abs(x[k]))
+    out["stiffness_max_deflection_um"] = _num(x[k])
+    out["stiffness_end_deflection_um"] = _num(x[-1])
+    tw = t[win]
+    if tw[-1] > tw[0]:
+        out["stiffness_ramp_rate_n_per_s"] = _num((f[-1] - f[0]) / (tw[-1] - tw[0]))
     return out

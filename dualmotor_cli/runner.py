@@ -22,12 +22,21 @@ import numpy as np
 import pandas as pd
 
 from . import config as cfgmod
+from . import metrics as metmod
 from .config import ConfigError
+from .constants import LIN_ENCODER_MM_PER_TICK
 from .control.params import PRESETS, ControllerParams, controller_numeric
 from .fileio import atomic_dir, json_safe
 from .metrics import compute_metrics
 from .rack.params import RackParams, rack_numeric
-from .scenarios import ScenarioParams, force_profile_n, force_sign
+from .scenarios import (
+    ScenarioParams,
+    effective_scenario,
+    force_profile_n,
+    force_sign,
+    relative_case,
+    with_force_sign,
+)
 from .sim import COLUMNS, PreparedRun, prepare, run_prepared
 from .strategies import REGISTRY, get_strategy
 from .trajectories import TrajectorySpec, sample_trajectory, trajectory_end_s
@@ -43,6 +52,27 @@ class SimulationParams:
 
     duration_s: float = _f(10.0, "s", "simulated time", gt=0, max=3600)
     substeps: int = _f(20, "", "rack integration substeps per 1 ms sample", min=1, max=1000)
+
+
+@dataclass(frozen=True)
+class AnalysisParams:
+    """Experiment-specific metrics computed after the run (thesis chapter 6; definitions in docs/chapter6.md).
+
+    The region IAE is computed for every run with a stationary point after a motion; the disturbance and
+    backlash-traversal metrics for every run whose force is applied and removed; the limit-cycle and stiffness
+    metrics when switched on here (``experiments/limit-cycle.yaml``, ``experiments/stiffness.yaml``).
+    """
+
+    settling_band_mm: float = _f(1e-4, "mm", "settling band of the disturbance metrics (thesis 6.2: 1e-4 mm)", gt=0)
+    region_delta_v_mm_s: float = _f(1.0, "mm/s", "switching region: |v_traj| below this (λ_v's δ_vmax)", gt=0)
+    region_delta_p_mm: float | None = _f(
+        None, "mm", "switching region: |s_traj - p_traj| below this (λ_s's δ_pmax; null: controller δ_2)", gt=0
+    )
+    region_margin_s: float = _f(0.0, "s", "widen the switching region by this on both sides", min=0)
+    limit_cycle_from_s: float | None = _f(
+        None, "s", "limit-cycle metrics (lc_*) of p_mm from this time on (null: not computed)", min=0
+    )
+    stiffness: bool = _f(False, "", "stiffness metrics over the force ramp t_on_s..t_on_s + rise_s")
 
 
 @dataclass(frozen=True)
@@ -97,6 +127,7 @@ SCHEMA = {
     "strategy": _validate_strategy,
     "scenario": ScenarioParams,
     "simulation": SimulationParams,
+    "analysis": AnalysisParams,
 }
 
 #: Files under ``experiments/`` every run starts from, in this order; the experiment's own file comes after.
@@ -114,10 +145,15 @@ class RunConfig:
     strategy: StrategyConfig
     scenario: ScenarioParams
     simulation: SimulationParams
+    analysis: AnalysisParams = AnalysisParams()
 
     def plain(self) -> dict:
-        """The resolved configuration as plain YAML-able data (what ``config.yaml`` holds)."""
-        return {
+        """The resolved configuration as plain YAML-able data (what ``config.yaml`` holds).
+
+        The ``analysis`` section (which metrics are computed, not how the rack moves) is included only when it
+        differs from its defaults, so runs without one keep their configuration and hash.
+        """
+        out = {
             "rack": cfgmod.to_plain(self.rack),
             "controller": cfgmod.to_plain(self.controller),
             "trajectory": cfgmod.to_plain(self.trajectory),
@@ -125,6 +161,9 @@ class RunConfig:
             "scenario": cfgmod.to_plain(self.scenario),
             "simulation": cfgmod.to_plain(self.simulation),
         }
+        if self.analysis != AnalysisParams():
+            out["analysis"] = cfgmod.to_plain(self.analysis)
+        return out
 
     def hash(self) -> str:
         return cfgmod.config_hash({"experiment": self.experiment, **self.plain()})
@@ -180,33 +219,147 @@ def trajectory_array(samples) -> np.ndarray:
     return np.column_stack([samples.p_mm, samples.v_mm_s, samples.a_mm_s2, j, samples.s_mm])
 
 
-def prepare_run(cfg: RunConfig) -> PreparedRun:
-    """Turn a resolved configuration into the packed arrays of the simulation core."""
-    samples = sample_trajectory(cfg.trajectory, cfg.simulation.duration_s)
+@dataclass(frozen=True)
+class ForceInfo:
+    """How a run's external force was realised (see :mod:`dualmotor_cli.scenarios`)."""
+
+    scenario: ScenarioParams  # effective: jitter applied, force_n signed as applied
+    case: str  # how its sign was set: none, same, opposite (relative to motor 2's torque at t_on)
+    tau_m1_at_on_permille: float | None = None  # torque commands at the force's start (from the probe)
+    tau_m2_at_on_permille: float | None = None
+
+
+def _prepare_core(cfg: RunConfig, traj: np.ndarray, f_ext: np.ndarray) -> PreparedRun:
     return prepare(
         rack_numeric(cfg.rack),
         controller_numeric(cfg.controller),
         get_strategy(cfg.strategy.name),
         cfg.strategy.params,
-        trajectory_array(samples),
-        f_ext_n=force_profile_n(samples.t_s, cfg.scenario),
+        traj,
+        f_ext_n=f_ext,
         substeps=cfg.simulation.substeps,
         f_sign=force_sign(cfg.scenario),
     )
 
 
+def _prepare(cfg: RunConfig) -> tuple[PreparedRun, ForceInfo]:
+    samples = sample_trajectory(cfg.trajectory, cfg.simulation.duration_s)
+    traj = trajectory_array(samples)
+    sc = effective_scenario(cfg.scenario)
+    case = relative_case(sc, cfg.strategy.params) if sc.force_n != 0 else "none"
+    info = ForceInfo(sc, case)
+    if case in ("same", "opposite"):
+        # Motor 2's torque at the force's start decides its sign: simulate the (force-free, causal) prefix.
+        k_on = int(np.searchsorted(samples.t_s, sc.t_on_s - 1e-9))
+        if k_on >= len(samples.t_s):
+            raise ValueError(f"scenario.t_on_s ({sc.t_on_s:g} s) is after the end of the run")
+        out = run_prepared(_prepare_core(cfg, traj[: k_on + 1], np.zeros(k_on + 1)))
+        tau1 = float(out[k_on, COLUMNS.index("tau_m1_cmd_permille")])
+        tau2 = float(out[k_on, COLUMNS.index("tau_m2_cmd_permille")])
+        if tau2 == 0.0:
+            raise ValueError(
+                f"scenario.force_sign_relative_to_motor2={case}: motor 2 holds no torque at t_on_s={sc.t_on_s:g} s, "
+                "so sign(τ_m2(0)) is undefined (start with a step, or give force_n its sign and set 'none')"
+            )
+        sign = np.sign(tau2) * (1.0 if case == "same" else -1.0)
+        info = ForceInfo(with_force_sign(sc, sign), case, tau1, tau2)
+    return _prepare_core(cfg, traj, force_profile_n(samples.t_s, info.scenario)), info
+
+
+def prepare_run(cfg: RunConfig) -> PreparedRun:
+    """Turn a resolved configuration into the packed arrays of the simulation core.
+
+    The scenario's repetition jitter is applied and, for ``force_sign_relative_to_motor2: same|opposite``, the
+    force's sign is found by simulating the run up to ``t_on_s`` first.
+    """
+    return _prepare(cfg)[0]
+
+
+def analysis_metrics(ts: pd.DataFrame, cfg: RunConfig, info: ForceInfo | None = None) -> dict:
+    """The experiment-specific metrics of a run (chapter 6), computed from its time series and configuration.
+
+    Keys (all runs): ``region_iae_mm_s`` (∫|p_error| dt over :func:`metrics.switching_region_mask`, None if the
+    region is empty), ``region_start_s``, ``region_duration_s``, ``lambda_iae_mm_s`` and ``lambda_active_s``
+    (the same over this run's own samples with λ > 0), ``scenario_*`` (the effective force: signed
+    ``force_n``, ``t_on_s``, ``t_off_s``, ``rise_s``, ``fall_s``, ``profile``, ``seed``), ``disturbance_case``.
+    With a force applied and removed: :func:`metrics.disturbance_metrics` and
+    :func:`metrics.backlash_traversal_metrics`.  With ``analysis.limit_cycle_from_s``: ``lc_*`` from
+    :func:`metrics.limit_cycle_metrics` and ``lc_p_peak_to_peak_ticks``.  With ``analysis.stiffness``:
+    :func:`metrics.stiffness_metrics` over ``t_on_s .. t_on_s + rise_s``.
+    """
+    an = cfg.analysis
+    if info is None:
+        info = ForceInfo(effective_scenario(cfg.scenario), "none")
+    sc = info.scenario
+    delta_p = an.region_delta_p_mm if an.region_delta_p_mm is not None else cfg.controller.friction_delta2_mm
+    mask = metmod.switching_region_mask(
+        ts,
+        delta_v_mm_s=an.region_delta_v_mm_s,
+        delta_p_mm=delta_p,
+        margin_s=an.region_margin_s,
+    )
+    t = ts["t_s"].to_numpy(dtype=float)
+    dt = np.diff(t)
+    lam = ts["lambda"].to_numpy(dtype=float) > 0
+    out: dict[str, Any] = {
+        "region_iae_mm_s": metmod.iae_mm_s(ts, mask) if (mask[:-1] & mask[1:]).any() else None,
+        "region_start_s": float(t[mask][0]) if mask.any() else None,
+        "region_duration_s": float(np.sum(dt[mask[:-1] & mask[1:]])),
+        "lambda_iae_mm_s": metmod.iae_mm_s(ts, lam),
+        "lambda_active_s": float(np.sum(dt[lam[:-1] & lam[1:]])),
+        "scenario_force_n": sc.force_n,
+        "scenario_t_on_s": sc.t_on_s,
+        "scenario_t_off_s": sc.t_off_s,
+        "scenario_rise_s": sc.rise_s,
+        "scenario_fall_s": sc.fall_s,
+        "scenario_profile": sc.profile,
+        "scenario_seed": cfg.scenario.seed,
+        "disturbance_case": info.case if sc.force_n != 0 else None,
+        "tau_m1_at_t_on_permille": info.tau_m1_at_on_permille,
+        "tau_m2_at_t_on_permille": info.tau_m2_at_on_permille,
+    }
+    if sc.force_n != 0 and sc.t_on_s <= t[-1]:
+        if info.tau_m2_at_on_permille is None:
+            k_on = int(np.searchsorted(t, sc.t_on_s - 1e-9))
+            out["tau_m1_at_t_on_permille"] = float(ts["tau_m1_cmd_permille"].iloc[k_on])
+            out["tau_m2_at_t_on_permille"] = float(ts["tau_m2_cmd_permille"].iloc[k_on])
+        tau2 = out["tau_m2_at_t_on_permille"]
+        # sign(τ_m2(0)) relative to sign(F_D), as the thesis labels its cases (whatever set the force's sign)
+        out["motor2_relative_sign"] = None if tau2 == 0 else float(np.sign(tau2) * np.sign(sc.force_n))
+    if sc.force_n != 0 and sc.t_off_s is not None and sc.t_on_s < sc.t_off_s < t[-1]:
+        out.update(metmod.disturbance_metrics(ts, sc.t_on_s, sc.t_off_s, band_mm=an.settling_band_mm))
+        out.update(
+            metmod.backlash_traversal_metrics(
+                ts, sc.t_on_s, sc.t_off_s, (cfg.rack.gap_motor1_um, cfg.rack.gap_motor2_um)
+            )
+        )
+    if an.limit_cycle_from_s is not None:
+        lc = metmod.limit_cycle_metrics(ts, an.limit_cycle_from_s)
+        out.update({f"lc_{k}": v for k, v in lc.items()})
+        ptp = lc["p_peak_to_peak_mm"]
+        out["lc_p_peak_to_peak_ticks"] = None if ptp is None else ptp / LIN_ENCODER_MM_PER_TICK
+    if an.stiffness and sc.force_n != 0:
+        t_end = sc.t_on_s + sc.rise_s if sc.profile == "trapezoid" else 0.5 * (sc.t_on_s + sc.t_off_s)
+        out.update(metmod.stiffness_metrics(ts, sc.t_on_s, t_end))
+    return out
+
+
 def simulate_run(cfg: RunConfig) -> tuple[pd.DataFrame, dict]:
     """Simulate a resolved run in memory; returns the time series and its metrics.
+
+    The metrics are :func:`metrics.compute_metrics` plus :func:`analysis_metrics` (the chapter-6 ones).
 
     Raises
     ------
     SimulationDiverged
         If the integration produced NaN or a runaway state.
     """
-    ts = pd.DataFrame(run_prepared(prepare_run(cfg)), columns=list(COLUMNS))
+    prepared, info = _prepare(cfg)
+    ts = pd.DataFrame(run_prepared(prepared), columns=list(COLUMNS))
     metrics = compute_metrics(
         ts, trajectory_end_s=trajectory_end_s(cfg.trajectory), delta_v_mm_s=cfg.trajectory.delta_v_mm_s
     )
+    metrics.update(analysis_metrics(ts, cfg, info))
     return ts, metrics
 
 

@@ -1,12 +1,33 @@
 """Disturbance scenarios: the external force on the cart (thesis section 6.2 and its outlook, section 8.1).
 
-A scenario is a force that is applied at ``t_on_s``, held, and removed at ``t_off_s``.  Its edges take
-``rise_s``/``fall_s``: zero is a true step; the thesis's hand-hung weight evidently came on over a fraction of a
-second (see docs), so the edge time is a parameter.  Edges are linear ramps or raised-cosine (smooth) ramps.
+A scenario is a force that is applied at ``t_on_s``, held, and removed at ``t_off_s``.  Two profiles:
+
+- ``trapezoid`` (default): edges of ``rise_s``/``fall_s`` (zero is a true step), linear ramps or raised-cosine
+  (smooth) ramps, and the full force held in between.  The thesis's hand-hung weight evidently came on over a
+  fraction of a second (see ``docs/chapter6.md``), so the edge time is a parameter.  A slow linear ramp with
+  ``t_off_s: null`` is the stiffness experiment's load.
+- ``half_sine``: ``F sin(π (t - t_on) / (t_off - t_on))`` between ``t_on_s`` and ``t_off_s`` (a smooth,
+  repeatable pulse, section 8.1); ``rise_s``/``fall_s`` are not used.
+
+**Direction relative to motor 2** (the thesis's cases sign(τ_m2(0)) = ±sign(F_D), section 6.2).  With
+``force_sign_relative_to_motor2: same`` or ``opposite`` the sign of ``force_n`` is ignored and the force is given
+the sign (or the opposite sign) of motor 2's torque command at the instant the force starts, found by simulating
+the run up to ``t_on_s`` first (the run is causal, so that prefix is the run's own).  This makes the cases
+meaningful for every strategy: after a positive step motor 2 holds about -143 permille under the thesis's
+sign_trqctrl/av (it opposes the motion) but about +70 permille without compensation (the friction feed-forward
+and the integral that both motors hold at rest).  ``auto`` (the default) takes the case from the active
+strategy's ``initial_sign`` if it has one set to same/opposite, else the force keeps the sign of ``force_n``.
+
+**Repetitions** (the thesis repeated each weight case three times, with poor repeatability).  With ``seed`` set,
+the start and end times are shifted by independent uniform draws in ±``timing_jitter_s`` and the edge times are
+scaled by 1 + draws in ±``rise_jitter_fraction``: repetition k is ``--set scenario.seed=k``.  The draws are made by
+:func:`effective_scenario`; ``seed: null`` means no jitter.  The configuration keeps the nominal values; the
+effective ones are reported in the run's metrics (``scenario_*``).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -15,6 +36,10 @@ import numpy as np
 
 def _f(default, unit, doc, **bounds):
     return field(default=default, metadata={"unit": unit, "doc": doc, **bounds})
+
+
+PROFILES = ("trapezoid", "half_sine")
+RELATIVE = ("auto", "none", "same", "opposite")
 
 
 @dataclass(frozen=True)
@@ -27,10 +52,52 @@ class ScenarioParams:
     rise_s: float = _f(0.0, "s", "edge time when applied (0: a true step)", min=0)
     fall_s: float = _f(0.0, "s", "edge time when removed (0: a true step)", min=0)
     edge: str = _f("cosine", "", "edge shape: linear ramp or raised cosine", choices=("linear", "cosine"))
+    profile: str = _f(
+        "trapezoid", "", "trapezoid (edges rise_s/fall_s, held between) or half_sine (t_on..t_off)", choices=PROFILES
+    )
+    force_sign_relative_to_motor2: str = _f(
+        "auto",
+        "",
+        "same/opposite: the force gets the sign (or the opposite sign) of motor 2's torque at t_on (thesis 6.2: "
+        "sign(τ_m2(0)) = ±sign(F_D)); none: the sign of force_n; auto: the active strategy's initial_sign if "
+        "same/opposite, else none",
+        choices=RELATIVE,
+    )
+    seed: int | None = _f(None, "", "repetition seed of the timing and rise-time jitter (null: no jitter)", min=0)
+    timing_jitter_s: float = _f(0.0, "s", "t_on_s and t_off_s each shifted by a uniform draw in ±this", min=0)
+    rise_jitter_fraction: float = _f(
+        0.0, "", "rise_s and fall_s each scaled by 1 + a uniform draw in ±this (a true step stays one)", min=0, lt=1
+    )
 
     def __post_init__(self):
         if self.t_off_s is not None and self.t_off_s < self.t_on_s + self.rise_s:
             raise ValueError("t_off_s must be at or after t_on_s + rise_s (the force must finish coming on)")
+        if self.profile == "half_sine" and (self.t_off_s is None or self.t_off_s <= self.t_on_s):
+            raise ValueError("profile half_sine needs t_off_s after t_on_s (the pulse lasts t_on_s..t_off_s)")
+
+
+def effective_scenario(sc: ScenarioParams) -> ScenarioParams:
+    """The scenario with its repetition jitter applied (``sc`` itself when ``seed`` is null or no jitter is set).
+
+    Draws, in this order, from ``numpy.random.default_rng(seed)``: the shifts of ``t_on_s`` and ``t_off_s``
+    (uniform in ±``timing_jitter_s``), then the factors of ``rise_s`` and ``fall_s`` (1 + uniform in
+    ±``rise_jitter_fraction``).  Times are clipped at 0, ``t_off_s`` at ``t_on_s + rise_s`` so the force still finishes
+    coming on before it goes off.  The result has ``seed: null``, so applying this twice jitters once.
+    """
+    if sc.seed is None or (sc.timing_jitter_s == 0 and sc.rise_jitter_fraction == 0):
+        return sc
+    rng = np.random.default_rng(sc.seed)
+    d_on, d_off = rng.uniform(-1.0, 1.0, 2) * sc.timing_jitter_s
+    g_rise, g_fall = 1.0 + rng.uniform(-1.0, 1.0, 2) * sc.rise_jitter_fraction
+    t_on = max(0.0, sc.t_on_s + float(d_on))
+    rise = sc.rise_s * float(g_rise)
+    fall = sc.fall_s * float(g_fall)
+    t_off = None
+    if sc.t_off_s is not None:
+        t_off = max(t_on + rise, sc.t_off_s + float(d_off))
+        if sc.profile == "half_sine":
+            t_off = max(t_off, t_on + 1e-3)
+    return dataclasses.replace(sc, t_on_s=t_on, t_off_s=t_off, rise_s=rise, fall_s=fall, seed=None)
 
 
 def _edge(u: np.ndarray, shape: str) -> np.ndarray:
@@ -43,6 +110,8 @@ def _edge(u: np.ndarray, shape: str) -> np.ndarray:
 def force_profile_n(t_s: np.ndarray, sc: ScenarioParams) -> np.ndarray:
     """External force [N] at the sample times ``t_s`` for scenario ``sc`` (held over each 1 ms sample).
 
+    The jitter is not applied here: pass :func:`effective_scenario` ``(sc)`` for a repetition.
+
     Parameters
     ----------
     t_s : array
@@ -52,11 +121,15 @@ def force_profile_n(t_s: np.ndarray, sc: ScenarioParams) -> np.ndarray:
     Returns
     -------
     array
-        Force [N]; exactly 0 before ``t_on_s`` and after the fall has ended.
+        Force [N]; exactly 0 before ``t_on_s`` and after the fall (or the half-sine) has ended.
     """
     t = np.asarray(t_s, dtype=float)
     if sc.force_n == 0.0:
         return np.zeros_like(t)
+    if sc.profile == "half_sine":
+        span = sc.t_off_s - sc.t_on_s
+        inside = (t >= sc.t_on_s) & (t < sc.t_off_s)
+        return np.where(inside, sc.force_n * np.sin(math.pi * np.clip((t - sc.t_on_s) / span, 0.0, 1.0)), 0.0)
     on = np.where(t >= sc.t_on_s, 1.0, 0.0) if sc.rise_s == 0 else _edge((t - sc.t_on_s) / sc.rise_s, sc.edge)
     if sc.t_off_s is not None:
         if sc.fall_s == 0:
@@ -69,3 +142,17 @@ def force_profile_n(t_s: np.ndarray, sc: ScenarioParams) -> np.ndarray:
 def force_sign(sc: ScenarioParams) -> float:
     """Sign of the scenario's disturbance (+1, -1, or 0 without one), given to strategies."""
     return float(np.sign(sc.force_n))
+
+
+def relative_case(sc: ScenarioParams, strategy_params) -> str:
+    """``same``, ``opposite`` or ``none``: how the force's sign is set (resolves ``auto``, see module doc)."""
+    mode = sc.force_sign_relative_to_motor2
+    if mode == "auto":
+        init = getattr(strategy_params, "initial_sign", "none")
+        mode = init if init in ("same", "opposite") else "none"
+    return mode
+
+
+def with_force_sign(sc: ScenarioParams, sign: float) -> ScenarioParams:
+    """``sc`` with ``force_n`` given the sign ``sign`` (+1 or -1)."""
+    return dataclasses.replace(sc, force_n=math.copysign(abs(sc.force_n), sign))
