@@ -741,12 +741,6 @@ def run_sweep(
     flush()
     total = len(planned)
     done = len(results)
-    if on_start is not None:
-        on_start(total, skipped, done - skipped)
-    for i in sorted(results):
-        if results[i]["status"] != STATUS_OK and on_result is not None:
-            on_result(results[i], done, total)
-
     outcome = SweepOutcome(out, summary_path, [], total, skipped=skipped, duplicates=duplicates)
 
     def finish(run: PlannedRun, status, error, metrics, elapsed) -> None:
@@ -760,16 +754,27 @@ def run_sweep(
 
     jobs = max(1, jobs or os.cpu_count() or 1)
     jobs = min(jobs, max(1, len(todo)))
+    pool = None
     try:
         if todo:
             _warm_up(todo)
-        if jobs == 1:
+        if todo and jobs > 1:
+            pool = _new_pool(jobs)  # fork now, before the caller's progress display starts its thread
+        if on_start is not None:
+            on_start(total, skipped, done - skipped)
+        for i in sorted(results):
+            if results[i]["status"] != STATUS_OK and on_result is not None:
+                on_result(results[i], done, total)
+        if pool is None:
             for run in todo:
                 finish(run, *execute_run(run.cfg, str(out), figures))
-        elif todo:
-            _run_pool(todo, out, jobs, figures, finish)
+        else:
+            _run_pool(pool, todo, out, jobs, figures, finish)
     except KeyboardInterrupt:
         outcome.interrupted = True
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=False, cancel_futures=True)
     flush()
     outcome.rows = [results[i] for i in sorted(results)]
     outcome.wall_s = time.perf_counter() - t_start
@@ -788,15 +793,23 @@ def _terminate(pool: cf.ProcessPoolExecutor) -> None:
             pass
 
 
-def _run_pool(todo: list[PlannedRun], out: Path, jobs: int, figures: bool, finish) -> None:
-    """Run ``todo`` on a process pool, at most ``2 jobs`` submitted at a time (few to cancel on Ctrl-C)."""
-    pending = list(reversed(todo))
+def _new_pool(jobs: int) -> cf.ProcessPoolExecutor:
+    """A process pool whose ``jobs`` workers are already started (forked from this process on Linux)."""
     pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=_mp_context(), initializer=_worker_init)
+    for f in [pool.submit(_noop) for _ in range(jobs)]:
+        f.result()
+    return pool
+
+
+def _run_pool(pool: cf.ProcessPoolExecutor, todo: list[PlannedRun], out: Path, jobs: int, figures: bool, finish):
+    """Run ``todo`` on ``pool``, at most ``2 jobs`` submitted at a time (few to cancel on Ctrl-C).
+
+    If the pool breaks (a worker died), a fresh pool runs the rest and the runs that were in flight once more.
+    """
+    pending = list(reversed(todo))
     in_flight: dict[cf.Future, PlannedRun] = {}
+    tries: dict[int, int] = {}
     try:
-        # Start every worker now, before the caller's progress-bar thread is busy (fork copies locks).
-        for f in [pool.submit(_noop) for _ in range(jobs)]:
-            f.result()
         while pending or in_flight:
             while pending and len(in_flight) < 2 * jobs:
                 run = pending.pop()
@@ -805,22 +818,30 @@ def _run_pool(todo: list[PlannedRun], out: Path, jobs: int, figures: bool, finis
                 except cf.process.BrokenProcessPool:
                     pending.append(run)
                     pool.shutdown(wait=False, cancel_futures=True)
-                    pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=_mp_context(), initializer=_worker_init)
+                    pool = _new_pool(jobs)
             finished, _ = cf.wait(in_flight, return_when=cf.FIRST_COMPLETED)
-            broken = False
+            died: list[PlannedRun] = []
             for fut in finished:
                 run = in_flight.pop(fut)
                 try:
                     finish(run, *fut.result())
-                except cf.process.BrokenProcessPool as exc:
-                    broken = True
-                    finish(run, STATUS_FAILED, _one_line(f"worker process died ({exc})"), None, None)
-            if broken:  # every run in flight died with the pool; the rest go to a fresh one
-                for run in list(in_flight.values()):
-                    finish(run, STATUS_FAILED, "worker process died (BrokenProcessPool)", None, None)
+                except cf.process.BrokenProcessPool:
+                    died.append(run)
+                except Exception as exc:  # noqa: BLE001 - e.g. a result that cannot be sent back
+                    finish(run, STATUS_FAILED, _one_line(f"{type(exc).__name__}: {exc}"), None, None)
+            if died:
+                # A worker died (killed, out of memory): every run in flight is lost with the pool. Each gets one
+                # more try in a fresh pool; a run that was in flight when a pool broke twice fails.
+                died.extend(in_flight.values())
                 in_flight.clear()
+                for run in died:
+                    tries[run.index] = tries.get(run.index, 0) + 1
+                    if tries[run.index] >= 2:
+                        finish(run, STATUS_FAILED, "worker process died (twice; killed or out of memory?)", None, None)
+                    else:
+                        pending.append(run)
                 pool.shutdown(wait=False, cancel_futures=True)
-                pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=_mp_context(), initializer=_worker_init)
+                pool = _new_pool(jobs)
     except KeyboardInterrupt:
         # Stop submitting; let the running runs finish (their directories are written atomically anyway).
         for fut in in_flight:

@@ -339,3 +339,21 @@ def test_repository_sweep_files_are_valid(name):
         raise
     runs = sw.expand(spec)
     assert runs and spec.name == name
+
+
+def test_thesis_suite_has_the_chapter_6_combinations_and_every_run_resolves(tmp_path):
+    try:
+        spec = sw.load_sweep(REPO_SWEEPS / "thesis.yaml")
+    except ConfigError as exc:
+        pytest.skip(f"an experiment of thesis.yaml is not written yet: {exc}")
+    planned, dup = sw.plan(sw.expand(spec), tmp_path)
+    assert not dup and [p.error for p in planned if p.error] == []
+    settings = {("none", ""), ("v", "av"), ("s", "av"), ("s", "s")}  # figures 6.2-6.7
+    for exp in ("step", "cosine", "weight"):
+        assert {(p.ids["lambda"], p.ids["sign"]) for p in planned if p.ids["experiment"] == exp} == settings
+    weight = [p.ids for p in planned if p.ids["experiment"] == "weight"]
+    assert len(weight) == 4 * 2 * 3
+    assert {(w["initial_sign"], w["repetition"]) for w in weight} == {
+        (case, k) for case in ("same", "opposite") for k in range(3)
+    }
+    assert {p.cfg.scenario.seed for p in planned if p.ids["experiment"] == "weight"} == {0, 1, 2}
