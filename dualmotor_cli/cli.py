@@ -14,6 +14,7 @@ from rich.console import Console
 from rich.table import Table
 
 from . import runner
+from .commands import report as report_cmd
 from .commands import sweep
 from .commands import trajectory as trajectory_cmd
 from .config import ConfigError
@@ -32,6 +33,7 @@ list_app = typer.Typer(help="List what can be configured.", no_args_is_help=True
 app.add_typer(run_app, name="run")
 app.add_typer(list_app, name="list")
 app.add_typer(trajectory_cmd.app, name="trajectory")
+app.add_typer(report_cmd.app, name="report")
 app.add_typer(sweep.app, name="sweep")
 
 console = Console()
@@ -209,6 +211,18 @@ for _name, _doc in (
     ("step", "Finite-jerk step of figure 6.2 (j 300, a 200, v 200 mm/s, 300 mm)."),
     ("step-infinite-jerk", "Infinite-jerk step (eqs. 3.1-3.9) with the figure 6.2 limits."),
     ("cosine", "Cosine trajectory of figure 6.4 (A = 90 mm, T = 3 s)."),
+    ("limit-cycle", "p_ref = 0 held after a short push (figure 6.1); --lambda v --sign av: full torque control."),
+    (
+        "weight",
+        "140 N weight applied and removed after a step (figures 6.6-6.15); cases: --initial-sign or "
+        "--set scenario.force_sign_relative_to_motor2=same|opposite; repetition k: --set scenario.seed=k.",
+    ),
+    (
+        "weight-sweep",
+        "Smooth force pulse (half-sine; --set scenario.profile=trapezoid: ramps) of any magnitude "
+        "(--set scenario.force_n=F), section 8.1.",
+    ),
+    ("stiffness", "Slow force ramp at standstill: deflection against force, stiffness in N/um (section 8.1)."),
 ):
     run_app.command(_name)(_make_run_command(_name, _doc))
 
