@@ -432,20 +432,13 @@ def _section_weight_sweep(doc: Doc, res: suite.Results) -> None:
     doc.p(
         "The weight experiment's start, loaded with smooth, exactly repeatable pulses instead of a hung weight: a "
         "1 s half-sine (default) or a linear ramp-hold-ramp (`scenario.profile=trapezoid`), over a range of "
-        "magnitudes. Maximum |p_error| during the pulse (applied) and after it (removed)."
+        "magnitudes. Maximum |p_error| during the pulse (t_on..t_off) and after it, and the settling time into "
+        "1e-4 mm after it (within the rest of the run)."
     )
+    header = ["profile", "setting", "case", "|F| [N]", "max during the pulse [um]", "max after it [um]"]
+    header += ["settling after it [s]", "m1/m2 traversed"]
     doc.table(
-        [
-            "profile",
-            "setting",
-            "case",
-            "|F| [N]",
-            "applied max [um]",
-            "removed max [um]",
-            "applied settling [s]",
-            "removed settling [s]",
-            "m1/m2 traversed",
-        ],
+        header,
         [
             [
                 r["profile"],
@@ -454,7 +447,6 @@ def _section_weight_sweep(doc: Doc, res: suite.Results) -> None:
                 f"{r['force_n']:g}",
                 _f(r["applied_um"], "{:.1f}"),
                 _f(r["removed_um"], "{:.1f}"),
-                r["applied_settling"].text(fmt="{:.2f}"),
                 r["removed_settling"].text(fmt="{:.2f}"),
                 f"{'yes' if r['traversed_m1'] else 'no'}/{'yes' if r['traversed_m2'] else 'no'}",
             ]

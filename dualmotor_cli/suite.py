@@ -505,7 +505,12 @@ def weight_sweep_table(res: Results) -> list[dict]:
     runs = res.of("weight-sweep")
     for (profile, key, case, mag), group in sorted(
         _group(runs, lambda r: (r.variant, r.key, r.case or "", abs(r.m("scenario_force_n") or 0.0))).items(),
-        key=lambda kv: (kv[0][0], _order([kv[0][1], *STRATEGY_ORDER]).index(kv[0][1]), kv[0][2], kv[0][3]),
+        key=lambda kv: (
+            kv[0][0],
+            _order([kv[0][1], *STRATEGY_ORDER]).index(kv[0][1]),
+            {"same": 0, "opposite": 1}.get(kv[0][2], 2),
+            kv[0][3],
+        ),
     ):
         rows.append(
             {
@@ -641,7 +646,7 @@ def finding_step(res: Results, text: str) -> Finding:
         order_ok = 1.0 <= ls["normalised"] < lv["normalised"]
         checks.append(
             (
-                f"IAE ranking none < λ_s < λ_v (ours 1 : {ls['normalised']:.3g} : {lv['normalised']:.3g})",
+                f"IAE ranking none < λ_s < λ_v (ours 1 : {ls['normalised']:.4g} : {lv['normalised']:.4g})",
                 order_ok,
             )
         )
@@ -665,12 +670,12 @@ def finding_step(res: Results, text: str) -> Finding:
                 target / 3 <= none["overshoot_um"] <= 3 * target,
             )
         )
-    if ls and none and ls["overshoot_um"] is not None and none["overshoot_um"] is not None:
+    if ls and ls["overshoot_um"] is not None:
         checks.append(
             (
-                f"λ_s: no overshoot, more damped (ours {ls['overshoot_um']:.2g} um vs {none['overshoot_um']:.2g} um "
-                "without compensation)",
-                ls["overshoot_um"] <= max(TICK_UM, 0.5 * none["overshoot_um"]),
+                f"λ_s: no overshoot (at most 2 linear-encoder ticks, {2 * TICK_UM:.3f} um; ours "
+                f"{ls['overshoot_um']:.2g} um)",
+                ls["overshoot_um"] <= 2 * TICK_UM + 1e-9,
             )
         )
     if ls and settle.get(ls["key"]) is not None:
