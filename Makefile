@@ -56,7 +56,7 @@ sweep: $(STAMP)
 CI_REPORT_OUT ?= results/ci-report
 ci-report: $(STAMP)
 	rm -rf $(CI_REPORT_OUT)
-	$(BIN)/dualmotor sweep experiments/sweeps/ci.yaml --out $(CI_REPORT_OUT) --quiet $(JOBS_OPT) $(SWEEP_ARGS)
+	$(BIN)/dualmotor sweep experiments/sweeps/ci.yaml --out $(CI_REPORT_OUT) --report --quiet $(JOBS_OPT) $(SWEEP_ARGS)
 
 # numba caches compiled code beside the sources; a cached function does not notice edits to helpers it
 # inlined from another file, so developers editing the core clear the cache with this.

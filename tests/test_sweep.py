@@ -351,9 +351,27 @@ def test_thesis_suite_has_the_chapter_6_combinations_and_every_run_resolves(tmp_
     settings = {("none", ""), ("v", "av"), ("s", "av"), ("s", "s")}  # figures 6.2-6.7
     for exp in ("step", "cosine", "weight"):
         assert {(p.ids["lambda"], p.ids["sign"]) for p in planned if p.ids["experiment"] == exp} == settings
-    weight = [p.ids for p in planned if p.ids["experiment"] == "weight"]
-    assert len(weight) == 4 * 2 * 3
-    assert {(w["initial_sign"], w["repetition"]) for w in weight} == {
-        (case, k) for case in ("same", "opposite") for k in range(3)
+    weight = [p for p in planned if p.ids["experiment"] == "weight"]
+    default = [p for p in weight if p.cfg.scenario.rise_s == 1.0]  # the experiment's 1 s edges: figs. 6.6-6.7
+    assert len(default) == 4 * 2 * 3
+    assert {(p.ids["initial_sign"], p.ids["repetition"], p.cfg.scenario.seed) for p in default} == {
+        (case, k, k) for case in ("same", "opposite") for k in range(3)
     }
-    assert {p.cfg.scenario.seed for p in planned if p.ids["experiment"] == "weight"} == {0, 1, 2}
+    true_step = [p for p in weight if p.cfg.scenario.rise_s == 0 and p.cfg.scenario.fall_s == 0]
+    assert {(p.ids["lambda"], p.ids["sign"]) for p in true_step} == settings and len(true_step) == 8
+    edges = {p.cfg.scenario.rise_s for p in weight if p.ids["strategy"] == "none"}
+    assert edges == {0.0, 0.25, 0.5, 1.0, 2.0}  # the report's argument for the default edge time
+
+
+def test_report_required_but_missing_fails_and_auto_skips(tmp_path, monkeypatch):
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *a: None if name.endswith(".report") else real(name, *a)
+    )
+    path = write_sweep(tmp_path, {"experiments": ["step"], "sets": SHORT})
+    res = invoke(path, "--out", tmp_path / "a", "-q", "-j", "1", "--report")
+    assert res.exit_code == 1 and "error: report" in res.output
+    res = invoke(path, "--out", tmp_path / "b", "-q", "-j", "1")
+    assert res.exit_code == 0 and "report skipped" in res.output
