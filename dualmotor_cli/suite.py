@@ -619,10 +619,16 @@ def finding_limit_cycles(res: Results, text: str) -> Finding:
     if trq:
         t = min(trq, key=lambda x: x["ptp_um"])
         parts.append(f"full torque control ({t['setting']}): {t['ptp_um']:.3g} um ({t['ticks']:.0f} ticks)")
-        removed = t["ticks"] is not None and t["ticks"] <= 1.5
+        removed = t["ticks"] is not None and t["ticks"] <= 2.5  # at the encoder's resolution (±1 tick)
         if reg:
             removed = removed or t["ptp_um"] <= 0.5 * reg[0]["ptp_um"]
-        checks.append((f"removed in full torque control (ours {t['ticks']:.0f} ticks)", removed))
+        checks.append(
+            (
+                f"removed in full torque control: at most 2 ticks, or half of regular control's (ours "
+                f"{t['ticks']:.0f} ticks)",
+                removed,
+            )
+        )
     if not rows:
         parts.append("no limit-cycle runs")
     return Finding("limit_cycles", text, "; ".join(parts), _verdict(checks), checks)
