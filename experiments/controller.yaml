@@ -9,8 +9,13 @@ controller:
   friction_sign: v                      # sign_fric/v (eq. 4.9), the thesis's final choice (section 4.3, ch. 7)
   friction_delta1_mm: 0.01              # δ_1, δ_2 of sign_fric/s (eq. 4.8): not reported in the thesis
   friction_delta2_mm: 0.1
-  friction_poly1_permille: [-3.40, 65.1]            # eq. 4.7, |v| < 4.65 mm/s
-  friction_poly2_permille: [-0.000233, 0.345, 47.7] # eq. 4.7, |v| >= 4.65 mm/s
-  friction_breakpoint_mm_s: 4.65
   delta_v_mm_s: 1.0e-10                 # section 3.3
-  dynamic_b: [-0.00244, -0.0120, 0.493] # eq. 4.12
+  # Feed-forward coefficients, the friction model of eq. 4.7 and b of eq. 4.12 (the keys friction_poly1_permille,
+  # friction_poly2_permille, friction_breakpoint_mm_s, dynamic_b override single values):
+  #   identified: what `dualmotor identify all` found on the default simulated rack (control/params.py lists the
+  #               numbers, the date and the command), as the thesis fed its own identified models forward;
+  #   thesis:     eqs. 4.7 and 4.12 as printed (identified on the real rack).
+  # Meant to be `identified`; stays `thesis` until the LuGre Masing-reload fix of docs/identification.md is in the
+  # core: without it the infinite-jerk step's rattle lands in a degraded regime with the identified coefficients
+  # (107 um peak error instead of 62). Until then: --set controller.feedforward=identified
+  feedforward: thesis

@@ -39,6 +39,28 @@ PRESETS: dict[str, dict] = {
 }  # fmt: skip
 
 
+#: Feed-forward coefficient sets (``controller.feedforward``): the friction model of eq. 4.7 and b of eq. 4.12.
+FEEDFORWARD_SETS: dict[str, dict] = {
+    # the thesis's numbers as printed (eqs. 4.7 and 4.12), identified on the real rack
+    "thesis": {
+        "friction_poly1_permille": (-3.40, 65.1),
+        "friction_poly2_permille": (-0.000233, 0.345, 47.7),
+        "friction_breakpoint_mm_s": 4.65,
+        "dynamic_b": (-0.00244, -0.0120, 0.493),
+    },
+    # identified on the default simulated rack by `dualmotor identify all` (2026-12-14; rack.yaml of that day,
+    # LuGre core with the Masing reload fix, see docs/identification.md): friction model from velocity steps at
+    # 0.5-200 mm/s (max. deviation from eq. 4.7: 1.9 % over 0-200 mm/s), b from four trajectories with this
+    # friction model fed forward (b3 = 0.4986 vs 0.4934 from the rack's 383 kg)
+    "identified": {
+        "friction_poly1_permille": (-3.912, 66.32),
+        "friction_poly2_permille": (-0.0001665, 0.3290, 48.42),
+        "friction_breakpoint_mm_s": 4.221,
+        "dynamic_b": (0.00759, -0.00592, 0.4986),
+    },
+}
+
+
 @dataclass(frozen=True)
 class ControllerParams:
     """Cascade position/velocity controller with torque feed-forward (fig. 4.1)."""
@@ -64,23 +86,44 @@ class ControllerParams:
     )
     friction_delta1_mm: float = _f(0.01, "mm", "δ_1 of sign_fric/s (not reported; our choice)", min=0)
     friction_delta2_mm: float = _f(0.1, "mm", "δ_2 of sign_fric/s (not reported; our choice)", gt=0)
-    friction_poly1_permille: tuple[float, float] = _f(
-        (-3.40, 65.1), "permille, v in mm/s", "polynomial 1 of eq. 4.7, highest power first"
+    feedforward: str = _f(
+        "thesis",
+        "",
+        "coefficient set for the friction model (eq. 4.7) and b (eq. 4.12) left unset (null) below: thesis (as "
+        "printed) or identified (by `dualmotor identify all` on the default simulated rack)",
+        choices=("thesis", "identified"),
     )
-    friction_poly2_permille: tuple[float, float, float] = _f(
-        (-0.000233, 0.345, 47.7), "permille, v in mm/s", "polynomial 2 of eq. 4.7, highest power first"
+    friction_poly1_permille: tuple[float, float] | None = _f(
+        None, "permille, v in mm/s", "polynomial 1 of eq. 4.7, highest power first (null: from `feedforward`)"
     )
-    friction_breakpoint_mm_s: float = _f(4.65, "mm/s", "speed where eq. 4.7 switches polynomials", min=0)
+    friction_poly2_permille: tuple[float, float, float] | None = _f(
+        None, "permille, v in mm/s", "polynomial 2 of eq. 4.7, highest power first (null: from `feedforward`)"
+    )
+    friction_breakpoint_mm_s: float | None = _f(
+        None, "mm/s", "speed where eq. 4.7 switches polynomials (null: from `feedforward`)", min=0
+    )
     delta_v_mm_s: float = _f(1e-10, "mm/s", "δ_v of eq. 4.9 and section 3.3", gt=0)
     # --- dynamic-model feed-forward (eq. 4.10) ------------------------------------------------------
     dynamic_ff_enabled: bool = _f(True, "", "dynamic model feed-forward τ_dyn (eq. 4.10)")
-    dynamic_b: tuple[float, float, float] = _f(
-        (-0.00244, -0.0120, 0.493), "permille per mm, mm/s, mm/s^2", "b = [b1, b2, b3] of eq. 4.12"
+    dynamic_b: tuple[float, float, float] | None = _f(
+        None, "permille per mm, mm/s, mm/s^2", "b = [b1, b2, b3] of eq. 4.12 (null: from `feedforward`)"
     )
 
     def __post_init__(self):
+        # coefficients left unset come from the feed-forward set; the instance always holds concrete values, so
+        # the resolved configuration records them (and `dataclasses.replace` keeps them: use with_feedforward)
+        for name, value in FEEDFORWARD_SETS[self.feedforward].items():
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, value)
         if self.friction_delta2_mm <= self.friction_delta1_mm:
             raise ValueError("friction_delta2_mm must be > friction_delta1_mm (eq. 4.8 needs δ_1 < δ_2)")
+
+
+def with_feedforward(c: ControllerParams, name: str) -> ControllerParams:
+    """``c`` with every feed-forward coefficient taken from the set ``name`` (``thesis`` or ``identified``)."""
+    from dataclasses import replace
+
+    return replace(c, feedforward=name, **FEEDFORWARD_SETS[name])
 
 
 def _floats(t):
