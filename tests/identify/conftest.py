@@ -1,0 +1,13 @@
+"""Shared fixtures of the identification tests (the core-bug marker is in masing_bug.py)."""
+
+from __future__ import annotations
+
+import pytest
+
+from dualmotor_cli import runner
+
+
+@pytest.fixture(scope="session")
+def rack():
+    """The default rack as every run resolves it (experiments/rack.yaml)."""
+    return runner.resolve("step").rack
