@@ -248,11 +248,9 @@ def _prepare(cfg: RunConfig) -> tuple[PreparedRun, ForceInfo]:
     sc = effective_scenario(cfg.scenario)
     case = relative_case(sc, cfg.strategy.params) if sc.force_n != 0 else "none"
     info = ForceInfo(sc, case)
-    if case in ("same", "opposite"):
+    k_on = int(np.searchsorted(samples.t_s, sc.t_on_s - 1e-9))
+    if case in ("same", "opposite") and k_on < len(samples.t_s):  # (a force after the run's end acts on nothing)
         # Motor 2's torque at the force's start decides its sign: simulate the (force-free, causal) prefix.
-        k_on = int(np.searchsorted(samples.t_s, sc.t_on_s - 1e-9))
-        if k_on >= len(samples.t_s):
-            raise ValueError(f"scenario.t_on_s ({sc.t_on_s:g} s) is after the end of the run")
         out = run_prepared(_prepare_core(cfg, traj[: k_on + 1], np.zeros(k_on + 1)))
         tau1 = float(out[k_on, COLUMNS.index("tau_m1_cmd_permille")])
         tau2 = float(out[k_on, COLUMNS.index("tau_m2_cmd_permille")])
