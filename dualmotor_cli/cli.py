@@ -14,6 +14,7 @@ from rich.console import Console
 from rich.table import Table
 
 from . import runner
+from .commands import identify as identify_cmd
 from .commands import report as report_cmd
 from .commands import sweep
 from .commands import trajectory as trajectory_cmd
@@ -35,6 +36,7 @@ app.add_typer(list_app, name="list")
 app.add_typer(trajectory_cmd.app, name="trajectory")
 app.add_typer(report_cmd.app, name="report")
 app.add_typer(sweep.app, name="sweep")
+app.add_typer(identify_cmd.app, name="identify")
 
 console = Console()
 err_console = Console(stderr=True, highlight=False, soft_wrap=True)
