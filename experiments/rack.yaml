@@ -2,18 +2,26 @@
 # Sources: "thesis" = the master thesis this project implements (section/figure cited); "derived" = computed
 # from thesis numbers (the derivation is in dualmotor_cli/constants.py); "calibrated" = chosen so that the
 # identification experiments (`dualmotor identify all`) give back the thesis's measurements.
+# Calibration check of 2026-12-14 (`dualmotor identify all`, values and procedures in docs/identification.md):
+# every value below was derived from the thesis and the identification confirms it within the tolerances of
+# calibration_targets (with the LuGre fix of docs/identification.md in the core) -- gaps +0.2/+0.3 %, friction
+# curve within 1.9 % of eq. 4.7 over 0-200 mm/s, static friction 144 vs 143 permille, b3 0.4986 vs 0.493, top
+# speed 287.7 vs 288 mm/s -- so none was changed.
 rack:
   # --- bodies -------------------------------------------------------------------------------------------
   # Total effective mass from b3 = 0.493 permille per mm/s^2 (eq. 4.12) with both motors fed the same torque:
   # 2 * 0.388 N/permille * 0.493 * 1000 = 383 kg (derived). Split between cart and the two motors' reflected
   # rotor+gear inertia (m = J / (0.81655 mm)^2): a middle split; light motors make the rig rattle while
   # decelerating, heavy ones give large standstill limit cycles (exploratory study, docs/rack-model.md).
+  # Calibrated: the dynamic experiment (eqs. 4.10-4.12) gives back b3 = 0.4986 (+1.1 %).
   cart_mass_kg: 243.0
   motor1_mass_kg: 70.0
   motor2_mass_kg: 70.0
 
   # --- backlash (thesis section 2.3, figure 2.4, eq. 2.1) ----------------------------------------------
   backlash_enabled: true
+  # Calibrated: the backlash experiment (fig. 2.4) reads 257.4 and 163.9 um -- the gap plus ~0.5 um of mesh
+  # compression under the drag force, as any measurement through the encoders; left at the thesis's values.
   gap_motor1_um: 256.9          # thesis: Δp_1
   gap_motor2_um: 163.4          # thesis: Δp_2
   mesh_stiffness_n_per_um: 30.0 # steel flank contact; gives a 120 Hz motor-on-cart mode
@@ -27,6 +35,10 @@ rack:
   # quadratic -0.000233 -> -1.81e-4 N/(mm/s)^2 (derived from polynomial 2). The breakaway force is the
   # single-motor static friction, 143 permille on one motor = 55.5 N (section 4.4); the Stribeck decay from
   # it to Coulomb by ~5 mm/s reproduces polynomial 1.
+  # Calibrated: the friction experiment (velocity steps 0.5-200 mm/s) fits -3.912 v + 66.32 / -1.665e-4 v^2 +
+  # 0.3290 v + 48.42 switching at 4.22 mm/s, within 1.9 % of eq. 4.7 (a search over F_C, v_S, F_v, F_q reached
+  # only 1.6 %: an exponential Stribeck part cannot follow polynomial 1's straight line); the breakaway
+  # experiment (section 4.4, motor 2 dragged by the cart as it is after each coast-down) reads 144 permille.
   friction_enabled: true
   friction_model: lugre
   friction_breakaway_n: 55.5
@@ -47,7 +59,8 @@ rack:
   current_loop_time_constant_ms: 0.3
   torque_limit_permille: 1000   # thesis table 2.1: INT permille, |tau| <= u_max
   # The torque available in the direction of motion falls linearly to zero at 330 mm/s, so both motors at full
-  # torque balance the friction near 288 mm/s (thesis section 2.2: v_max ~ 288 mm/s).
+  # torque balance the friction near 288 mm/s (thesis section 2.2: v_max ~ 288 mm/s). Calibrated: the full-torque
+  # experiment reads 287.7 mm/s.
   speed_limit_enabled: true
   no_load_speed_mm_s: 330.0
   command_delay_samples: 1      # EtherCAT: a command reaches the drive one cycle later
