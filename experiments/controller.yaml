@@ -15,7 +15,6 @@ controller:
   #   identified: what `dualmotor identify all` found on the default simulated rack (control/params.py lists the
   #               numbers, the date and the command), as the thesis fed its own identified models forward;
   #   thesis:     eqs. 4.7 and 4.12 as printed (identified on the real rack).
-  # Meant to be `identified`; stays `thesis` until the LuGre Masing-reload fix of docs/identification.md is in the
-  # core: without it the infinite-jerk step's rattle lands in a degraded regime with the identified coefficients
-  # (107 um peak error instead of 62). Until then: --set controller.feedforward=identified
-  feedforward: thesis
+  # The thesis fed forward the models it identified on its rack; we do the same on ours.
+  # Compare with the thesis's own numbers: --set controller.feedforward=thesis
+  feedforward: identified

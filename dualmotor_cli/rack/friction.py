@@ -50,10 +50,13 @@ def lugre_alpha(v_m_s, z_m, z_peak_m, rp):
     every INT torque step excites from ratcheting the bristles (plastic drift) while the cart stands still.
     """
     za = abs(z_m)
-    if z_m * v_m_s > 0.0 and za > rp.z_ba and za >= z_peak_m:
+    if z_m * v_m_s > 0.0 and za > rp.z_ba:
         g = stribeck_n(abs(v_m_s), rp.f_break, rp.f_coulomb, rp.v_stribeck)
         z_ss = g * rp.inv_sigma0
+        if za < z_peak_m and za < z_ss:
+            return 0.0, 1.0  # reloading on the elastic line towards the turning point (Masing)
         if za >= z_ss:
+            # sliding, also when the turning point was set at a lower speed where g(v) was higher
             return 1.0, g
         u = (za - rp.z_ba) / (z_ss - rp.z_ba)
         return u * u * (3.0 - 2.0 * u), g

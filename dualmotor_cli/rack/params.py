@@ -55,7 +55,7 @@ class RackParams:
     friction_presliding_stiffness_n_per_um: float = _f(10.0, "N/um", "LuGre bristle stiffness σ0 (total)", gt=0)
     friction_presliding_damping_ratio: float = _f(1.0, "", "LuGre bristle damping σ1 as a ratio of critical", min=0)
     friction_presliding_elastic_fraction: float = _f(
-        0.7,
+        0.9,
         "",
         "elastic limit z_ba of the bristles as a fraction of the Coulomb deflection F_C/σ0",
         min=0,

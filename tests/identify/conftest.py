@@ -1,4 +1,4 @@
-"""Shared fixtures of the identification tests (the core-bug marker is in masing_bug.py)."""
+"""Shared fixtures of the identification tests."""
 
 from __future__ import annotations
 

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from masing_bug import MASING_BUG
 
 from dualmotor_cli import runner
 from dualmotor_cli.control.params import FEEDFORWARD_SETS, with_feedforward
@@ -43,7 +42,6 @@ def test_calibration_targets_unaffected_by_the_friction_experiment(quick, name):
     assert row["pass"], row
 
 
-@MASING_BUG
 def test_every_calibration_target_passes(quick):
     failed = [r for r in quick[1] if r["pass"] is False]
     assert not failed, failed
@@ -52,7 +50,6 @@ def test_every_calibration_target_passes(quick):
     assert any(k.startswith("friction curve") and v == 10 for k, v in tolerances.items())
 
 
-@MASING_BUG
 def test_the_controller_identified_set_is_what_the_identification_gives(quick):
     """Guards the numbers in control/params.py against drifting from the rack (rerun `identify all` if it fails)."""
     identified, _ = quick

@@ -6,7 +6,6 @@ import json
 
 import pandas as pd
 import pytest
-from masing_bug import MASING_BUG, MASING_BUG_MAY_TRIGGER
 from typer.testing import CliRunner
 
 from dualmotor_cli import runner
@@ -67,7 +66,6 @@ def test_dynamic_figures_mirror_the_thesis(tmp_path, logs):
                                                         (10, "torque"), (11, "final_data"), (12, "fit"))}  # fmt: skip
 
 
-@MASING_BUG_MAY_TRIGGER
 def test_log_without_the_optional_columns_still_identifies(tmp_path):
     p = tmp_path / "bare.csv"
     assert _run("simulate-log", "dynamic", "--out", p, "--no-extras").exit_code == 0
@@ -129,7 +127,6 @@ def test_bad_configuration_and_unknown_experiment_exit_2(tmp_path):
     assert not (tmp_path / "x").exists() and not (tmp_path / "x.csv").exists()
 
 
-@MASING_BUG
 def test_identify_all_writes_the_report(tmp_path):
     out = tmp_path / "identification"
     out.mkdir()

@@ -97,8 +97,8 @@ def test_lugre_steady_sliding_gives_share_of_curve(v, body):
 
 def test_lugre_presliding_is_a_spring():
     share, sigma1 = RP.share_c, RP.sigma1_c
-    assert RP.z_ba == pytest.approx(0.7 * 37.0 / 1e7)
-    v = 1e-4  # 5 nm per substep: 400 substeps stay below z_ba = 2.59 um
+    assert RP.z_ba == pytest.approx(RackParams().friction_presliding_elastic_fraction * 37.0 / 1e7)
+    v = 1e-4  # 5 nm per substep: 400 substeps (2 um) stay below z_ba = 3.33 um
     z = 0.0
     for _ in range(400):
         z_before = z
@@ -211,3 +211,18 @@ def test_lugre_friction_never_pushes_along_the_motion(z0_v):
         z0 = stribeck_n(0.01, RP.f_break, RP.f_coulomb, RP.v_stribeck) / RP.sigma0
     forces, _ = _slide(v, RP.share_c, RP.sigma1_c, 20, z0)
     assert np.all(forces * v <= 0.0), forces
+
+
+def test_bristles_at_the_sliding_deflection_slide_even_below_an_older_turning_point():
+    """Masing's elastic reload ends at the current speed's sliding deflection g(|v|)/σ0, not only at z_peak.
+
+    A turning point left at breakaway (where g was higher) must not keep a faster body on the elastic line: it
+    would then be clamped at g/σ0 while σ1·v acted as a spurious damping force (found by the identification).
+    """
+    v = 0.05
+    z_lim = stribeck_n(v, RP.f_break, RP.f_coulomb, RP.v_stribeck) / RP.sigma0
+    alpha, _ = lugre_alpha(v, z_lim, RP.f_break / RP.sigma0, RP)
+    assert alpha == 1.0
+    # below the current sliding deflection the reload stays elastic
+    alpha, _ = lugre_alpha(v, 0.9 * z_lim, RP.f_break / RP.sigma0, RP)
+    assert alpha == 0.0
