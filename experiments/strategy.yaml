@@ -11,7 +11,9 @@ strategy:
   thesis:
     switching: s                 # λ: none | v (λ_v, eq. 5.3) | s (λ_s, eq. 5.4); the thesis's most promising (ch. 8)
     sign: av                     # sign_trqctrl: av (eq. 5.5) | s (eq. 5.6); av with λ_s is the thesis's pick (ch. 8)
-    tau_trqctrl_permille: 143.0  # single-motor static friction τ_m1/fric (section 4.4), chosen in section 5.1
+    # the single-motor static friction (section 4.4, chosen in section 5.1): 144 as `dualmotor identify all` finds
+    # it on the simulated rack (the thesis measured 143 on the real one: --set strategy.thesis.tau_trqctrl_permille=143)
+    tau_trqctrl_permille: 144.0
     delta_vmin_mm_s: 0.0         # section 5.1
     delta_vmax_mm_s: 1.0         # section 5.1
     delta_pmin_mm: null          # null: the controller's friction δ_1 (section 5.1: δ_pmin = δ_1)
@@ -25,7 +27,7 @@ strategy:
   # Schiffer 2009, Halt 2009: integral action on motor 1 only, motor 2 opposes when the position error is small.
   position-error:
     error: s                     # s: e_s = s_traj - p (a position step's error) | p: p_traj - p (tracking error)
-    tau_trqctrl_permille: 143.0  # as the thesis's τ_trqctrl
+    tau_trqctrl_permille: 144.0  # as the thesis's τ_trqctrl (identified single-motor static friction)
     e_min_mm: null               # null: δ_1; |e| below it motor 2 fully opposes
     e_max_mm: null               # null: δ_2; |e| from it motor 2 is in regular control (P + feed-forward)
     integral_factor_m1: 2.0      # motor 1 gets 2 τ_I: all the integral action both motors had
@@ -34,7 +36,7 @@ strategy:
   # Cairén 2013 (Schiffer's second solution): the whole controller output (one integral) on the cart, motor 2
   # always opposing with ±τ_trqctrl, its sign switched on the demand 2 τ_totref.
   distributed-integral:
-    tau_trqctrl_permille: 143.0
+    tau_trqctrl_permille: 144.0  # as the thesis's τ_trqctrl
     switch_band_permille: 143.0  # hysteresis; = τ_trqctrl: motor 2 flips only when motor 1 alone would reverse
     initial_sign: none
 

@@ -246,10 +246,9 @@ def behaviour_targets(config_files=(), sets=(), *, exp_dir=None) -> tuple[list[B
 
     - step of fig. 6.2 without compensation: peak torque, chatter index after the trajectory's end, gap
       crossings after the end, overshoot;
-    - limit cycles on the standstill after that step (from 2 s after its end, 20 s run): regular control
-      (strategy ``none``) and full torque control (strategy ``thesis`` with λ_s, λ = 1 at the stationary point,
-      sign_trqctrl/av set by the deceleration).  Holding p_ref = 0 from rest excites nothing in the simulation
-      (the cart never moves), hence the standstill after a step;
+    - limit cycles with the chapter-6 ``limit-cycle`` experiment (p_ref = 0 held, a short push, metrics from
+      its analysis window): regular control (strategy ``none``) and full torque control (strategy ``thesis``
+      with λ_v, λ = 1 at rest, sign_trqctrl/av holding the initial sign);
     - the 140 N weight (section 6.2) hung on 2 s after the step's end with a 0.5 s rise, removed 4 s later;
     - convergence: the step's IAE and peak error at 20 and 40 substeps.
 
@@ -283,30 +282,28 @@ def behaviour_targets(config_files=(), sets=(), *, exp_dir=None) -> tuple[list[B
                          "max |τ| ≤ 500 ‰, chatter index ≤ 1 ‰/sample, 0 gap crossings after the end, overshoot ≤ 5 µm",
                          bool(ok)))  # fmt: skip
 
-    lc_sets = [*sets, "simulation.duration_s=20"]
-    cfg = runner.resolve("step", config_files, [*lc_sets, "strategy.name=none"], exp_dir=exp_dir)
-    ts, _ = runner.simulate_run(cfg)
+    # Limit cycles: the chapter-6 experiment (p_ref = 0 held after a short push; metrics from its analysis window).
+    cfg = runner.resolve("limit-cycle", config_files, [*sets, "strategy.name=none"], exp_dir=exp_dir)
+    ts, m_lc = runner.simulate_run(cfg)
     runs["limit_cycle_regular"] = ts
-    lc = metrics.limit_cycle_metrics(ts, te + 2.0)
-    ptp_reg = 1e3 * lc["p_peak_to_peak_mm"]
+    ptp_reg = 1e3 * m_lc["lc_p_peak_to_peak_mm"]
     tick_um = 1e3 * LIN_ENCODER_MM_PER_TICK
     out.append(Behaviour("limit cycle, regular control", bt["limit_cycle_regular_control"],
                          {"p_peak_to_peak_um": ptp_reg, "encoder_ticks": ptp_reg / tick_um,
-                          "dominant_frequency_hz": lc["dominant_frequency_hz"]},
+                          "dominant_frequency_hz": m_lc["lc_dominant_frequency_hz"]},
                          "peak-to-peak ≤ 5 µm", bool(ptp_reg <= 5.0),
                          "the simulated rack settles to within a few encoder ticks: smaller than the thesis's "
                          "few-µm cycles" if ptp_reg < 0.5 else ""))  # fmt: skip
     if "thesis" in REGISTRY:
         cfg = runner.resolve(
-            "step", config_files,
-            [*lc_sets, "strategy.name=thesis", "strategy.thesis.switching=s", "strategy.thesis.sign=av"],
+            "limit-cycle", config_files,
+            [*sets, "strategy.name=thesis", "strategy.thesis.switching=v", "strategy.thesis.sign=av"],
             exp_dir=exp_dir,
         )  # fmt: skip
-        ts, _ = runner.simulate_run(cfg)
+        ts, m_lc = runner.simulate_run(cfg)
         runs["limit_cycle_full_torque"] = ts
         lam = float(ts["lambda"].iloc[-1])
-        lc = metrics.limit_cycle_metrics(ts, te + 2.0)
-        ptp = 1e3 * lc["p_peak_to_peak_mm"]
+        ptp = 1e3 * m_lc["lc_p_peak_to_peak_mm"]
         out.append(Behaviour("limit cycle, full torque control", bt["limit_cycle_full_torque_control"],
                              {"p_peak_to_peak_um": ptp, "encoder_ticks": ptp / tick_um, "lambda_at_rest": lam,
                               "tau_m2_at_rest_permille": float(ts["tau_m2_cmd_permille"].iloc[-1])},

@@ -83,9 +83,10 @@ def test_initial_sign_with_a_disturbance(cli, tmp_path):
     res = cli.invoke(app, args)
     assert res.exit_code == 0, res.output
     d = _single_run_dir(tmp_path)
-    assert yaml.safe_load((d / "config.yaml").read_text())["strategy"]["thesis"]["initial_sign"] == "opposite"
+    thesis = yaml.safe_load((d / "config.yaml").read_text())["strategy"]["thesis"]
+    assert thesis["initial_sign"] == "opposite"
     ts = pd.read_csv(d / "timeseries.csv", usecols=["t_s", "sign_trqctrl", "tau_m2_cmd_permille"])
-    assert ts["sign_trqctrl"].iloc[0] == -1.0 and ts["tau_m2_cmd_permille"].iloc[0] == -143.0
+    assert ts["sign_trqctrl"].iloc[0] == -1.0 and ts["tau_m2_cmd_permille"].iloc[0] == -thesis["tau_trqctrl_permille"]
 
 
 def test_every_run_command_has_the_options(cli):

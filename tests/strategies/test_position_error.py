@@ -68,6 +68,7 @@ def test_closed_loop_step_holds_motor2_on_its_flank(run):
 
     rest = ts[ts["t_s"] >= trajectory_end_s(runner.resolve("step").trajectory) + 0.5]
     assert (rest["lambda"] == 1.0).all() and (rest["sign_trqctrl"] == -1.0).all()
-    assert (rest["tau_m2_cmd_permille"] == -143.0).all() and (rest["tau_m1_cmd_permille"] > 0).all()
+    tau = runner.resolve("step", sets=["strategy.name=position-error"]).strategy.params.tau_trqctrl_permille
+    assert (rest["tau_m2_cmd_permille"] == -tau).all() and (rest["tau_m1_cmd_permille"] > 0).all()
     assert (rest["contact_m2"] == -1).all() and (rest["contact_m1"] == 1).all()
     assert m["settled"]

@@ -21,6 +21,8 @@ from dualmotor_cli.trajectories import trajectory_end_s
 
 S = get_strategy("thesis")
 TAU = 143.0
+#: τ_trqctrl of experiments/strategy.yaml (the identified single-motor static friction) for the closed-loop runs
+YAML_TAU = runner.resolve("step", sets=["strategy.name=thesis"]).strategy.params.tau_trqctrl_permille
 
 
 def test_parameter_positions_match_the_step_function():
@@ -222,7 +224,7 @@ def test_motor2_opposes_at_standstill_and_stays_on_its_flank(run, switching, sig
     rest = ts[ts["t_s"] >= _end() + 0.5]
     assert (rest["lambda"] == 1.0).all()  # full torque control at the stationary point (the text's intent)
     assert (rest["sign_trqctrl"] == -1.0).all()  # opposes the approach of the forward step
-    assert (rest["tau_m2_cmd_permille"] == -143.0).all()
+    assert (rest["tau_m2_cmd_permille"] == -YAML_TAU).all()
     assert (rest["tau_m1_cmd_permille"] > 0).all()  # motor 1 holds against it
     # both pinions in contact, on opposite flanks, and they never move in their gaps
     assert (rest["contact_m2"] == -1).all() and (rest["contact_m1"] == 1).all()
@@ -266,7 +268,7 @@ def test_full_torque_control_at_rest_with_a_weight_keeps_motor2_on_its_flank(run
         assert (before["contact_m2"] == flank).all()
         held = ts[(ts["t_s"] >= 1.0) & (ts["t_s"] < 1.5)]
         assert (held["lambda"] == 1.0).all()
-        assert (held["tau_m2_cmd_permille"] == flank * 143.0).all()
+        assert (held["tau_m2_cmd_permille"] == flank * YAML_TAU).all()
         assert (held["tau_m1_cmd_permille"] * flank < 0).all()
 
 
