@@ -10,7 +10,6 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.console import Console
 from rich.table import Table
 
 from . import runner
@@ -18,6 +17,15 @@ from .commands import identify as identify_cmd
 from .commands import report as report_cmd
 from .commands import sweep
 from .commands import trajectory as trajectory_cmd
+from .commands._common import (
+    EXIT_DIVERGED,
+    ConfigOpt,
+    ExpDirOpt,
+    SetOpt,
+    console,
+    err_console,
+    fail,
+)
 from .config import ConfigError
 from .sim import SimulationDiverged
 from .strategies import REGISTRY
@@ -38,30 +46,12 @@ app.add_typer(report_cmd.app, name="report")
 app.add_typer(sweep.app, name="sweep")
 app.add_typer(identify_cmd.app, name="identify")
 
-console = Console()
-err_console = Console(stderr=True, highlight=False, soft_wrap=True)
-
-EXIT_BAD_INPUT = 2
-EXIT_DIVERGED = 3
-
-
-def fail(message: str, code: int = EXIT_BAD_INPUT) -> typer.Exit:
-    """Print one line on stderr and return the Exit to raise."""
-    err_console.print(f"error: {message}", markup=False)
-    return typer.Exit(code)
-
-
-ConfigOpt = Annotated[
-    list[Path] | None, typer.Option("--config", "-c", help="extra YAML file (repeatable; later ones override)")
-]
-SetOpt = Annotated[list[str] | None, typer.Option("--set", "-s", help="override a key: key.path=value (repeatable)")]
 OutOpt = Annotated[Path, typer.Option("--out", "-o", help="results root; the run goes to OUT/<experiment>-<hash>")]
 DurationOpt = Annotated[float | None, typer.Option("--duration", help="simulated time [s]")]
 SubstepsOpt = Annotated[int | None, typer.Option("--substeps", help="rack substeps per 1 ms sample")]
 StrategyOpt = Annotated[
     str | None, typer.Option("--strategy", help="compensation strategy (dualmotor list strategies)")
 ]
-ExpDirOpt = Annotated[Path | None, typer.Option("--experiments", help="directory with the experiment YAML files")]
 LambdaOpt = Annotated[
     str | None,
     typer.Option(

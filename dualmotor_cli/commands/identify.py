@@ -17,38 +17,26 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.console import Console
 from rich.table import Table
 
 from ..config import ConfigError
 from ..sim import SimulationDiverged
+from ._common import EXIT_DIVERGED, ConfigOpt, ExpDirOpt, SetOpt, console, fail
 
 app = typer.Typer(
     help="Identify the rack's backlash, friction, static friction, dynamics and top speed (thesis 2.3, 4.3, 4.4).",
     no_args_is_help=True,
 )
-console = Console()
-err_console = Console(stderr=True, highlight=False, soft_wrap=True)
-
-EXIT_BAD_INPUT = 2
-EXIT_DIVERGED = 3
 RESULTS_ROOT = Path("results") / "identification"
 
-ConfigOpt = Annotated[
-    list[Path] | None, typer.Option("--config", "-c", help="extra YAML file (repeatable; later ones override)")
-]
-SetOpt = Annotated[list[str] | None, typer.Option("--set", "-s", help="override a key: key.path=value (repeatable)")]
 FromLogOpt = Annotated[
     Path | None, typer.Option("--from-log", help="analyse this raw log (table 2.1 units) instead of simulating")
 ]
 OutOpt = Annotated[Path | None, typer.Option("--out", "-o", help="result directory")]
 FiguresOpt = Annotated[bool, typer.Option("--figures/--no-figures", help="write the PNG figures")]
-ExpDirOpt = Annotated[Path | None, typer.Option("--experiments", help="directory with the experiment YAML files")]
 
 
-def _fail(message: str, code: int = EXIT_BAD_INPUT) -> typer.Exit:
-    err_console.print(f"error: {message}", markup=False)
-    return typer.Exit(code)
+_fail = fail
 
 
 def _resolve(config, sets, exp_dir):

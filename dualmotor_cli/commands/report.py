@@ -9,15 +9,13 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.console import Console
+
+from ._common import console, err_console
 
 app = typer.Typer(
     help="Write report.md and report.html (figures embedded) of a results directory: thesis chapter 6 reproduced.",
     invoke_without_command=True,
 )
-
-console = Console()
-err_console = Console(stderr=True, highlight=False, soft_wrap=True)
 
 
 @app.callback(invoke_without_command=True)

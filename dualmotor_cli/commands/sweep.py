@@ -15,7 +15,6 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.console import Console
 from rich.progress import (
     BarColumn,
     MofNCompleteColumn,
@@ -27,6 +26,14 @@ from rich.progress import (
 )
 
 from dualmotor_cli import sweep as sweepmod
+from dualmotor_cli.commands._common import (
+    EXIT_DIVERGED,
+    EXIT_INTERRUPTED,
+    EXIT_RUN_FAILED,
+    EXIT_TERMINATED,
+    err_console,
+    fail,
+)
 from dualmotor_cli.config import ConfigError, parse_set
 
 app = typer.Typer(
@@ -35,18 +42,7 @@ app = typer.Typer(
     no_args_is_help=True,
 )
 
-EXIT_RUN_FAILED = 1
-EXIT_BAD_INPUT = 2
-EXIT_DIVERGED = 3
-EXIT_INTERRUPTED = 130
-EXIT_TERMINATED = 143
-
-err_console = Console(stderr=True, highlight=False, soft_wrap=True)
-
-
-def _fail(message: str, code: int = EXIT_BAD_INPUT) -> typer.Exit:
-    err_console.print(f"error: {message}", markup=False)
-    return typer.Exit(code)
+_fail = fail
 
 
 class ReportUnavailable(Exception):

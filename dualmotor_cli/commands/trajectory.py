@@ -17,6 +17,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from dualmotor_cli.commands._common import fail
 from dualmotor_cli.constants import SAMPLE_TIME_S
 from dualmotor_cli.fileio import atomic_write_text
 from dualmotor_cli.trajectories import (
@@ -36,10 +37,7 @@ app = typer.Typer(
 _DEFAULTS = TrajectorySpec()
 
 
-def _fail(message: str) -> typer.Exit:
-    """Print a one-line error on stderr and return the exit (code 2) to raise."""
-    typer.echo(f"Error: {message}", err=True)
-    return typer.Exit(code=2)
+_fail = fail
 
 
 def _require_positive(option: str, value: float) -> None:
