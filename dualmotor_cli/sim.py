@@ -344,7 +344,27 @@ def prepare(
     substeps: int = 20,
     f_sign: float = 0.0,
 ) -> PreparedRun:
-    """Pack the arguments of the core (see :func:`simulate` for their meaning) and allocate its record."""
+    """Pack the arguments of the core and allocate its record (run it with :func:`run_prepared`).
+
+    Parameters
+    ----------
+    rack, controller : RackNumeric, ControllerNumeric
+        From :func:`dualmotor_cli.rack.rack_numeric` and :func:`dualmotor_cli.control.controller_numeric`.
+    strategy : Strategy
+        A registered strategy (:func:`dualmotor_cli.strategies.get_strategy`).
+    strategy_params : dataclass instance
+        Its parameters.
+    traj : array (N, 5)
+        p, v, a, j, s_traj per sample.
+    f_ext_n : array (N,), optional
+        External force per sample [N] (default none).
+    tau_override_permille : array (N, 2), optional
+        Open-loop torque commands; NaN entries leave the controller in charge.
+    substeps : int
+        Rack substeps per 1 ms sample.
+    f_sign : float
+        Sign of the scenario's disturbance, for strategies that set their initial sign from it.
+    """
     traj = np.ascontiguousarray(traj, dtype=np.float64)
     if traj.ndim != 2 or traj.shape[1] != 5:
         raise ValueError("traj must have shape (N, 5): p, v, a, j, s_traj")
@@ -392,49 +412,17 @@ def run_batch(runs: list[PreparedRun], jobs: int | None = None) -> list[np.ndarr
         return list(pool.map(run_prepared, runs))
 
 
-def simulate(
-    rack: RackNumeric,
-    controller: ControllerNumeric,
-    strategy,
-    strategy_params,
-    traj: np.ndarray,
-    *,
-    f_ext_n: np.ndarray | None = None,
-    tau_override_permille: np.ndarray | None = None,
-    substeps: int = 20,
-    f_sign: float = 0.0,
-) -> pd.DataFrame:
+def simulate(*args, **kwargs) -> pd.DataFrame:
     """Simulate the closed loop and return the time series (columns :data:`COLUMNS`).
 
-    Parameters
-    ----------
-    rack, controller : RackNumeric, ControllerNumeric
-        From :func:`dualmotor_cli.rack.rack_numeric` and :func:`dualmotor_cli.control.controller_numeric`.
-    strategy : Strategy
-        A registered strategy (:func:`dualmotor_cli.strategies.get_strategy`).
-    strategy_params : dataclass instance
-        Its parameters.
-    traj : array (N, 5)
-        p, v, a, j, s_traj per sample.
-    f_ext_n : array (N,), optional
-        External force per sample [N] (default none).
-    tau_override_permille : array (N, 2), optional
-        Open-loop torque commands; NaN entries leave the controller in charge.
-    substeps : int
-        Rack substeps per 1 ms sample.
-    f_sign : float
-        Sign of the scenario's disturbance, for strategies that set their initial sign from it.
+    Takes the arguments of :func:`prepare`.
 
     Raises
     ------
     SimulationDiverged
         On NaN or a runaway state; no partial result is returned.
     """
-    p = prepare(
-        rack, controller, strategy, strategy_params, traj, f_ext_n=f_ext_n,
-        tau_override_permille=tau_override_permille, substeps=substeps, f_sign=f_sign,
-    )  # fmt: skip
-    return pd.DataFrame(run_prepared(p), columns=list(COLUMNS))
+    return pd.DataFrame(run_prepared(prepare(*args, **kwargs)), columns=list(COLUMNS))
 
 
 __all__ = [
