@@ -147,6 +147,12 @@ def _initial_sign_set(experiment, config, sets, exp_dir, initial_sign) -> str:
     return f"strategy.{name}.initial_sign={initial_sign}"
 
 
+RawLogOpt = Annotated[
+    bool,
+    typer.Option("--raw-log", help="also write raw_log.csv: the rack's I/O in table 2.1 units (identify --from-log)"),
+]
+
+
 def _run(
     experiment: str,
     config,
@@ -159,6 +165,7 @@ def _run(
     lambda_=None,
     sign=None,
     initial_sign=None,
+    raw_log=False,
 ) -> None:
     sets = list(sets or [])
     if duration is not None:
@@ -169,7 +176,7 @@ def _run(
     try:
         if initial_sign is not None:
             sets.append(_initial_sign_set(experiment, config, sets, exp_dir, initial_sign))
-        result = runner.run_experiment(experiment, config or [], sets, out_root=out, exp_dir=exp_dir)
+        result = runner.run_experiment(experiment, config or [], sets, out_root=out, exp_dir=exp_dir, raw_log=raw_log)
     except ConfigError as exc:
         raise fail(str(exc)) from None
     except SimulationDiverged as exc:
@@ -192,8 +199,12 @@ def _make_run_command(experiment: str, doc: str):
         sign: SignOpt = None,
         initial_sign: InitialSignOpt = None,
         experiments: ExpDirOpt = None,
+        raw_log: RawLogOpt = False,
     ) -> None:
-        _run(experiment, config, set_, out, duration, substeps, strategy, experiments, lambda_, sign, initial_sign)
+        _run(
+            experiment, config, set_, out, duration, substeps, strategy, experiments, lambda_, sign, initial_sign,
+            raw_log,
+        )  # fmt: skip
 
     command.__doc__ = doc
     return command

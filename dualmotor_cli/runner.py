@@ -376,8 +376,14 @@ def run_dir(cfg: RunConfig, out_root: str | os.PathLike = "results") -> Path:
     return Path(out_root) / f"{cfg.experiment}-{cfg.hash()}"
 
 
-def write_run(result: RunResult, out_root: str | os.PathLike = "results", *, figure: bool = True) -> Path:
-    """Write ``timeseries.csv``, ``metrics.json``, ``config.yaml`` and ``figure.png``, all or nothing."""
+def write_run(
+    result: RunResult, out_root: str | os.PathLike = "results", *, figure: bool = True, raw_log: bool = False
+) -> Path:
+    """Write ``timeseries.csv``, ``metrics.json``, ``config.yaml`` and ``figure.png``, all or nothing.
+
+    With ``raw_log`` also ``raw_log.csv``: the rack's I/O in the raw units of table 2.1 (the format of
+    ``dualmotor identify --from-log``, see :mod:`dualmotor_cli.rawlog`).
+    """
     from .plotting import figure_run, save_figure  # matplotlib only when figures are written
 
     final = run_dir(result.config, out_root)
@@ -392,6 +398,10 @@ def write_run(result: RunResult, out_root: str | os.PathLike = "results", *, fig
         if figure:
             fig = figure_run(result.timeseries, f"{result.config.experiment} ({result.config.strategy.name})")
             save_figure(fig, tmp / "figure.png")
+        if raw_log:
+            from .rawlog import raw_log_from_timeseries, write_raw_log
+
+            write_raw_log(raw_log_from_timeseries(result.timeseries, result.config.rack), tmp / "raw_log.csv")
     result.path = final
     return final
 
@@ -404,13 +414,14 @@ def run_experiment(
     out_root: str | os.PathLike | None = "results",
     exp_dir: str | os.PathLike | None = None,
     figure: bool = True,
+    raw_log: bool = False,
 ) -> RunResult:
     """Resolve, simulate and (unless ``out_root`` is None) write one experiment run."""
     cfg = resolve(experiment, config_files, list(sets), exp_dir=exp_dir)
     ts, metrics = simulate_run(cfg)
     result = RunResult(cfg, ts, metrics)
     if out_root is not None:
-        write_run(result, out_root, figure=figure)
+        write_run(result, out_root, figure=figure, raw_log=raw_log)
     return result
 
 

@@ -49,3 +49,23 @@ def test_list_commands():
         assert res.exit_code == 0, res.output
     assert "gap_motor1_um" in cli.invoke(app, ["list", "parameters", "rack"]).output
     assert cli.invoke(app, ["list", "parameters", "nope"]).exit_code == 2
+
+
+def test_raw_log_is_the_rack_io_in_table_2_1_units_and_identify_reads_it(tmp_path):
+    import pandas as pd
+
+    from dualmotor_cli.constants import LIN_ENCODER_MM_PER_TICK
+    from dualmotor_cli.rawlog import read_raw_log
+
+    res = cli.invoke(app, ["run", "step", "--out", str(tmp_path / "runs"), "--duration", "5", "--raw-log"])
+    assert res.exit_code == 0, res.output
+    (run_dir,) = (tmp_path / "runs").iterdir()
+    log = read_raw_log(run_dir / "raw_log.csv")  # validates columns, integer types, 1 ms steps
+    ts = pd.read_csv(run_dir / "timeseries.csv")
+    ticks = (log["cart_ticks"] - log["cart_ticks"].iloc[0]).to_numpy()
+    assert abs(ticks * LIN_ENCODER_MM_PER_TICK - ts["p_mm"].to_numpy()).max() < 1e-9
+    assert (log["tau_m1_ref"].to_numpy() == ts["tau_m1_cmd_permille"].to_numpy()).all()
+    res = cli.invoke(
+        app, ["identify", "dynamic", "--from-log", str(run_dir / "raw_log.csv"), "--out", str(tmp_path / "id")]
+    )
+    assert res.exit_code == 0, res.output
