@@ -78,24 +78,42 @@ SIGN_CHOICES = ("av", "s")
 INITIAL_SIGN_CHOICES = ("same", "opposite")
 
 
+#: Metrics the run table shows when a run has them (experiment-specific ones only appear for their experiment).
+TABLE_METRICS = (
+    "iae_mm_s",
+    "region_iae_mm_s",
+    "max_abs_error_mm",
+    "overshoot_mm",
+    "settling_time_s",
+    "final_error_mm",
+    "applied_max_abs_error_mm",
+    "applied_settling_time_s",
+    "removed_max_abs_error_mm",
+    "removed_settling_time_s",
+    "lc_p_peak_to_peak_mm",
+    "lc_dominant_frequency_hz",
+    "stiffness_n_per_um",
+    "max_abs_torque_permille",
+    "gap_crossings_m1",
+    "gap_crossings_m2",
+    "copper_loss_proxy",
+    "mechanical_work_m1_j",
+    "mechanical_work_m2_j",
+)
+
+
 def metrics_table(metrics: dict, title: str) -> Table:
     table = Table(title=title, show_header=True, header_style="bold")
     table.add_column("metric")
     table.add_column("value", justify="right")
-    for key in (
-        "iae_mm_s",
-        "max_abs_error_mm",
-        "overshoot_mm",
-        "settling_time_s",
-        "final_error_mm",
-        "max_abs_torque_permille",
-        "gap_crossings_m1",
-        "gap_crossings_m2",
-        "copper_loss_proxy",
-    ):
+    for key in TABLE_METRICS:
         if key in metrics:
             v = metrics[key]
-            table.add_row(key, "n/a (not settled)" if v is None else f"{v:.6g}")
+            if v is None:
+                text = "n/a (not settled)" if "settling" in key else "n/a"
+            else:
+                text = f"{v:.6g}"
+            table.add_row(key, text)
     return table
 
 
