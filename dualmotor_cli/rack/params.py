@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections import namedtuple
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 from ..constants import LIN_ENCODER_MM_PER_TICK, MOTOR_ENCODER_MM_PER_TICK, N_PER_PERMILLE
 
@@ -164,8 +164,3 @@ def rack_numeric(p: RackParams) -> RackNumeric:
             kf=N_PER_PERMILLE,
         )
     )
-
-
-def rack_field_names() -> list[str]:
-    """Names of the user-facing parameters (for listing and validation)."""
-    return [f.name for f in fields(RackParams)]
