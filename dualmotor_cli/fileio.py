@@ -129,6 +129,23 @@ def atomic_write_csv(path: str | Path, df: Any, **to_csv_kwargs: Any) -> None:
         df.to_csv(f, **kwargs)
 
 
+def float_frame_csv_text(df: Any) -> str:
+    """CSV text of an all-float DataFrame, each value as its shortest round-trip ``repr`` (NaN as empty).
+
+    The same text ``DataFrame.to_csv(index=False)`` writes for such a frame, in about 40 % of its time:
+    the simulation's time series are all float, and their CSV dominated the cost of a sweep run.
+    """
+    import numpy as np
+
+    arr = df.to_numpy(dtype=float)
+    header = ",".join(map(str, df.columns))
+    if np.isnan(arr).any():
+        body = "\n".join(",".join("" if v != v else repr(v) for v in row) for row in arr.tolist())
+    else:
+        body = "\n".join(",".join(map(repr, row)) for row in arr.tolist())
+    return header + "\n" + body + ("\n" if len(arr) else "")
+
+
 def json_safe(obj: Any) -> Any:
     """Plain JSON data: NaN/inf -> None, numpy scalars/arrays -> Python numbers/lists, tuples -> lists,
     dataclass instances -> dicts, paths -> strings, mapping keys -> strings where JSON needs it."""

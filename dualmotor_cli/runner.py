@@ -26,7 +26,7 @@ from . import metrics as metmod
 from .config import ConfigError
 from .constants import LIN_ENCODER_MM_PER_TICK
 from .control.params import PRESETS, ControllerParams, controller_numeric
-from .fileio import atomic_dir, json_safe
+from .fileio import atomic_dir, float_frame_csv_text, json_safe
 from .metrics import compute_metrics
 from .rack.params import RackParams, rack_numeric
 from .scenarios import (
@@ -388,7 +388,7 @@ def write_run(
 
     final = run_dir(result.config, out_root)
     with atomic_dir(final) as tmp:
-        result.timeseries.to_csv(tmp / "timeseries.csv", index=False)
+        (tmp / "timeseries.csv").write_text(float_frame_csv_text(result.timeseries))
         (tmp / "config.yaml").write_text(
             f"# dualmotor resolved configuration of experiment {result.config.experiment!r}\n"
             f"# reproduce: dualmotor run {result.config.experiment} --config {final / 'config.yaml'}\n"

@@ -205,3 +205,22 @@ def test_atomic_dir_rename_failure_restores_old(tmp_path, monkeypatch):
         (d / "new.txt").write_text("new")
     assert listing(final) == ["old.txt"]
     assert listing(tmp_path) == ["run"]
+
+
+def test_float_frame_csv_text_is_what_pandas_writes_and_round_trips():
+    import io
+
+    import numpy as np
+    import pandas as pd
+
+    from dualmotor_cli.fileio import float_frame_csv_text
+
+    rng = np.random.default_rng(1)
+    df = pd.DataFrame(rng.normal(size=(50, 4)) * 10.0 ** rng.integers(-12, 12, size=(50, 4)), columns=list("abcd"))
+    df.iloc[3, 2] = 0.0
+    df.iloc[4, 1] = 1e-10
+    assert float_frame_csv_text(df) == df.to_csv(index=False, lineterminator="\n")
+    back = pd.read_csv(io.StringIO(float_frame_csv_text(df)))
+    assert back.equals(df)
+    df.iloc[7, 0] = np.nan
+    assert float_frame_csv_text(df) == df.to_csv(index=False, lineterminator="\n")
