@@ -18,16 +18,15 @@ from .commands import report as report_cmd
 from .commands import sweep
 from .commands import trajectory as trajectory_cmd
 from .commands._common import (
-    EXIT_DIVERGED,
     ConfigOpt,
     ExpDirOpt,
     SetOpt,
     console,
     err_console,
     fail,
+    one_line_errors,
 )
 from .config import ConfigError
-from .sim import SimulationDiverged
 from .strategies import REGISTRY
 from .strategies.base import param_index
 
@@ -191,16 +190,10 @@ def _run(
     if substeps is not None:
         sets.append(f"simulation.substeps={substeps}")
     sets.extend(_strategy_sets(strategy, lambda_, sign))
-    try:
+    with one_line_errors():
         if initial_sign is not None:
             sets.append(_initial_sign_set(experiment, config, sets, exp_dir, initial_sign))
         result = runner.run_experiment(experiment, config or [], sets, out_root=out, exp_dir=exp_dir, raw_log=raw_log)
-    except ConfigError as exc:
-        raise fail(str(exc)) from None
-    except SimulationDiverged as exc:
-        raise fail(f"{exc}; nothing was written", EXIT_DIVERGED) from None
-    except (OSError, ValueError) as exc:
-        raise fail(str(exc)) from None
     console.print(metrics_table(result.metrics, f"{experiment} ({result.config.strategy.name})"))
     console.print(f"results: [bold]{result.path}[/bold]")
 

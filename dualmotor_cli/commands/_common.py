@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated
 
@@ -22,6 +24,23 @@ def fail(message: str, code: int = EXIT_BAD_INPUT) -> typer.Exit:
     """Print one line on stderr (no traceback) and return the Exit to raise."""
     err_console.print(f"error: {message}", markup=False)
     return typer.Exit(code)
+
+
+@contextmanager
+def one_line_errors(suffix: str = "") -> Iterator[None]:
+    """Turn the errors a user can cause into one line and an exit code (2 bad input, 3 diverged).
+
+    ``suffix`` is appended to the message, e.g. ``"; nothing was written"``.
+    """
+    from ..config import ConfigError
+    from ..sim import SimulationDiverged
+
+    try:
+        yield
+    except SimulationDiverged as exc:
+        raise fail(f"{exc}; nothing was written", EXIT_DIVERGED) from None
+    except (ConfigError, OSError, ValueError) as exc:
+        raise fail(f"{exc}{suffix}") from None
 
 
 ConfigOpt = Annotated[

@@ -20,8 +20,7 @@ import typer
 from rich.table import Table
 
 from ..config import ConfigError
-from ..sim import SimulationDiverged
-from ._common import EXIT_DIVERGED, ConfigOpt, ExpDirOpt, SetOpt, console, fail
+from ._common import ConfigOpt, ExpDirOpt, SetOpt, console, fail, one_line_errors
 
 app = typer.Typer(
     help="Identify the rack's backlash, friction, static friction, dynamics and top speed (thesis 2.3, 4.3, 4.4).",
@@ -67,7 +66,7 @@ def _run_one(experiment: str, config, sets, from_log, out, figures, exp_dir) -> 
     from ..rawlog import read_raw_log
 
     t0 = time.perf_counter()
-    try:
+    with one_line_errors("; nothing was written"):
         cfg = _resolve(config, sets, exp_dir)
         if from_log is not None:
             log = read_raw_log(from_log)
@@ -89,12 +88,6 @@ def _run_one(experiment: str, config, sets, from_log, out, figures, exp_dir) -> 
             out = out or RESULTS_ROOT / experiment
         result = analyse(experiment, log, controller=cfg.controller, source=source)
         path = write_identification(result, out, figures=figures)
-    except ConfigError as exc:
-        raise _fail(f"{exc}; nothing was written") from None
-    except SimulationDiverged as exc:
-        raise _fail(f"{exc}; nothing was written", EXIT_DIVERGED) from None
-    except (OSError, ValueError) as exc:
-        raise _fail(f"{exc}; nothing was written") from None
     console.print(_values_table(f"identify {experiment} ({source})", result.values))
     console.print(f"results: [bold]{path}[/bold]  ({time.perf_counter() - t0:.1f} s)")
 
@@ -141,7 +134,7 @@ def identify_all(
 
     t0 = time.perf_counter()
     out = out or RESULTS_ROOT
-    try:
+    with one_line_errors("; nothing was written"):
         cfg = _resolve(config, set_, experiments)
         results = report.run_all(cfg.rack, cfg.controller, substeps=cfg.simulation.substeps, quick=quick)
         identified = report.identified_values(results)
@@ -149,12 +142,6 @@ def identify_all(
         behaviour, runs = report.behaviour_targets(config or [], list(set_ or []), exp_dir=experiments)
         res = report.AllResult(results, identified, checks, behaviour, runs, command=runner.command_line())
         path = report.write_all(res, out, figures=figures)
-    except ConfigError as exc:
-        raise _fail(f"{exc}; nothing was written") from None
-    except SimulationDiverged as exc:
-        raise _fail(f"{exc}; nothing was written", EXIT_DIVERGED) from None
-    except (OSError, ValueError) as exc:
-        raise _fail(f"{exc}; nothing was written") from None
     table = Table(title="identify all: calibration against the thesis", header_style="bold")
     for col in ("quantity", "identified", "thesis", "tolerance", "result"):
         table.add_column(col, justify="left" if col == "quantity" else "right")
@@ -187,18 +174,12 @@ def simulate_log_cmd(
 
     if experiment not in EXPERIMENTS:
         raise _fail(f"unknown experiment {experiment!r}; known: {', '.join(EXPERIMENTS)}")
-    try:
+    with one_line_errors("; nothing was written"):
         cfg = _resolve(config, set_, experiments)
         log = simulate_log(experiment, cfg.rack, cfg.controller, substeps=cfg.simulation.substeps)
         if not extras:
             log = log.drop(columns=[c for c in OPTIONAL_COLUMNS if c in log.columns])
         write_raw_log(log, out)
-    except ConfigError as exc:
-        raise _fail(f"{exc}; nothing was written") from None
-    except SimulationDiverged as exc:
-        raise _fail(f"{exc}; nothing was written", EXIT_DIVERGED) from None
-    except (OSError, ValueError) as exc:
-        raise _fail(f"{exc}; nothing was written") from None
     console.print(f"raw log ({len(log)} samples): [bold]{out}[/bold]")
 
 
