@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 
 from . import config as cfgmod
+from . import experiments as expmod
 from . import metrics as metmod
 from .config import ConfigError
 from .constants import LIN_ENCODER_MM_PER_TICK
@@ -130,9 +131,6 @@ SCHEMA = {
     "analysis": AnalysisParams,
 }
 
-#: Files under ``experiments/`` every run starts from, in this order; the experiment's own file comes after.
-BASE_FILES = ("rack.yaml", "controller.yaml", "strategy.yaml", "scenario.yaml", "simulation.yaml")
-
 
 @dataclass(frozen=True)
 class RunConfig:
@@ -169,21 +167,14 @@ class RunConfig:
         return cfgmod.config_hash({"experiment": self.experiment, **self.plain()})
 
 
-def experiments_dir(path: str | os.PathLike | None = None) -> Path:
-    """Where the experiment YAML files are: ``path``, ``$DUALMOTOR_EXPERIMENTS``, ``./experiments`` or the repo's."""
-    for cand in (path, os.environ.get("DUALMOTOR_EXPERIMENTS"), "experiments"):
-        if cand and Path(cand).is_dir():
-            return Path(cand)
-    repo = Path(__file__).resolve().parent.parent / "experiments"
-    if repo.is_dir():
-        return repo
-    raise ConfigError(f"no experiments directory found (looked for {path or './experiments'})")
+#: Files under ``experiments/`` every run starts from (:data:`experiments.BASE_FILES`).
+BASE_FILES = expmod.BASE_FILES
+experiments_dir = expmod.experiments_dir
 
 
 def experiment_names(exp_dir: str | os.PathLike | None = None) -> list[str]:
-    """Experiments that can be run: every ``experiments/*.yaml`` that is not a base file."""
-    d = experiments_dir(exp_dir)
-    return sorted(p.stem for p in d.glob("*.yaml") if p.name not in BASE_FILES)
+    """Experiments that can be run (:func:`experiments.names`)."""
+    return expmod.names(exp_dir)
 
 
 def resolve(
@@ -203,11 +194,9 @@ def resolve(
     ConfigError
         One line naming the key and the file for an unknown key, a wrong type or an impossible value.
     """
-    d = experiments_dir(exp_dir)
-    exp_file = d / f"{experiment}.yaml"
-    if not exp_file.is_file():
-        raise ConfigError(f"unknown experiment {experiment!r}; known: {', '.join(experiment_names(d))}")
-    files = [d / f for f in BASE_FILES if (d / f).is_file()] + [exp_file, *map(Path, config_files)]
+    d = expmod.experiments_dir(exp_dir)
+    exp_file = expmod.get(experiment, d).path
+    files = [d / f for f in expmod.BASE_FILES if (d / f).is_file()] + [exp_file, *map(Path, config_files)]
     merged, prov = cfgmod.compose(files, sets)
     sections = cfgmod.validate(merged, SCHEMA, prov)
     return RunConfig(experiment=experiment, **sections)
