@@ -15,18 +15,21 @@ from rich.table import Table
 from . import runner
 from .commands import identify as identify_cmd
 from .commands import report as report_cmd
+from .commands import rerun as rerun_cmd
 from .commands import sweep
 from .commands import trajectory as trajectory_cmd
 from .commands._common import (
     ConfigOpt,
     ExpDirOpt,
     SetOpt,
+    TimeseriesOpt,
     console,
     err_console,
     fail,
     one_line_errors,
 )
 from .config import ConfigError
+from .rundir import check_timeseries_format
 from .strategies import REGISTRY
 from .strategies.base import param_index
 
@@ -44,6 +47,7 @@ app.add_typer(trajectory_cmd.app, name="trajectory")
 app.add_typer(report_cmd.app, name="report")
 app.add_typer(sweep.app, name="sweep")
 app.add_typer(identify_cmd.app, name="identify")
+app.add_typer(rerun_cmd.app, name="rerun")
 
 OutOpt = Annotated[Path, typer.Option("--out", "-o", help="results root; the run goes to OUT/<experiment>-<hash>")]
 DurationOpt = Annotated[float | None, typer.Option("--duration", help="simulated time [s]")]
@@ -183,6 +187,7 @@ def _run(
     sign=None,
     initial_sign=None,
     raw_log=False,
+    timeseries="csv",
 ) -> None:
     sets = list(sets or [])
     if duration is not None:
@@ -191,9 +196,12 @@ def _run(
         sets.append(f"simulation.substeps={substeps}")
     sets.extend(_strategy_sets(strategy, lambda_, sign))
     with one_line_errors():
+        check_timeseries_format(timeseries)
         if initial_sign is not None:
             sets.append(_initial_sign_set(experiment, config, sets, exp_dir, initial_sign))
-        result = runner.run_experiment(experiment, config or [], sets, out_root=out, exp_dir=exp_dir, raw_log=raw_log)
+        result = runner.run_experiment(
+            experiment, config or [], sets, out_root=out, exp_dir=exp_dir, raw_log=raw_log, timeseries=timeseries
+        )
     console.print(metrics_table(result.metrics, f"{experiment} ({result.config.strategy.name})"))
     console.print(f"results: [bold]{result.path}[/bold]")
 
@@ -211,10 +219,11 @@ def _make_run_command(experiment: str, doc: str):
         initial_sign: InitialSignOpt = None,
         experiments: ExpDirOpt = None,
         raw_log: RawLogOpt = False,
+        timeseries: TimeseriesOpt = "csv",
     ) -> None:
         _run(
             experiment, config, set_, out, duration, substeps, strategy, experiments, lambda_, sign, initial_sign,
-            raw_log,
+            raw_log, timeseries,
         )  # fmt: skip
 
     command.__doc__ = doc

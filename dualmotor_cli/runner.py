@@ -10,7 +10,6 @@ Library use (the CLI calls exactly this)::
 
 from __future__ import annotations
 
-import json
 import os
 import sys
 from collections.abc import Iterable, Mapping, Sequence
@@ -27,7 +26,6 @@ from . import metrics as metmod
 from .config import ConfigError
 from .constants import LIN_ENCODER_MM_PER_TICK
 from .control.params import PRESETS, ControllerParams, controller_numeric
-from .fileio import atomic_dir, float_frame_csv_text, json_safe
 from .metrics import compute_metrics
 from .rack.params import RackParams, rack_numeric
 from .scenarios import (
@@ -366,31 +364,32 @@ def run_dir(cfg: RunConfig, out_root: str | os.PathLike = "results") -> Path:
 
 
 def write_run(
-    result: RunResult, out_root: str | os.PathLike = "results", *, figure: bool = True, raw_log: bool = False
+    result: RunResult,
+    out_root: str | os.PathLike = "results",
+    *,
+    figure: bool = True,
+    raw_log: bool = False,
+    timeseries: str = "csv",
 ) -> Path:
-    """Write ``timeseries.csv``, ``metrics.json``, ``config.yaml`` and ``figure.png``, all or nothing.
+    """Write the run's directory all or nothing: ``config.yaml``, ``metrics.json``, the time series, ``figure.png``.
 
-    With ``raw_log`` also ``raw_log.csv``: the rack's I/O in the raw units of table 2.1 (the format of
-    ``dualmotor identify --from-log``, see :mod:`dualmotor_cli.rawlog`).
+    ``timeseries`` is ``csv`` (``timeseries.csv``), ``parquet`` (``timeseries.parquet``) or ``none`` (see
+    :mod:`dualmotor_cli.rundir`).  With ``raw_log`` also ``raw_log.csv``: the rack's I/O in the raw units of
+    table 2.1 (the format of ``dualmotor identify --from-log``, see :mod:`dualmotor_cli.rawlog`).
     """
-    from .plotting import figure_run, save_figure  # matplotlib only when figures are written
+    from . import rundir
 
     final = run_dir(result.config, out_root)
-    with atomic_dir(final) as tmp:
-        (tmp / "timeseries.csv").write_text(float_frame_csv_text(result.timeseries))
-        (tmp / "config.yaml").write_text(
-            f"# dualmotor resolved configuration of experiment {result.config.experiment!r}\n"
-            f"# reproduce: dualmotor run {result.config.experiment} --config {final / 'config.yaml'}\n"
-            + cfgmod.dump_yaml(result.config.plain())
-        )
-        (tmp / "metrics.json").write_text(json.dumps(json_safe(result.metrics), indent=2) + "\n")
-        if figure:
-            fig = figure_run(result.timeseries, f"{result.config.experiment} ({result.config.strategy.name})")
-            save_figure(fig, tmp / "figure.png")
-        if raw_log:
+    extra = None
+    if raw_log:
+
+        def extra(tmp: Path) -> None:
             from .rawlog import raw_log_from_timeseries, write_raw_log
 
-            write_raw_log(raw_log_from_timeseries(result.timeseries, result.config.rack), tmp / "raw_log.csv")
+            write_raw_log(raw_log_from_timeseries(result.timeseries, result.config.rack), tmp / rundir.RAW_LOG_FILE)
+
+    files = rundir.run_files(result, final, timeseries=timeseries, figure=figure)
+    rundir.write_files(final, files, extra)
     result.path = final
     return final
 
@@ -404,13 +403,14 @@ def run_experiment(
     exp_dir: str | os.PathLike | None = None,
     figure: bool = True,
     raw_log: bool = False,
+    timeseries: str = "csv",
 ) -> RunResult:
-    """Resolve, simulate and (unless ``out_root`` is None) write one experiment run."""
+    """Resolve, simulate and (unless ``out_root`` is None) write one experiment run (see :func:`write_run`)."""
     cfg = resolve(experiment, config_files, list(sets), exp_dir=exp_dir)
     ts, metrics = simulate_run(cfg)
     result = RunResult(cfg, ts, metrics)
     if out_root is not None:
-        write_run(result, out_root, figure=figure, raw_log=raw_log)
+        write_run(result, out_root, figure=figure, raw_log=raw_log, timeseries=timeseries)
     return result
 
 

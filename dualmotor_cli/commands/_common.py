@@ -48,3 +48,12 @@ ConfigOpt = Annotated[
 ]
 SetOpt = Annotated[list[str] | None, typer.Option("--set", "-s", help="override a key: key.path=value (repeatable)")]
 ExpDirOpt = Annotated[Path | None, typer.Option("--experiments", help="directory with the experiment YAML files")]
+TimeseriesOpt = Annotated[
+    str,
+    typer.Option(
+        "--timeseries",
+        metavar="csv|parquet|none",
+        help="time-series file: csv, parquet (zstd, a seventh of the size) or none (metrics and config only; "
+        "`dualmotor rerun DIR` writes it later, bit for bit)",
+    ),
+]

@@ -1,0 +1,143 @@
+"""Run directories: both time-series formats read back bit for bit, none re-simulated, rerun byte for byte."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from dualmotor_cli import rundir, runner
+from dualmotor_cli.cli import app
+from dualmotor_cli.config import ConfigError
+
+cli = CliRunner()
+SHORT = ["simulation.duration_s=1.5"]
+
+
+@pytest.fixture(scope="module")
+def weight_result():
+    """A short weight run with a thesis strategy: NaN-free floats, whole-number columns and constant ones."""
+    cfg = runner.resolve(
+        "weight",
+        sets=["simulation.duration_s=3", "scenario.t_on_s=0.5", "scenario.t_off_s=2", "strategy.name=thesis"],
+    )
+    ts, metrics = runner.simulate_run(cfg)
+    return runner.RunResult(cfg, ts, metrics)
+
+
+def bits(df: pd.DataFrame) -> np.ndarray:
+    return np.ascontiguousarray(df.to_numpy(dtype=float)).view(np.int64)
+
+
+@pytest.mark.parametrize("fmt", ["csv", "parquet"])
+def test_both_formats_read_back_bit_for_bit(tmp_path, weight_result, fmt):
+    d = runner.write_run(weight_result, tmp_path, figure=False, timeseries=fmt)
+    assert (d / rundir.TIMESERIES_FILES[fmt]).is_file() and rundir.timeseries_path(d).suffix == f".{fmt}"
+    ts = rundir.read_timeseries(d)
+    assert list(ts.columns) == list(weight_result.timeseries.columns)
+    assert (ts.dtypes == np.float64).all()
+    np.testing.assert_array_equal(bits(ts), bits(weight_result.timeseries))
+    part = rundir.read_timeseries(d, ["p_mm", "t_s"])
+    assert list(part.columns) == ["p_mm", "t_s"]
+    np.testing.assert_array_equal(bits(part), bits(weight_result.timeseries[["p_mm", "t_s"]]))
+    with pytest.raises(KeyError, match="nope"):
+        rundir.read_timeseries(d, ["t_s", "nope"])
+
+
+def test_parquet_keeps_negative_zero_nan_and_large_values_exactly():
+    df = pd.DataFrame(
+        {
+            "t_s": [0.0, 1e-3, 2e-3, 3e-3],
+            "whole": [1.0, -2.0, 3.0, 4.0],  # int32 on disk
+            "neg_zero": [0.0, -0.0, 1.0, 2.0],  # whole numbers, but -0.0 must survive: stays float
+            "nan": [1.0, np.nan, 2.0, 3.0],
+            "big": [2.0**40, 1.0, 2.0, 3.0],  # whole, beyond int32
+        }
+    )
+    import io
+
+    import pyarrow.parquet as pq
+
+    data = rundir.parquet_bytes(df)
+    schema = pq.read_schema(io.BytesIO(data))
+    assert str(schema.field("whole").type) == "int32" and str(schema.field("neg_zero").type) == "double"
+    assert str(schema.field("big").type) == "double"
+    back = pq.read_table(io.BytesIO(data)).to_pandas().astype(float)
+    np.testing.assert_array_equal(bits(back), bits(df))
+    assert rundir.parquet_bytes(df) == data  # deterministic
+
+
+def test_timeseries_none_keeps_metrics_and_config_and_regenerates_on_read(tmp_path, weight_result):
+    d = runner.write_run(weight_result, tmp_path, figure=False, timeseries="none")
+    assert sorted(p.name for p in d.iterdir()) == ["config.yaml", "metrics.json"]
+    assert rundir.timeseries_path(d) is None
+    with pytest.raises(FileNotFoundError):
+        rundir.read_timeseries(d, regenerate=False)
+    ts = rundir.read_timeseries(d, ["t_s", "p_mm", "tau_m2_cmd_permille"])
+    np.testing.assert_array_equal(bits(ts), bits(weight_result.timeseries[["t_s", "p_mm", "tau_m2_cmd_permille"]]))
+    assert rundir.load_config(d) == weight_result.config  # config.yaml alone is the whole configuration
+    assert rundir.read_metrics(d) == json.loads(json.dumps(rundir.read_metrics(d)))
+
+
+@pytest.mark.parametrize("fmt", ["csv", "parquet"])
+def test_rerun_rewrites_the_time_series_byte_for_byte(tmp_path, fmt):
+    res = cli.invoke(
+        app, ["run", "cosine", "--out", str(tmp_path), "--timeseries", fmt, *sum((["--set", s] for s in SHORT), [])]
+    )
+    assert res.exit_code == 0, res.output
+    (d,) = [p for p in tmp_path.iterdir() if p.is_dir()]
+    f = d / rundir.TIMESERIES_FILES[fmt]
+    original = f.read_bytes()
+    f.unlink()
+    res = cli.invoke(app, ["rerun", str(d)])  # no file left: the default format is csv
+    assert res.exit_code == 0, res.output
+    res = cli.invoke(app, ["rerun", str(d), "--timeseries", fmt])
+    assert res.exit_code == 0, res.output
+    assert f.read_bytes() == original
+    other = "parquet" if fmt == "csv" else "csv"
+    assert cli.invoke(app, ["rerun", str(d), "--timeseries", other]).exit_code == 0
+    a, b = (rundir._read_csv, rundir._read_parquet) if fmt == "csv" else (rundir._read_parquet, rundir._read_csv)
+    np.testing.assert_array_equal(bits(a(f, None)), bits(b(d / rundir.TIMESERIES_FILES[other], None)))
+
+
+def test_rerun_of_a_run_kept_without_time_series_writes_what_run_would_have(tmp_path):
+    sets = sum((["--set", s] for s in SHORT), [])
+    assert cli.invoke(app, ["run", "step", "--out", str(tmp_path / "a"), "--timeseries", "none", *sets]).exit_code == 0
+    assert (
+        cli.invoke(app, ["run", "step", "--out", str(tmp_path / "b"), "--timeseries", "parquet", *sets]).exit_code == 0
+    )
+    (a,), (b,) = (list((tmp_path / x).iterdir()) for x in "ab")
+    assert cli.invoke(app, ["rerun", str(a), "--timeseries", "parquet"]).exit_code == 0
+    assert (a / "timeseries.parquet").read_bytes() == (b / "timeseries.parquet").read_bytes()
+
+
+def test_rerun_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path):
+    res = cli.invoke(app, ["rerun", str(tmp_path)])
+    assert res.exit_code == 2 and len(res.output.strip().splitlines()) == 1 and "config.yaml" in res.output
+    (tmp_path / "config.yaml").write_text("rack:\n  gap_motor1_um: -3\n")
+    res = cli.invoke(app, ["rerun", str(tmp_path)])
+    assert res.exit_code == 2 and "rack.gap_motor1_um" in res.output and len(res.output.strip().splitlines()) == 1
+    for bad in ("none", "xml"):
+        res = cli.invoke(app, ["rerun", str(tmp_path), "--timeseries", bad])
+        assert res.exit_code == 2 and "--timeseries" in res.output and len(res.output.strip().splitlines()) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["config.yaml"]
+
+
+def test_run_with_a_bad_timeseries_format_is_one_line_exit_2(tmp_path):
+    res = cli.invoke(app, ["run", "step", "--out", str(tmp_path / "o"), "--timeseries", "xml"])
+    assert res.exit_code == 2 and len(res.output.strip().splitlines()) == 1 and "--timeseries" in res.output
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_changed_metric_is_reported_by_rerun(tmp_path, weight_result):
+    d = runner.write_run(weight_result, tmp_path, figure=False, timeseries="none")
+    m = rundir.read_metrics(d)
+    m["iae_mm_s"] = 1.0
+    (d / "metrics.json").write_text(json.dumps(m))
+    res = cli.invoke(app, ["rerun", str(d)])
+    assert res.exit_code == 1 and "differ" in res.output
+    with pytest.raises(ConfigError):
+        rundir.check_timeseries_format("hdf5")
