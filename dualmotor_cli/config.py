@@ -37,6 +37,7 @@ import copy
 import dataclasses
 import difflib
 import enum
+import functools
 import hashlib
 import json
 import math
@@ -536,9 +537,10 @@ def _coerce(value: Any, tp: Any, key: str, meta: Mapping, provenance: Provenance
                 return _coerce(value, option, key, meta, provenance)
             except ConfigError as exc:
                 errors.append(exc)
-        # A value of the right type that broke a bound says more than "expected A | B".
+        # A value of the right type that broke a bound, or an error below this key (the value had the
+        # option's shape: a mapping of a dataclass, a list), says more than "expected A | B".
         for exc in errors:
-            if not exc.message.startswith("expected"):
+            if not exc.message.startswith("expected") or (exc.key or "") != key:
                 raise exc
         _fail(key, f"expected {_type_name(tp)}, got {_describe(value)}", provenance)
     if tp is _NONE_TYPE:
@@ -608,7 +610,10 @@ def _coerce(value: Any, tp: Any, key: str, meta: Mapping, provenance: Provenance
     _fail(key, f"expected {_type_name(tp)}, got {_describe(value)}", provenance)
 
 
+@functools.cache
 def _type_hints(cls: type) -> dict[str, Any]:
+    # Cached: evaluating the string annotations was most of the time of a validation (a sweep validates
+    # thousands of configurations); a class's annotations do not change. Callers do not modify the dict.
     try:
         return get_type_hints(cls, include_extras=True)
     except Exception as exc:  # noqa: BLE001 - unresolvable forward references

@@ -192,12 +192,18 @@ def resolve(
     ConfigError
         One line naming the key and the file for an unknown key, a wrong type or an impossible value.
     """
-    d = expmod.experiments_dir(exp_dir)
-    exp_file = expmod.get(experiment, d).path
-    files = [d / f for f in expmod.BASE_FILES if (d / f).is_file()] + [exp_file, *map(Path, config_files)]
-    merged, prov = cfgmod.compose(files, sets)
+    merged, prov = cfgmod.compose(config_files_of(experiment, config_files, exp_dir=exp_dir), sets)
     sections = cfgmod.validate(merged, SCHEMA, prov)
     return RunConfig(experiment=experiment, **sections)
+
+
+def config_files_of(
+    experiment: str, config_files: Sequence[str | os.PathLike] = (), *, exp_dir: str | os.PathLike | None = None
+) -> list[Path]:
+    """The YAML files :func:`resolve` composes for ``experiment``, in order (a sweep composes them once)."""
+    d = expmod.experiments_dir(exp_dir)
+    exp_file = expmod.get(experiment, d).path
+    return [d / f for f in expmod.BASE_FILES if (d / f).is_file()] + [exp_file, *map(Path, config_files)]
 
 
 def trajectory_array(samples) -> np.ndarray:

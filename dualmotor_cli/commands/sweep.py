@@ -19,11 +19,13 @@ from rich.progress import (
     BarColumn,
     MofNCompleteColumn,
     Progress,
+    ProgressColumn,
     SpinnerColumn,
     TextColumn,
     TimeElapsedColumn,
     TimeRemainingColumn,
 )
+from rich.text import Text
 
 from dualmotor_cli import sweep as sweepmod
 from dualmotor_cli.commands._common import (
@@ -31,10 +33,12 @@ from dualmotor_cli.commands._common import (
     EXIT_INTERRUPTED,
     EXIT_RUN_FAILED,
     EXIT_TERMINATED,
+    TimeseriesOpt,
     err_console,
     fail,
 )
 from dualmotor_cli.config import ConfigError, parse_set
+from dualmotor_cli.rundir import check_timeseries_format
 
 app = typer.Typer(
     context_settings={"allow_interspersed_args": True},
@@ -68,8 +72,17 @@ def build_report(results_dir: Path) -> tuple[Path, Path]:
     return Path(md), Path(html)
 
 
+class _RateColumn(ProgressColumn):
+    """Runs per second over the last half minute (rich's own estimate)."""
+
+    def render(self, task) -> Text:
+        speed = task.finished_speed or task.speed
+        return Text("" if speed is None else f"{speed:.1f} runs/s", style="progress.data.speed")
+
+
 class _Display:
-    """Progress on stderr: a rich bar with ETA on a terminal, a few plain lines otherwise, failures only if quiet."""
+    """Progress on stderr: a rich bar with runs/s, ETA and failures on a terminal, a plain line every 5 s
+    otherwise, failures only if quiet.  Holds nothing per run: its memory stays flat over 10,000 runs."""
 
     def __init__(self, quiet: bool, label: str):
         self.quiet = quiet
@@ -80,22 +93,18 @@ class _Display:
         self.failed = 0
         self.t0 = time.perf_counter()
         self.next_note = 0.0
-        self.start_done = 0
+        self.total = 0
 
-    def start(self, total: int, skipped: int, unresolved: int) -> None:
-        done = skipped + unresolved
-        self.total, self.start_done = total, done
+    def start(self, total: int) -> None:
+        self.total = total
         self.t0 = time.perf_counter()
-        if skipped and not self.quiet:
-            err_console.print(f"{skipped} of {total} runs already complete (--resume)", markup=False)
-        if unresolved:
-            err_console.print(f"{unresolved} of {total} runs have a configuration that does not resolve:", markup=False)
         if self.live:
             self.progress = Progress(
                 SpinnerColumn(),
                 TextColumn("[bold]{task.description}"),
                 BarColumn(),
                 MofNCompleteColumn(),
+                _RateColumn(),
                 TextColumn("{task.fields[failed]} failed"),
                 TimeElapsedColumn(),
                 TextColumn("ETA"),
@@ -104,24 +113,28 @@ class _Display:
                 transient=False,
             )
             self.progress.start()
-            self.task = self.progress.add_task(self.label, total=total, completed=done, failed=0)
+            self.task = self.progress.add_task(self.label, total=total, completed=0, failed=0)
 
     def result(self, row: dict, done: int, total: int) -> None:
         if row["status"] != sweepmod.STATUS_OK:
             self.failed += 1
             what = f"{row['experiment']} {row['strategy']}" + (f" {row['overrides']}" if row["overrides"] else "")
             line = f"{row['status']}: {what} (repetition {row['repetition']}): {row['error']}"
+            if row.get("log"):
+                line += f" [traceback: {row['log']}]"
             (self.progress.console if self.progress else err_console).print(line, markup=False)
         if self.progress is not None:
-            self.progress.update(self.task, completed=done, failed=self.failed)
-        elif not self.quiet and done > self.start_done:
+            self.progress.update(self.task, completed=done, total=total, failed=self.failed)
+        elif not self.quiet:
             elapsed = time.perf_counter() - self.t0
             if done == total or elapsed >= self.next_note:
                 self.next_note = elapsed + 5.0
-                ran = done - self.start_done
-                eta = elapsed / ran * (total - done) if ran else float("nan")
+                rate = done / elapsed if elapsed > 0 else float("nan")
+                eta = (total - done) / rate if rate > 0 else float("nan")
                 err_console.print(
-                    f"[{done}/{total}] {self.failed} failed, {elapsed:.1f} s elapsed, ETA {eta:.0f} s", markup=False
+                    f"[{done}/{total}] {rate:.1f} runs/s, {self.failed} failed, {elapsed:.1f} s elapsed, "
+                    f"ETA {eta:.0f} s",
+                    markup=False,
                 )
 
     def stop(self) -> None:
@@ -178,6 +191,23 @@ def sweep(
     dry_run: Annotated[
         bool, typer.Option("--dry-run", help="list the runs and their directories, run nothing")
     ] = False,
+    timeseries: TimeseriesOpt = "parquet",
+    executor: Annotated[
+        str,
+        typer.Option(
+            "--executor",
+            metavar="process|dask",
+            help="process: a pool of --jobs processes; dask: a Dask cluster (pip install 'dualmotor[cluster]')",
+        ),
+    ] = "process",
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            "--scheduler",
+            metavar="tcp://HOST:PORT",
+            help="with --executor dask: a running scheduler (default: a LocalCluster of --jobs workers)",
+        ),
+    ] = None,
 ) -> None:
     """Run a sweep file (experiments x strategies x variants x grids x repetitions) in parallel.
 
@@ -190,6 +220,11 @@ def sweep(
         raise _fail("--resume and --force exclude each other: --resume keeps finished runs, --force runs all again")
     sets = list(set_ or [])
     try:
+        check_timeseries_format(timeseries)
+        if executor not in sweepmod.EXECUTORS:
+            raise ConfigError(f"must be one of {', '.join(sweepmod.EXECUTORS)}, got {executor!r}", key="--executor")
+        if scheduler is not None and executor != "dask":
+            raise ConfigError("needs --executor dask", key="--scheduler")
         spec = sweepmod.load_sweep(file, exp_dir=experiments)
         for s in sets:
             parse_set(s)
@@ -221,9 +256,14 @@ def sweep(
             figures=figures,
             exp_dir=experiments,
             extra_sets=sets,
+            timeseries=timeseries,
+            executor=executor,
+            scheduler=scheduler,
             on_start=display.start,
             on_result=display.result,
         )
+    except sweepmod.ExecutorError as exc:
+        raise _fail(f"{exc}; nothing was written") from None
     except sweepmod.SweepExistsError:
         raise _fail(
             f"{out_dir} already holds a sweep ({sweepmod.SUMMARY_FILE}): --resume runs only what is missing, "
@@ -242,7 +282,7 @@ def sweep(
     n_ok = outcome.count(sweepmod.STATUS_OK)
     n_failed = outcome.count(sweepmod.STATUS_FAILED)
     n_div = outcome.count(sweepmod.STATUS_DIVERGED)
-    parts = [f"{len(outcome.rows)} of {outcome.total} runs", f"{n_ok} ok"]
+    parts = [f"{sum(outcome.counts.values())} of {outcome.total} runs", f"{n_ok} ok"]
     if n_failed:
         parts.append(f"{n_failed} failed")
     if n_div:
@@ -252,12 +292,26 @@ def sweep(
     if outcome.duplicates:
         parts.append(f"{len(outcome.duplicates)} duplicates listed once")
     err_console.print(
-        f"sweep {spec.name}: {', '.join(parts)} in {outcome.wall_s:.1f} s -> {outcome.summary_path}", markup=False
+        f"sweep {spec.name}: {', '.join(parts)} in {outcome.wall_s:.1f} s on {outcome.executor} -> "
+        f"{outcome.summary_path}",
+        markup=False,
+    )
+    again = " ".join(
+        [f"dualmotor sweep {file} --resume", *(["--out", str(out)] if out is not None else [])]
+        + (["--executor", executor] if executor != "process" else [])
+        + (["--scheduler", scheduler] if scheduler else [])
+        + (["--timeseries", timeseries] if timeseries != "parquet" else [])
     )
     if outcome.interrupted:
-        again = f"dualmotor sweep {file} --resume" + (f" --out {out}" if out is not None else "")
         err_console.print(f"interrupted; the summary lists what finished; continue with: {again}", markup=False)
         raise typer.Exit(EXIT_TERMINATED if received else EXIT_INTERRUPTED)
+    if outcome.lost:
+        err_console.print(
+            f"error: {outcome.lost}; the summary lists the {len(outcome.rows)} runs that finished; once the "
+            f"cluster is back (or with --executor process), continue with: {again}",
+            markup=False,
+        )
+        raise typer.Exit(EXIT_RUN_FAILED)
 
     report_failed = False
     if report is not False:

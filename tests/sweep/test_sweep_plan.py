@@ -1,0 +1,68 @@
+"""Planning: identifying and varied columns, duplicates, and the cached resolver equal to runner.resolve."""
+
+from __future__ import annotations
+
+import pytest
+from sweep_helpers import REPO_SWEEPS, SHORT, write_sweep
+
+from dualmotor_cli import runner
+from dualmotor_cli import sweep as sw
+from dualmotor_cli.config import ConfigError
+
+
+def test_identifying_columns_come_from_the_resolved_configuration(tmp_path):
+    same = {"same": ["strategy.{strategy}.initial_sign=same"]}
+    data = {
+        "experiments": [
+            "step",
+            {"experiment": "step", "strategies": ["lv-s", "none"], "variants": {"initial_sign": same}},
+        ],
+        "strategies": {
+            "none": ["strategy.name=none"],
+            "lv-s": ["strategy.name=thesis", "strategy.thesis.switching=v", "strategy.thesis.sign=s"],
+            "preload": ["strategy.name=constant-preload"],
+        },
+        "sets": SHORT,
+    }
+    spec = sw.load_sweep(write_sweep(tmp_path, data))
+    planned, dup = sw.plan(sw.expand(spec), tmp_path / "out")
+    none, lvs, preload, lvs_same, none_same = (p.ids for p in planned)
+    assert (none["lambda"], none["sign"], none["initial_sign"]) == ("none", "", "")
+    assert (lvs["lambda"], lvs["sign"], lvs["initial_sign"]) == ("v", "s", "")
+    assert (preload["lambda"], preload["sign"], preload["strategy"]) == ("", "", "preload")
+    assert (lvs_same["lambda"], lvs_same["initial_sign"], lvs_same["overrides"]) == ("v", "same", "")
+    assert not dup and all(p["repetition"] == 0 for p in (none, lvs, preload))
+    thesis = planned[3]
+    assert thesis.cfg.strategy.params.initial_sign == "same"  # {strategy} became the active strategy, thesis
+    assert thesis.run_dir == runner.run_dir(thesis.cfg, tmp_path / "out")
+    # strategy none has no initial_sign parameter: that run does not resolve and keeps its error
+    assert planned[4].cfg is None and "strategy.none.initial_sign" in planned[4].error
+    assert none_same["initial_sign"] == "same"  # the variant's label
+
+
+def test_runs_with_the_same_resolved_configuration_are_planned_once(tmp_path):
+    data = {"experiments": ["step"], "grid": {"simulation.duration_s": [2, 2.0]}}
+    planned, dup = sw.plan(sw.expand(sw.load_sweep(write_sweep(tmp_path, data))), tmp_path)
+    assert len(planned) == 1 and len(dup) == 1
+
+
+def test_thesis_suite_has_the_chapter_6_combinations_and_every_run_resolves(tmp_path):
+    try:
+        spec = sw.load_sweep(REPO_SWEEPS / "thesis.yaml")
+    except ConfigError as exc:
+        pytest.skip(f"an experiment of thesis.yaml is not written yet: {exc}")
+    planned, dup = sw.plan(sw.expand(spec), tmp_path)
+    assert not dup and [p.error for p in planned if p.error] == []
+    settings = {("none", ""), ("v", "av"), ("s", "av"), ("s", "s")}  # figures 6.2-6.7
+    for exp in ("step", "cosine", "weight"):
+        assert {(p.ids["lambda"], p.ids["sign"]) for p in planned if p.ids["experiment"] == exp} == settings
+    weight = [p for p in planned if p.ids["experiment"] == "weight"]
+    default = [p for p in weight if p.cfg.scenario.rise_s == 1.0]  # the experiment's 1 s edges: figs. 6.6-6.7
+    assert len(default) == 4 * 2 * 3
+    assert {(p.ids["initial_sign"], p.ids["repetition"], p.cfg.scenario.seed) for p in default} == {
+        (case, k, k) for case in ("same", "opposite") for k in range(3)
+    }
+    true_step = [p for p in weight if p.cfg.scenario.rise_s == 0 and p.cfg.scenario.fall_s == 0]
+    assert {(p.ids["lambda"], p.ids["sign"]) for p in true_step} == settings and len(true_step) == 8
+    edges = {p.cfg.scenario.rise_s for p in weight if p.ids["strategy"] == "none"}
+    assert edges == {0.0, 0.25, 0.5, 1.0, 2.0}  # the report's argument for the default edge time
