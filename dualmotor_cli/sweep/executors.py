@@ -346,7 +346,8 @@ class DaskExecutor(Executor):
                 if client.status not in ("running", "connecting"):
                     raise self._lost(done)
                 try:
-                    finished, _ = distributed.wait(list(in_flight), timeout=2.0, return_when="FIRST_COMPLETED")
+                    with client.as_current():
+                        finished, _ = distributed.wait(list(in_flight), timeout=2.0, return_when="FIRST_COMPLETED")
                 except TimeoutError:
                     continue
                 except (distributed.client.FuturesCancelledError, cf.CancelledError):

@@ -40,3 +40,35 @@ def read_rows(path: Path) -> list[dict]:
 
 def invoke(*args):
     return cli.invoke(app, ["sweep", *map(str, args)])
+
+
+class KillOnce:
+    """A worker function that kills its own process the first time it gets run ``index`` (then runs normally).
+
+    The marker file (on the test's file system, which LocalCluster workers share) says it happened.
+    """
+
+    def __init__(self, marker: Path, index: int = 1):
+        self.marker = Path(marker)
+        self.index = index
+
+    def __call__(self, task):
+        import os
+        import signal
+
+        from dualmotor_cli.sweep import execute_task
+
+        if task.index == self.index and not self.marker.exists():
+            self.marker.write_text(str(os.getpid()))
+            os.kill(os.getpid(), signal.SIGKILL)
+        return execute_task(task)
+
+
+def with_fn(executor_cls, fn):
+    """An executor class whose workers run ``fn`` instead of ``execute_task``."""
+
+    class Wrapped(executor_cls):
+        def run(self, _fn, items, on_done, on_fail):
+            return super().run(fn, items, on_done, on_fail)
+
+    return Wrapped

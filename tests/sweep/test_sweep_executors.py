@@ -1,0 +1,172 @@
+"""Executors: the Dask LocalCluster gives the process pool's summary and files; a killed worker costs a retry;
+bad executor options are one line, exit 2, nothing written; a lost scheduler stops the sweep and --resume ends it."""
+
+from __future__ import annotations
+
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from sweep_helpers import KillOnce, invoke, read_rows, with_fn, write_sweep
+
+from dualmotor_cli import sweep as sw
+
+pytest.importorskip("distributed")
+
+MIXED = {
+    "name": "mixed",
+    "experiments": [
+        "step",
+        {
+            "experiment": "weight",
+            "variants": {
+                "initial_sign": {
+                    "same": ["scenario.force_sign_relative_to_motor2=same"],
+                    "opposite": ["scenario.force_sign_relative_to_motor2=opposite"],
+                }
+            },
+        },  # fmt: skip
+        {"experiment": "step", "strategies": ["none"], "grid": {"rack.gap_motor1_um": [150.0, -3.0]}},
+        {
+            "experiment": "step",
+            "strategies": ["none"],
+            "sets": ["rack.mesh_stiffness_n_per_um=1e5", "simulation.substeps=1"],
+        },  # fmt: skip
+    ],
+    "strategies": {"none": ["strategy.name=none"], "ls": ["strategy.name=thesis", "strategy.thesis.switching=s"]},
+    "sets": ["simulation.duration_s=1.5", "scenario.t_on_s=0.3", "scenario.t_off_s=1.0", "scenario.rise_s=0.2"],
+}
+
+
+def _files(run_dir: Path) -> dict[str, bytes]:
+    out = {}
+    for p in sorted(run_dir.iterdir()):
+        data = p.read_bytes()
+        if p.name == "config.yaml":  # its second line quotes the directory's path
+            data = b"\n".join(line for line in data.split(b"\n") if not line.startswith(b"# reproduce:"))
+        out[p.name] = data
+    return out
+
+
+def _without_timings(rows):
+    return [{k: v for k, v in r.items() if k != "elapsed_s"} for r in rows]
+
+
+@pytest.mark.slow
+def test_dask_local_cluster_gives_the_process_pools_summary_and_files_though_a_worker_is_killed(tmp_path):
+    # One LocalCluster (its start dominates the test's time) checks both: the same summary and files as the
+    # process pool, and a worker killed mid-run costing that run a retry on another worker.
+    spec = sw.load_sweep(write_sweep(tmp_path, MIXED))
+    marker = tmp_path / "killed"
+    runs = {"process": tmp_path / "process", "dask": tmp_path / "dask"}
+    sw.run_sweep(spec, runs["process"], jobs=2, executor="process")
+    with with_fn(sw.DaskExecutor, KillOnce(marker, index=2))(2) as ex:
+        outcome = sw.run_sweep(spec, runs["dask"], executor=ex)
+    assert marker.exists() and outcome.executed == 8 and outcome.count("ok") == 7
+    a, b = (read_rows(runs[e] / "summary.csv") for e in ("process", "dask"))
+    assert len(a) == 9 and {r["status"] for r in a} == {"ok", "failed", "diverged"}
+    assert list(a[0]) == list(b[0]) and _without_timings(a) == _without_timings(b)
+    assert sorted(rec["i"] for _, rec in sw.read_log(runs["dask"] / sw.LOG_FILE)) == list(range(9))
+    for row in a:
+        if row["run_dir"]:
+            assert _files(runs["process"] / row["run_dir"]) == _files(runs["dask"] / row["run_dir"])
+        if row["log"]:  # both keep the failures' tracebacks
+            first = [(runs[e] / row["log"]).read_text().splitlines()[:2] for e in runs]
+            assert first[0] == first[1]
+            if row["status"] == "diverged":  # raised in a worker: the full traceback came back
+                assert "Traceback (most recent call last)" in (runs["dask"] / row["log"]).read_text()
+
+
+SMALL = {
+    "experiments": ["step"],
+    "grid": {"rack.gap_motor1_um": [150.0, 200.0, 256.9, 300.0]},
+    "sets": ["simulation.duration_s=1"],
+}
+
+
+def _check_once_each(out: Path, n: int) -> None:
+    rows = read_rows(out / "summary.csv")
+    assert len(rows) == n and {r["status"] for r in rows} == {"ok"}
+    assert len({r["run_dir"] for r in rows}) == n
+    records = list(sw.read_log(out / sw.LOG_FILE))
+    assert sorted(rec["i"] for _, rec in records) == list(range(n))  # logged once each: nothing duplicated
+
+
+def test_a_killed_pool_worker_costs_its_run_a_retry(tmp_path):
+    spec = sw.load_sweep(write_sweep(tmp_path, SMALL))
+    marker = tmp_path / "killed"
+    ex = with_fn(sw.ProcessExecutor, KillOnce(marker))(2)
+    with ex:
+        outcome = sw.run_sweep(spec, tmp_path / "out", executor=ex, timeseries="none")
+    assert marker.exists() and outcome.count("ok") == 4
+    _check_once_each(tmp_path / "out", 4)
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--executor", "ray"], "--executor: must be one of process, dask, got 'ray'"),
+        (["--scheduler", "tcp://127.0.0.1:1"], "--scheduler: needs --executor dask"),
+        (["--timeseries", "hdf5"], "--timeseries: must be one of csv, parquet, none, got 'hdf5'"),
+        (["--executor", "dask", "--scheduler", "tcp://127.0.0.1:{port}"], "cannot reach the Dask scheduler"),
+    ],
+)
+def test_bad_executor_options_are_one_line_exit_2_and_nothing_written(tmp_path, monkeypatch, args, needle):
+    from dualmotor_cli.sweep import executors
+
+    monkeypatch.setattr(executors, "CONNECT_TIMEOUT_S", 1.0)
+    args = [a.format(port=_free_port()) for a in args]
+    out = tmp_path / "out"
+    res = invoke(write_sweep(tmp_path, SMALL), "--out", out, *args)
+    lines = [ln for ln in res.output.splitlines() if ln.strip()]
+    assert res.exit_code == 2 and len(lines) == 1 and needle in lines[0], res.output
+    assert not out.exists()
+
+
+def _dask(*args: str) -> subprocess.Popen:
+    exe = Path(sys.executable).parent / "dask"
+    return subprocess.Popen([str(exe), *args], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+@pytest.mark.slow
+def test_a_scheduler_that_vanishes_stops_the_sweep_and_resume_finishes_it(tmp_path):
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    data = {"experiments": ["step"], "grid": {"rack.gap_motor1_um": [150.0 + i for i in range(40)]}}
+    path, out = write_sweep(tmp_path, {**data, "sets": ["simulation.duration_s=20"]}), tmp_path / "out"
+    scheduler = _dask("scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard")
+    worker = None
+    try:
+        time.sleep(2)
+        worker = _dask("worker", address, "--nworkers", "1", "--nthreads", "1", "--no-dashboard")
+        sweep = subprocess.Popen(
+            [sys.executable, "-m", "dualmotor_cli.cli", "sweep", str(path), "--out", str(out), "--executor", "dask",
+             "--scheduler", address, "--timeseries", "none", "--no-report", "-q"],
+            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        )  # fmt: skip
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and len(list(sw.read_log(out / sw.LOG_FILE))) < 3:
+            time.sleep(0.2)
+        scheduler.kill()
+        output, _ = sweep.communicate(timeout=120)
+    finally:
+        for p in (scheduler, worker):
+            if p is not None:
+                p.kill()
+                p.wait()
+    assert sweep.returncode == 1, output
+    assert "lost the Dask scheduler" in output and "--resume" in output
+    done = read_rows(out / "summary.csv")
+    assert 3 <= len(done) < 40
+    res = invoke(path, "--out", out, "--resume", "--timeseries", "none", "--no-report", "-q", "-j", "2")
+    assert res.exit_code == 0, res.output
+    _check_once_each(out, 40)
