@@ -195,3 +195,70 @@ def test_report_required_but_missing_fails_and_auto_skips(tmp_path, monkeypatch)
     assert res.exit_code == 1 and "error: report" in res.output
     res = invoke(path, "--out", tmp_path / "b", "-q", "-j", "1")
     assert res.exit_code == 0 and "report skipped" in res.output
+
+
+# --- bookkeeping -------------------------------------------------------------------------------------------------
+
+
+def test_summary_is_written_from_the_log_in_plan_order_whatever_the_finish_order(tmp_path):
+    log_path, summary_path = tmp_path / sw.LOG_FILE, tmp_path / sw.SUMMARY_FILE
+    summary = sw.Summary(summary_path, log_path, ["k"])
+    recs = [
+        {"i": i, "run": f"r{i}", "ids": {"experiment": "e", "repetition": i}, "columns": {"k": i * 0.1},
+         "status": "ok", "elapsed_s": 1.0, "metrics": {"m": 0.1 + i, **({"extra": 1} if i == 1 else {})}}
+        for i in range(3)
+    ]  # fmt: skip
+    with sw.ResultsLog(log_path) as log:
+        for rec in reversed(recs):  # finished last first
+            summary.add(rec["i"], log.append(rec), rec)
+        again = {**recs[2], "metrics": {"m": 9.0}}  # a later record of a run replaces the earlier one
+        summary.add(2, log.append(again), again)
+    summary.write()
+    rows = read_rows(summary_path)
+    assert [r["repetition"] for r in rows] == ["0", "1", "2"] and [r["m"] for r in rows] == ["0.1", "1.1", "9.0"]
+    assert list(rows[0])[-2:] == ["m", "extra"] and rows[1]["k"] == "0.1" and rows[0]["extra"] == ""
+    # a line cut by a kill is skipped, and the next record still starts on a line of its own
+    with open(log_path, "ab") as f:
+        f.write(b'{"i": 7, "ids"')
+    with sw.ResultsLog(log_path) as log:
+        log.append(recs[0])
+    assert [rec["i"] for _, rec in sw.read_log(log_path)] == [2, 1, 0, 2, 0]
+
+
+def test_timeseries_none_sweep_keeps_metrics_and_config_and_reruns_bit_for_bit(tmp_path):
+    from dualmotor_cli import rundir
+
+    data = {"experiments": ["step"], "grid": {"rack.gap_motor1_um": [150.0, 200.0]}, "sets": SHORT}
+    path = write_sweep(tmp_path, data)
+    for fmt in ("none", "csv"):
+        res = invoke(path, "--out", tmp_path / fmt, "--timeseries", fmt, "-q", "--no-report", "-j", "2")
+        assert res.exit_code == 0, res.output
+    rows = read_rows(tmp_path / "none" / "summary.csv")
+    assert rows == [r for r in rows if r["status"] == "ok"] and len(rows) == 2
+    d = tmp_path / "none" / rows[0]["run_dir"]
+    assert sorted(p.name for p in d.iterdir()) == ["config.yaml", "metrics.json"]
+    rundir.rerun(d, "csv")
+    assert (d / "timeseries.csv").read_bytes() == (
+        tmp_path / "csv" / rows[0]["run_dir"] / "timeseries.csv"
+    ).read_bytes()
+    assert _drop(read_rows(tmp_path / "csv" / "summary.csv")) == _drop(rows)
+
+
+def _drop(rows):
+    return [{k: v for k, v in r.items() if k != "elapsed_s"} for r in rows]
+
+
+def test_run_specs_and_evaluate_take_runs_built_in_code(tmp_path):
+    specs = [
+        sw.RunSpec("step", "none", ("simulation.duration_s=1", f"rack.gap_motor1_um={g}"), columns=(("member", m),))
+        for m, g in enumerate((150.0, 200.0, 150.0))
+    ]
+    outcome = sw.run_specs(specs, tmp_path / "out", jobs=1, timeseries="none")
+    rows = outcome.rows
+    assert outcome.total == 2 and len(outcome.duplicates) == 1 and [r["member"] for r in rows] == ["0", "1"]
+    cfgs = [sw.Resolver().resolve("step", spec.sets) for spec in specs[:2]]
+    with sw.make_executor("process", jobs=2) as ex:
+        outs = sw.evaluate(cfgs, executor=ex)
+        assert sw.evaluate([], executor=ex) == []
+    assert [o.status for o in outs] == ["ok", "ok"] and not list((tmp_path / "out").glob("*/timeseries*"))
+    assert [float(r["iae_mm_s"]) for r in rows] == [o.metrics["iae_mm_s"] for o in outs]

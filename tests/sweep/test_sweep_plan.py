@@ -66,3 +66,42 @@ def test_thesis_suite_has_the_chapter_6_combinations_and_every_run_resolves(tmp_
     assert {(p.ids["lambda"], p.ids["sign"]) for p in true_step} == settings and len(true_step) == 8
     edges = {p.cfg.scenario.rise_s for p in weight if p.ids["strategy"] == "none"}
     assert edges == {0.0, 0.25, 0.5, 1.0, 2.0}  # the report's argument for the default edge time
+
+
+def test_the_cached_resolver_gives_runner_resolves_configuration_run_by_run(tmp_path):
+    spec = sw.load_sweep(REPO_SWEEPS / "thesis.yaml")
+    resolver = sw.Resolver(cache_size=4)  # small: entries are evicted and validated again
+    planner = sw.Planner(tmp_path, resolver=resolver)
+    for run_spec in sw.expand(spec):
+        run_spec, cfg = planner.resolve(run_spec)
+        assert cfg == runner.resolve(run_spec.experiment, sets=list(run_spec.sets))
+    for sets in (["rack.gap_motor1_um=-3"], ["rack.nope=1"], ["nosection.x=1"], ["strategy.name=nope"]):
+        with pytest.raises(ConfigError) as mine:
+            resolver.resolve("step", sets)
+        with pytest.raises(ConfigError) as theirs:
+            runner.resolve("step", sets=sets)
+        assert str(mine.value) == str(theirs.value)
+
+
+def test_summary_columns_carry_each_varied_keys_resolved_value(tmp_path):
+    data = {
+        "experiments": [
+            {"experiment": "weight", "sets": ["scenario.rise_s=0", "scenario.fall_s=0"]},
+            {"experiment": "weight", "variants": {"edges": {"0.5 s": ["scenario.rise_s=0.5", "scenario.fall_s=0.5"]}}},
+            {"experiment": "step", "grid": {"rack.gap_motor1_um": [200, 256.9]}},
+        ],
+        "strategies": {"none": ["strategy.name=none"]},
+        "sets": SHORT,
+    }
+    specs = sw.expand(sw.load_sweep(write_sweep(tmp_path, data)))
+    assert sw.varied_columns(specs) == ["scenario.rise_s", "scenario.fall_s", "edges", "rack.gap_motor1_um"]
+    planned, _ = sw.plan(specs, tmp_path)
+    cols = [p.columns for p in planned]
+    default_edge = runner.resolve("step").scenario.rise_s  # a key the step does not vary still has its value
+    assert cols[0] == {"scenario.rise_s": 0.0, "scenario.fall_s": 0.0, "edges": None, "rack.gap_motor1_um": 256.9}
+    assert cols[1]["edges"] == "0.5 s" and cols[1]["scenario.rise_s"] == 0.5  # the run's own value, not a label
+    assert cols[2]["rack.gap_motor1_um"] == 200.0 and cols[2]["scenario.rise_s"] == default_edge
+    assert [c["rack.gap_motor1_um"] for c in cols[2:]] == [200.0, 256.9]  # resolved: a float, as config.yaml has it
+    cfg = planned[0].cfg
+    assert sw.config_value(cfg, "strategy.name") == "none" and sw.config_value(cfg, "strategy.thesis.sign") is None
+    assert sw.config_value(cfg, "rack.nope") is None
