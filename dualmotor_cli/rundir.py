@@ -35,6 +35,7 @@ import io
 import json
 import os
 import re
+from collections import OrderedDict
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -147,6 +148,37 @@ def timeseries_bytes(ts: pd.DataFrame, fmt: str) -> bytes | None:
     return parquet_bytes(ts)
 
 
+_SECTION_YAML: OrderedDict[str, str] = OrderedDict()  # JSON of (section, plain value) -> its YAML text
+_SECTION_YAML_SIZE = 256
+
+
+def _config_yaml(plain: Mapping) -> str:
+    """``config.dump_yaml(plain)``, one top-level section at a time, each cached by its content.
+
+    A block mapping's YAML is the concatenation of its top-level keys' (checked on every run of the thesis
+    suite in the tests); PyYAML's emitter took 5 ms a run, most of a sweep run's cost outside the core, and the
+    runs of a sweep share most sections.
+    """
+    from . import config as cfgmod
+
+    parts = []
+    for key, value in plain.items():
+        try:
+            ident = json.dumps([key, value], allow_nan=True)  # order-sensitive: the YAML keeps the order
+        except (TypeError, ValueError):
+            parts.append(cfgmod.dump_yaml({key: value}))
+            continue
+        text = _SECTION_YAML.get(ident)
+        if text is None:
+            text = _SECTION_YAML[ident] = cfgmod.dump_yaml({key: value})
+            if len(_SECTION_YAML) > _SECTION_YAML_SIZE:
+                _SECTION_YAML.popitem(last=False)
+        else:
+            _SECTION_YAML.move_to_end(ident)
+        parts.append(text)
+    return "".join(parts)
+
+
 def config_text(cfg: RunConfig, final_dir: str | os.PathLike) -> str:
     """``config.yaml`` of a run: a header naming the experiment and how to reproduce it, then the resolved YAML."""
     from . import config as cfgmod
@@ -154,7 +186,7 @@ def config_text(cfg: RunConfig, final_dir: str | os.PathLike) -> str:
     return (
         f"# dualmotor resolved configuration of experiment {cfg.experiment!r}\n"
         f"# reproduce: dualmotor run {cfg.experiment} --config {Path(final_dir) / CONFIG_FILE}\n"
-        + cfgmod.dump_yaml(cfg.plain())
+        + _config_yaml(cfgmod.to_plain(cfg.plain()))
     )
 
 

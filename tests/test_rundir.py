@@ -141,3 +141,17 @@ def test_a_changed_metric_is_reported_by_rerun(tmp_path, weight_result):
     assert res.exit_code == 1 and "differ" in res.output
     with pytest.raises(ConfigError):
         rundir.check_timeseries_format("hdf5")
+
+
+def test_config_yaml_by_cached_sections_is_dump_yaml_of_the_whole(tmp_path):
+    from pathlib import Path
+
+    from dualmotor_cli import config as cfgmod
+    from dualmotor_cli import sweep
+
+    spec = sweep.load_sweep(Path(__file__).resolve().parent.parent / "experiments" / "sweeps" / "thesis.yaml")
+    planned, _ = sweep.plan(sweep.expand(spec), tmp_path)
+    for run in planned:
+        text = rundir.config_text(run.cfg, run.run_dir)
+        assert text.split("\n", 2)[2] == cfgmod.dump_yaml(run.cfg.plain())
+        assert rundir.config_text(run.cfg, run.run_dir) == text  # from the cache, the same
