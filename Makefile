@@ -4,7 +4,7 @@ VENV    ?= .venv
 BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
 
-.PHONY: demo test lint format bench install clean clean-cache reproduce sweep ci-report
+.PHONY: demo test lint format bench bench-large install clean clean-cache reproduce sweep ci-report
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -30,8 +30,15 @@ format: $(STAMP)
 	$(BIN)/ruff format .
 	$(BIN)/ruff check --fix .
 
+# Every figure of results/bench.json in one call (docs/sweeps.md: what each one measures): the core, the batch,
+# the sweeps, the thesis suite and the parent's memory over a 10,000-run sweep (about 3 minutes when idle).
+# BENCH_ARGS='--large 0' skips the 10,000-run sweep; make bench-large measures only it.
+BENCH_ARGS ?=
 bench: $(STAMP)
-	$(BIN)/python -m dualmotor_cli.bench
+	$(BIN)/python -m dualmotor_cli.bench --large 10000 $(BENCH_ARGS)
+
+bench-large: $(STAMP)
+	$(BIN)/python -m dualmotor_cli.bench --only-large --large 10000 $(BENCH_ARGS)
 
 # Sweeps (docs/sweeps.md). JOBS=N limits the worker processes (default: all cores); SWEEP_ARGS passes more options.
 JOBS       ?=

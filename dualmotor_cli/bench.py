@@ -1,11 +1,24 @@
-"""Benchmark of the simulation core (``make bench``): throughput figures, written to ``results/bench.json``.
+"""Benchmark of the core and of the sweeps a user runs (``make bench``): figures written to ``results/bench.json``.
 
 Measured after compilation (the numba cache is warmed first), best of several repetitions:
 
-- ``substeps_per_second_single``: rack substeps per wall-clock second of one 10 s step run on one core;
-- ``x_real_time_single``: simulated seconds per wall-clock second for that run;
-- ``scenario_seconds_per_second_batch``: a batch of 256 step scenarios (gaps and distances varied) run on
-  threads over all cores, in simulated seconds per wall-clock second, beside the same batch on one thread.
+- ``substeps_per_second_single``, ``x_real_time_single``: one 10 s step run on one core;
+- ``core_ideal_scenario_seconds_per_second``: cores x that single run's simulated seconds per wall second, what
+  the core alone could give on every core;
+- ``scenario_seconds_per_second_batch``: a batch of 256 step scenarios (gaps and distances varied) run by
+  :func:`sim.run_batch` on threads over all cores (and on one thread);
+- ``sweep_metrics_only_scenario_seconds_per_second``: a sweep of ``--sweep-runs`` 10 s step runs (a grid over the
+  gap of motor 1) through :func:`sweep.run_sweep` -- the code path of ``dualmotor sweep`` -- on the process
+  executor with ``--timeseries none``, from the call to its return (planning, pool, writing, summary);
+- ``sweep_parquet_scenario_seconds_per_second`` and ``parquet_bytes_per_run``: the same sweep writing Parquet;
+- ``thesis_suite_wall_s``: ``dualmotor sweep experiments/sweeps/thesis.yaml --report`` in a fresh process (its
+  wall time, start-up and report included);
+- ``sweep_10k_parent_rss_mb``: with ``--large`` (``make bench-large``): the largest resident memory of the
+  ``dualmotor sweep`` process over a 10,000-run metrics-only sweep, sampled with the number of runs done, and its
+  growth after the first 1,000 runs.
+
+Other helpers share this 2-core machine: the load average at the start and the end is recorded beside the
+figures.
 """
 
 from __future__ import annotations
@@ -14,7 +27,9 @@ import argparse
 import dataclasses
 import os
 import platform
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -24,6 +39,8 @@ import numpy as np
 from . import runner
 from .fileio import atomic_write_json
 from .sim import run_batch, run_prepared
+
+THESIS_SWEEP = Path(__file__).resolve().parent.parent / "experiments" / "sweeps" / "thesis.yaml"
 
 
 def _best(fn, repeat: int) -> float:
@@ -59,59 +76,234 @@ def _fresh(runs: list) -> list:
     return [dataclasses.replace(r, mem=r.mem.copy(), out=np.empty_like(r.out)) for r in runs]
 
 
-def run_bench(batch_size: int = 256, repeat: int = 5, jobs: int | None = None) -> dict:
+def _grid_sweep(n: int):
+    """A sweep of ``n`` 10 s steps without compensation, a grid over the gap of motor 1 (distinct runs)."""
+    from .sweep import Block, Sweep
+
+    gaps = tuple(repr(round(150.0 + 150.0 * i / max(1, n - 1), 6)) for i in range(n))
+    block = Block("step", ("none",), grid=(("rack.gap_motor1_um", gaps),))
+    return Sweep("bench", (block,), {"none": ("strategy.name=none",)}, sets=("simulation.duration_s=10",))
+
+
+def sweep_rate(n: int, timeseries: str, jobs: int, repeat: int = 2) -> tuple[float, float, float]:
+    """``(scenario-s per wall s, wall s, mean time-series bytes per run)`` of the best of ``repeat`` sweeps."""
+    from . import rundir
+    from .sweep import run_sweep
+
+    spec = _grid_sweep(n)
+    best_wall, nbytes = float("inf"), 0.0
+    for _ in range(repeat):
+        with tempfile.TemporaryDirectory(prefix="dualmotor-bench-") as tmp:
+            outcome = run_sweep(spec, Path(tmp) / "s", jobs=jobs, timeseries=timeseries)
+            if outcome.count("ok") != n:
+                raise RuntimeError(f"bench sweep: {outcome.count('ok')} of {n} runs ok")
+            if outcome.wall_s < best_wall:
+                best_wall = outcome.wall_s
+                if timeseries != "none":
+                    name = rundir.TIMESERIES_FILES[timeseries]
+                    sizes = [p.stat().st_size for p in Path(tmp, "s").glob(f"*/{name}")]
+                    nbytes = float(np.mean(sizes))
+    return n * 10.0 / best_wall, best_wall, nbytes
+
+
+def _dualmotor() -> list[str]:
+    return [sys.executable, "-m", "dualmotor_cli.cli"]
+
+
+def thesis_suite_wall(jobs: int) -> float:
+    """Wall time of ``dualmotor sweep experiments/sweeps/thesis.yaml --report`` in a fresh process."""
+    with tempfile.TemporaryDirectory(prefix="dualmotor-bench-") as tmp:
+        cmd = [*_dualmotor(), "sweep", str(THESIS_SWEEP), "--report", "-q", "--out", str(Path(tmp) / "thesis")]
+        t0 = time.perf_counter()
+        proc = subprocess.run([*cmd, "--jobs", str(jobs)], capture_output=True, text=True)
+        wall = time.perf_counter() - t0
+        if proc.returncode not in (0, 3):  # 3: a run diverged (the suite's business, not the bench's)
+            raise RuntimeError(f"thesis suite failed ({proc.returncode}): {proc.stderr.strip()[-500:]}")
+    return wall
+
+
+def _rss_mb(pid: int) -> float | None:
+    try:
+        with open(f"/proc/{pid}/status", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("VmRSS:"):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        return None
+    return None
+
+
+def large_sweep_rss(n: int, jobs: int) -> dict:
+    """Run ``dualmotor sweep`` over ``n`` metrics-only 10 s steps; sample the parent's RSS against runs done."""
+    import yaml
+
+    with tempfile.TemporaryDirectory(prefix="dualmotor-bench-") as tmp:
+        gaps = [round(150.0 + 150.0 * i / max(1, n - 1), 6) for i in range(n)]
+        path = Path(tmp) / "large.yaml"
+        path.write_text(
+            yaml.safe_dump(
+                {
+                    "name": "large",
+                    "experiments": ["step"],
+                    "strategies": {"none": ["strategy.name=none"]},
+                    "grid": {"rack.gap_motor1_um": gaps},
+                }  # fmt: skip
+            )
+        )
+        out = Path(tmp) / "out"
+        cmd = [*_dualmotor(), "sweep", str(path), "--out", str(out), "--timeseries", "none", "-q", "--no-report"]
+        t0 = time.perf_counter()
+        proc = subprocess.Popen([*cmd, "--jobs", str(jobs)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        samples: list[tuple[int, float]] = []
+        log = out / "results.jsonl"
+        while proc.poll() is None:
+            rss = _rss_mb(proc.pid)
+            try:
+                with open(log, "rb") as f:
+                    done = sum(chunk.count(b"\n") for chunk in iter(lambda: f.read(1 << 20), b""))
+            except OSError:
+                done = 0
+            if rss is not None:
+                samples.append((done, rss))
+            time.sleep(0.5)
+        wall = time.perf_counter() - t0
+        err = proc.stderr.read().decode(errors="replace") if proc.stderr else ""
+        if proc.returncode != 0:
+            raise RuntimeError(f"large sweep failed ({proc.returncode}): {err.strip()[-500:]}")
+    after = [r for d, r in samples if d >= 1000]
+    at_1000 = after[0] if after else float("nan")
+    return {
+        "sweep_10k_runs": n,
+        "sweep_10k_wall_s": wall,
+        "sweep_10k_parent_rss_mb": max(r for _, r in samples),
+        "sweep_10k_parent_rss_mb_at_1000_runs": at_1000,
+        "sweep_10k_parent_rss_growth_after_1000_runs_mb": (max(after) - at_1000) if after else float("nan"),
+        "sweep_10k_rss_samples": samples[:: max(1, len(samples) // 40)],
+    }
+
+
+def _load() -> list[float]:
+    return [round(x, 2) for x in os.getloadavg()]
+
+
+def run_bench(
+    batch_size: int = 256,
+    repeat: int = 5,
+    jobs: int | None = None,
+    sweep_runs: int = 240,
+    thesis: bool = True,
+    large: int = 0,
+) -> dict:
     """Measure the figures (see module docstring) and return them as a dict."""
+    load_start = _load()
+    jobs = jobs or os.cpu_count() or 1
     cfg = runner.resolve("step")
     single = runner.prepare_run(cfg)
     run_prepared(_fresh([single])[0])  # compile or load the cached core
     n_samples = single.traj.shape[0]
     duration_s = (n_samples - 1) * 1e-3
     t_single = _best(lambda: run_prepared(_fresh([single])[0]), repeat)
+    core_ideal = jobs * duration_s / t_single
 
     runs = _batch(batch_size)
-    jobs = jobs or os.cpu_count() or 1
     sim_seconds = sum((r.traj.shape[0] - 1) * 1e-3 for r in runs)
     t_batch_1 = _best(lambda: run_batch(_fresh(runs), jobs=1), max(1, repeat // 2))
     t_batch_n = _best(lambda: run_batch(_fresh(runs), jobs=jobs), max(1, repeat // 2))
+    runs.clear()  # 256 prepared runs: free them before the sweeps fork their workers
 
-    return {
-        "command": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]]) or "python -m dualmotor_cli.bench",
+    res: dict = {
         "experiment": "step (figure 6.2, default rack, 10 s, strategy none)",
         "substeps_per_sample": single.substeps,
         "substeps_per_second_single": n_samples * single.substeps / t_single,
         "x_real_time_single": duration_s / t_single,
         "wall_s_single": t_single,
+        "core_ideal_scenario_seconds_per_second": core_ideal,
         "batch_size": batch_size,
         "jobs": jobs,
         "scenario_seconds_per_second_batch": sim_seconds / t_batch_n,
         "scenario_seconds_per_second_batch_one_thread": sim_seconds / t_batch_1,
         "batch_speedup": t_batch_1 / t_batch_n,
-        "cpu_count": os.cpu_count(),
-        "machine": platform.machine(),
-        "python": platform.python_version(),
-        "numba": numba.__version__,
-        "numpy": np.__version__,
-        "date": time.strftime("%Y-%m-%d %H:%M:%S"),
+        "batch_fraction_of_core_ideal": sim_seconds / t_batch_n / core_ideal,
     }
+    if sweep_runs:
+        rate, wall, _ = sweep_rate(sweep_runs, "none", jobs)
+        res.update(
+            sweep_runs=sweep_runs,
+            sweep_metrics_only_scenario_seconds_per_second=rate,
+            sweep_metrics_only_wall_s=wall,
+            sweep_metrics_only_fraction_of_core_ideal=rate / core_ideal,
+        )
+        rate, wall, nbytes = sweep_rate(sweep_runs, "parquet", jobs)
+        res.update(
+            sweep_parquet_scenario_seconds_per_second=rate,
+            sweep_parquet_wall_s=wall,
+            sweep_parquet_fraction_of_core_ideal=rate / core_ideal,
+            parquet_bytes_per_run=nbytes,
+        )
+    if thesis:
+        res["thesis_suite_wall_s"] = thesis_suite_wall(jobs)
+    if large:
+        res.update(large_sweep_rss(large, jobs))
+    res.update(
+        load_average_start=load_start,
+        load_average_end=_load(),
+        cpu_count=os.cpu_count(),
+        machine=platform.machine(),
+        python=platform.python_version(),
+        numba=numba.__version__,
+        numpy=np.__version__,
+        date=time.strftime("%Y-%m-%d %H:%M:%S"),
+    )
+    return res
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m dualmotor_cli.bench", description=__doc__.splitlines()[0])
     ap.add_argument("--batch", type=int, default=256, help="scenarios in the batch (default 256)")
     ap.add_argument("--repeat", type=int, default=5, help="repetitions; the best counts (default 5)")
-    ap.add_argument("--jobs", type=int, default=None, help="threads for the batch (default: all cores)")
+    ap.add_argument("--jobs", type=int, default=None, help="threads/processes (default: all cores)")
+    ap.add_argument("--sweep-runs", type=int, default=240, help="10 s runs in the sweep figures (default 240; 0: skip)")
+    ap.add_argument("--no-thesis", action="store_true", help="skip the thesis suite's wall time")
+    ap.add_argument("--large", type=int, default=0, help="also a sweep of this many runs for the parent's RSS")
+    ap.add_argument("--only-large", action="store_true", help="only the large sweep; merge into --out")
     ap.add_argument("--out", type=Path, default=Path("results/bench.json"))
     args = ap.parse_args(argv)
-    res = run_bench(args.batch, args.repeat, args.jobs)
-    res["command"] = "python -m dualmotor_cli.bench " + " ".join(argv if argv is not None else sys.argv[1:])
+    command = "python -m dualmotor_cli.bench " + " ".join(argv if argv is not None else sys.argv[1:])
+    jobs = args.jobs or os.cpu_count() or 1
+    if args.only_large:
+        import json
+
+        res = json.loads(args.out.read_text()) if args.out.is_file() else {}
+        res.update(large_sweep_rss(args.large or 10_000, jobs), large_command=command, load_average_large=_load())
+        atomic_write_json(args.out, res)
+        print(f"10k sweep  : parent RSS <= {res['sweep_10k_parent_rss_mb']:.0f} MB, "
+              f"+{res['sweep_10k_parent_rss_growth_after_1000_runs_mb']:.1f} MB after 1000 runs, "
+              f"{res['sweep_10k_wall_s']:.0f} s")  # fmt: skip
+        print(f"written    : {args.out}")
+        return 0
+    res = run_bench(args.batch, args.repeat, args.jobs, args.sweep_runs, not args.no_thesis, args.large)
+    res["command"] = command
     atomic_write_json(args.out, res)
+    ideal = res["core_ideal_scenario_seconds_per_second"]
     compiled_rate = 5e7  # C -O2 loop of a comparable rack model on one core of this machine (issue 2)
     print(f"single run : {res['substeps_per_second_single']:.3g} substeps/s "
           f"({res['substeps_per_second_single'] / compiled_rate:.2f} of the 5e7/s compiled reference), "
-          f"{res['x_real_time_single']:.0f}x real time")  # fmt: skip
+          f"{res['x_real_time_single']:.0f}x real time; ideal {ideal:.0f} scenario-s/s ({jobs} cores)")  # fmt: skip
     print(f"batch      : {res['scenario_seconds_per_second_batch']:.0f} scenario-s/s on {res['jobs']} threads, "
-          f"{res['batch_speedup']:.2f}x the one-thread batch")  # fmt: skip
-    print(f"written    : {args.out}")
+          f"{res['batch_fraction_of_core_ideal']:.2f} of the core ideal")  # fmt: skip
+    if "sweep_metrics_only_scenario_seconds_per_second" in res:
+        print(f"sweep none : {res['sweep_metrics_only_scenario_seconds_per_second']:.0f} scenario-s/s "
+              f"({res['sweep_metrics_only_fraction_of_core_ideal']:.2f} of ideal), {res['sweep_runs']} runs "
+              f"in {res['sweep_metrics_only_wall_s']:.2f} s")  # fmt: skip
+        print(f"sweep pq   : {res['sweep_parquet_scenario_seconds_per_second']:.0f} scenario-s/s "
+              f"({res['sweep_parquet_fraction_of_core_ideal']:.2f} of ideal), "
+              f"{res['parquet_bytes_per_run'] / 1e6:.3f} MB per run")  # fmt: skip
+    if "thesis_suite_wall_s" in res:
+        print(f"thesis     : {res['thesis_suite_wall_s']:.1f} s wall (sweep + report)")
+    if "sweep_10k_parent_rss_mb" in res:
+        print(f"10k sweep  : parent RSS <= {res['sweep_10k_parent_rss_mb']:.0f} MB, "
+              f"+{res['sweep_10k_parent_rss_growth_after_1000_runs_mb']:.1f} MB after 1000 runs")  # fmt: skip
+    print(f"load       : {res['load_average_start']} -> {res['load_average_end']}; written {args.out}")
     return 0
 
 

@@ -620,8 +620,10 @@ def _type_hints(cls: type) -> dict[str, Any]:
         raise TypeError(f"cannot resolve the annotations of {cls.__qualname__}: {exc}") from exc
 
 
-def _init_fields(cls: type) -> list[dataclasses.Field]:
-    return [f for f in dataclasses.fields(cls) if f.init]
+@functools.cache
+def _init_fields(cls: type) -> tuple[dataclasses.Field, ...]:
+    # Cached like _type_hints: to_plain and validate_section call it for every instance of a sweep's runs.
+    return tuple(f for f in dataclasses.fields(cls) if f.init)
 
 
 def _unknown_key_message(name: Any, valid: list[str]) -> str:

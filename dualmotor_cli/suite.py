@@ -227,15 +227,17 @@ class Run:
         return f"{edges} {sc.get('edge', 'cosine')} edges"
 
     def timeseries(self, columns: Sequence[str]) -> pd.DataFrame | None:
-        """Columns of the run's ``timeseries.csv`` (None if the file is missing or lacks them)."""
+        """Columns of the run's time series, CSV or Parquet, re-simulated if the run kept none
+        (:func:`rundir.read_timeseries`); None if the run directory cannot give them."""
+        from .config import ConfigError
+        from .rundir import read_timeseries
+        from .sim import SimulationDiverged
+
         if self.path is None:
             return None
-        f = self.path / "timeseries.csv"
-        if not f.is_file():
-            return None
         try:
-            return pd.read_csv(f, usecols=list(dict.fromkeys(["t_s", *columns])))
-        except (ValueError, OSError, pd.errors.ParserError):
+            return read_timeseries(self.path, list(dict.fromkeys(["t_s", *columns])))
+        except (KeyError, ValueError, OSError, ConfigError, SimulationDiverged, pd.errors.ParserError):
             return None
 
 
