@@ -6,13 +6,14 @@ Measured after compilation (the numba cache is warmed first), best of several re
 - ``core_ideal_scenario_seconds_per_second``: cores x that single run's simulated seconds per wall second, what
   the core alone could give on every core;
 - ``scenario_seconds_per_second_batch``: a batch of 256 step scenarios (gaps and distances varied) run by
-  :func:`sim.run_batch` on threads over all cores (and on one thread);
+  :func:`sim.run_batch` on threads over all cores (and on one thread), its output arrays allocated and touched
+  before the clock starts (see :func:`_fresh`), as for the single run;
 - ``sweep_metrics_only_scenario_seconds_per_second``: a sweep of ``--sweep-runs`` 10 s step runs (a grid over the
   gap of motor 1) through :func:`sweep.run_sweep` -- the code path of ``dualmotor sweep`` -- on the process
   executor with ``--timeseries none``, from the call to its return (planning, pool, writing, summary);
 - ``sweep_parquet_scenario_seconds_per_second`` and ``parquet_bytes_per_run``: the same sweep writing Parquet;
 - ``thesis_suite_wall_s``: ``dualmotor sweep experiments/sweeps/thesis.yaml --report`` in a fresh process (its
-  wall time, start-up and report included);
+  wall time, start-up and report included), and ``thesis_suite_sweep_only_wall_s`` the same with ``--no-report``;
 - ``sweep_10k_parent_rss_mb``: with ``--large`` (``make bench-large``): the largest resident memory of the
   ``dualmotor sweep`` process over a 10,000-run metrics-only sweep, sampled with the number of runs done, and its
   growth after the first 1,000 runs.
@@ -43,11 +44,13 @@ from .sim import run_batch, run_prepared
 THESIS_SWEEP = Path(__file__).resolve().parent.parent / "experiments" / "sweeps" / "thesis.yaml"
 
 
-def _best(fn, repeat: int) -> float:
+def _best(fn, repeat: int, setup=None) -> float:
+    """The fastest of ``repeat`` calls of ``fn(setup())`` (``fn()`` without ``setup``); ``setup`` is not timed."""
     best = float("inf")
     for _ in range(repeat):
+        arg = setup() if setup is not None else None
         t0 = time.perf_counter()
-        fn()
+        fn(arg) if setup is not None else fn()
         best = min(best, time.perf_counter() - t0)
     return best
 
@@ -72,8 +75,18 @@ def _batch(n: int) -> list:
 
 
 def _fresh(runs: list) -> list:
-    """Copies with their own output and state arrays (a run's memory is updated in place)."""
-    return [dataclasses.replace(r, mem=r.mem.copy(), out=np.empty_like(r.out)) for r in runs]
+    """Copies with their own output and state arrays (a run's memory is updated in place).
+
+    The output arrays are touched here, outside the timing: the first write to fresh memory costs a page fault,
+    and page faults of threads in one process queue on one lock, so a batch on threads measured the kernel's
+    memory management as much as the core (a sweep's worker processes do not share that lock).
+    """
+    out = []
+    for r in runs:
+        buf = np.empty_like(r.out)
+        buf.fill(0.0)
+        out.append(dataclasses.replace(r, mem=r.mem.copy(), out=buf))
+    return out
 
 
 def _grid_sweep(n: int):
@@ -110,10 +123,12 @@ def _dualmotor() -> list[str]:
     return [sys.executable, "-m", "dualmotor_cli.cli"]
 
 
-def thesis_suite_wall(jobs: int) -> float:
-    """Wall time of ``dualmotor sweep experiments/sweeps/thesis.yaml --report`` in a fresh process."""
+def thesis_suite_wall(jobs: int, report: bool = True) -> float:
+    """Wall time of ``dualmotor sweep experiments/sweeps/thesis.yaml --report`` (or ``--no-report``) in a fresh
+    process."""
     with tempfile.TemporaryDirectory(prefix="dualmotor-bench-") as tmp:
-        cmd = [*_dualmotor(), "sweep", str(THESIS_SWEEP), "--report", "-q", "--out", str(Path(tmp) / "thesis")]
+        flag = "--report" if report else "--no-report"
+        cmd = [*_dualmotor(), "sweep", str(THESIS_SWEEP), flag, "-q", "--out", str(Path(tmp) / "thesis")]
         t0 = time.perf_counter()
         proc = subprocess.run([*cmd, "--jobs", str(jobs)], capture_output=True, text=True)
         wall = time.perf_counter() - t0
@@ -202,13 +217,16 @@ def run_bench(
     run_prepared(_fresh([single])[0])  # compile or load the cached core
     n_samples = single.traj.shape[0]
     duration_s = (n_samples - 1) * 1e-3
-    t_single = _best(lambda: run_prepared(_fresh([single])[0]), repeat)
+    t_single = _best(lambda rs: run_prepared(rs[0]), repeat, lambda: _fresh([single]))
     core_ideal = jobs * duration_s / t_single
 
     runs = _batch(batch_size)
     sim_seconds = sum((r.traj.shape[0] - 1) * 1e-3 for r in runs)
-    t_batch_1 = _best(lambda: run_batch(_fresh(runs), jobs=1), max(1, repeat // 2))
-    t_batch_n = _best(lambda: run_batch(_fresh(runs), jobs=jobs), max(1, repeat // 2))
+    t_batch_1 = _best(lambda rs: run_batch(rs, jobs=1), max(1, repeat // 2), lambda: _fresh(runs))
+    t_batch_n = _best(lambda rs: run_batch(rs, jobs=jobs), max(1, repeat // 2), lambda: _fresh(runs))
+    untouched = [dataclasses.replace(r, mem=r.mem.copy(), out=np.empty_like(r.out)) for r in runs]
+    t_batch_untouched = _best(lambda rs: run_batch(rs, jobs=jobs), 1, lambda: untouched)  # page faults timed
+    untouched.clear()
     runs.clear()  # 256 prepared runs: free them before the sweeps fork their workers
 
     res: dict = {
@@ -224,6 +242,7 @@ def run_bench(
         "scenario_seconds_per_second_batch_one_thread": sim_seconds / t_batch_1,
         "batch_speedup": t_batch_1 / t_batch_n,
         "batch_fraction_of_core_ideal": sim_seconds / t_batch_n / core_ideal,
+        "scenario_seconds_per_second_batch_page_faults_timed": sim_seconds / t_batch_untouched,
     }
     if sweep_runs:
         rate, wall, _ = sweep_rate(sweep_runs, "none", jobs)
@@ -241,6 +260,7 @@ def run_bench(
             parquet_bytes_per_run=nbytes,
         )
     if thesis:
+        res["thesis_suite_sweep_only_wall_s"] = thesis_suite_wall(jobs, report=False)
         res["thesis_suite_wall_s"] = thesis_suite_wall(jobs)
     if large:
         res.update(large_sweep_rss(large, jobs))
@@ -299,7 +319,8 @@ def main(argv: list[str] | None = None) -> int:
               f"({res['sweep_parquet_fraction_of_core_ideal']:.2f} of ideal), "
               f"{res['parquet_bytes_per_run'] / 1e6:.3f} MB per run")  # fmt: skip
     if "thesis_suite_wall_s" in res:
-        print(f"thesis     : {res['thesis_suite_wall_s']:.1f} s wall (sweep + report)")
+        print(f"thesis     : {res['thesis_suite_wall_s']:.1f} s wall (sweep + report), "
+              f"{res['thesis_suite_sweep_only_wall_s']:.1f} s with --no-report")  # fmt: skip
     if "sweep_10k_parent_rss_mb" in res:
         print(f"10k sweep  : parent RSS <= {res['sweep_10k_parent_rss_mb']:.0f} MB, "
               f"+{res['sweep_10k_parent_rss_growth_after_1000_runs_mb']:.1f} MB after 1000 runs")  # fmt: skip
