@@ -19,6 +19,7 @@ written: an optimizer's inner loop)::
 
 from __future__ import annotations
 
+import json
 import logging
 import math
 import os
@@ -326,12 +327,12 @@ def _run(specs, out, planner, ex, t_start, timeseries, resume, force, figures, s
     if sweep_file is not None and Path(sweep_file).is_file():
         atomic_write_text(out / SWEEP_COPY_FILE, Path(sweep_file).read_text(encoding="utf-8"))
 
-    previous: dict[str, tuple[int, dict]] = {}  # run name -> (offset, record) of its last ok record
-    if resume:
+    previous: dict[str, int] = {}  # run name -> offset of its last record, if that one is ok (not the record:
+    if resume:  # memory stays flat; a record is read again when its run is planned)
         for offset, rec in read_log(log_path):
             if rec.get("run"):
                 if rec["status"] == STATUS_OK:
-                    previous[rec["run"]] = (offset, rec)
+                    previous[rec["run"]] = offset
                 else:
                     previous.pop(rec["run"], None)
     old_summary: dict[str, dict] | None = None  # a sweep written before the results log: elapsed_s from it
@@ -377,7 +378,10 @@ def _run(specs, out, planner, ex, t_start, timeseries, resume, force, figures, s
             return False
         name = run.run_dir.name
         if name in previous:
-            offset, rec = previous[name]
+            offset = previous[name]
+            with open(log_path, "rb") as f:
+                f.seek(offset)
+                rec = json.loads(f.readline())
             new = {**rec, **base_record(run)}
             add(run, new, offset if new == {**rec, "i": run.index} else None)
             return True
