@@ -346,7 +346,7 @@ def simulate_run(cfg: RunConfig) -> tuple[pd.DataFrame, dict]:
         If the integration produced NaN or a runaway state.
     """
     prepared, info = _prepare(cfg)
-    ts = pd.DataFrame(run_prepared(prepared), columns=list(COLUMNS), copy=False)  # the array is this run's own
+    ts = pd.DataFrame(run_prepared(prepared), columns=list(COLUMNS))
     metrics = compute_metrics(
         ts, trajectory_end_s=trajectory_end_s(cfg.trajectory), delta_v_mm_s=cfg.trajectory.delta_v_mm_s
     )
