@@ -8,6 +8,7 @@ Measured after compilation (the numba cache is warmed first), best of several re
 - ``scenario_seconds_per_second_batch``: a batch of 256 step scenarios (gaps and distances varied) run by
   :func:`sim.run_batch` on threads over all cores (and on one thread), its output arrays allocated and touched
   before the clock starts (see :func:`_fresh`), as for the single run;
+- ``run_cost_breakdown_cpu_ms``: CPU time of each step of a sweep run (:func:`run_cost_breakdown`);
 - ``sweep_metrics_only_scenario_seconds_per_second``: a sweep of ``--sweep-runs`` 10 s step runs (a grid over the
   gap of motor 1) through :func:`sweep.run_sweep` -- the code path of ``dualmotor sweep`` -- on the process
   executor with ``--timeseries none``, from the call to its return (planning, pool, writing, summary);
@@ -117,6 +118,57 @@ def sweep_rate(n: int, timeseries: str, jobs: int, repeat: int = 2) -> tuple[flo
                     sizes = [p.stat().st_size for p in Path(tmp, "s").glob(f"*/{name}")]
                     nbytes = float(np.mean(sizes))
     return n * 10.0 / best_wall, best_wall, nbytes
+
+
+def run_cost_breakdown(n: int = 20) -> dict:
+    """CPU milliseconds (``time.thread_time``) of each step of a sweep run, mean over ``n`` distinct 10 s steps.
+
+    The steps of :func:`sweep.execute_task`: resolve (the sweep's cached resolver), the run directory's hash,
+    prepare (trajectory sampling and packing), the core, the DataFrame, ``compute_metrics``,
+    ``analysis_metrics``, ``config.yaml``, ``metrics.json`` and the Parquet file.
+    """
+    import pandas as pd
+
+    from . import metrics as metmod
+    from . import rundir
+    from .sim import COLUMNS
+    from .sweep import Resolver
+    from .trajectories import trajectory_end_s
+
+    resolver = Resolver()
+    resolver.resolve("step")
+    acc: dict[str, float] = {}
+
+    def tick(key: str, t0: float) -> float:
+        t = time.thread_time()
+        acc[key] = acc.get(key, 0.0) + t - t0
+        return t
+
+    for i in range(n):
+        t = time.thread_time()
+        cfg = resolver.resolve("step", [f"rack.gap_motor1_um={150.0 + i}"])
+        t = tick("resolve", t)
+        cfg.hash()
+        t = tick("hash", t)
+        prepared, info = runner._prepare(cfg)
+        t = tick("prepare", t)
+        arr = run_prepared(prepared)
+        t = tick("core", t)
+        ts = pd.DataFrame(arr, columns=list(COLUMNS))
+        t = tick("dataframe", t)
+        metrics = metmod.compute_metrics(
+            ts, trajectory_end_s=trajectory_end_s(cfg.trajectory), delta_v_mm_s=cfg.trajectory.delta_v_mm_s
+        )
+        t = tick("compute_metrics", t)
+        metrics.update(runner.analysis_metrics(ts, cfg, info))
+        t = tick("analysis_metrics", t)
+        rundir.config_text(cfg, "/x")
+        t = tick("config_yaml", t)
+        rundir.metrics_text(metrics)
+        t = tick("metrics_json", t)
+        rundir.parquet_bytes(ts)
+        tick("parquet", t)
+    return {k: round(v / n * 1e3, 3) for k, v in acc.items()}
 
 
 def _dualmotor() -> list[str]:
@@ -244,6 +296,7 @@ def run_bench(
         "batch_fraction_of_core_ideal": sim_seconds / t_batch_n / core_ideal,
         "scenario_seconds_per_second_batch_page_faults_timed": sim_seconds / t_batch_untouched,
     }
+    res["run_cost_breakdown_cpu_ms"] = run_cost_breakdown()
     if sweep_runs:
         rate, wall, _ = sweep_rate(sweep_runs, "none", jobs)
         res.update(
@@ -309,6 +362,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"single run : {res['substeps_per_second_single']:.3g} substeps/s "
           f"({res['substeps_per_second_single'] / compiled_rate:.2f} of the 5e7/s compiled reference), "
           f"{res['x_real_time_single']:.0f}x real time; ideal {ideal:.0f} scenario-s/s ({jobs} cores)")  # fmt: skip
+    print(f"run costs  : {res['run_cost_breakdown_cpu_ms']} (CPU ms)")
     print(f"batch      : {res['scenario_seconds_per_second_batch']:.0f} scenario-s/s on {res['jobs']} threads, "
           f"{res['batch_fraction_of_core_ideal']:.2f} of the core ideal")  # fmt: skip
     if "sweep_metrics_only_scenario_seconds_per_second" in res:

@@ -156,8 +156,8 @@ def _config_yaml(plain: Mapping) -> str:
     """``config.dump_yaml(plain)``, one top-level section at a time, each cached by its content.
 
     A block mapping's YAML is the concatenation of its top-level keys' (checked on every run of the thesis
-    suite in the tests); PyYAML's emitter took 5 ms a run, most of a sweep run's cost outside the core, and the
-    runs of a sweep share most sections.
+    suite and on grids in the tests); PyYAML's emitter took 5 ms a run, most of a sweep run's cost outside the
+    core, and the runs of a sweep share most sections and, within the others, most entries.
     """
     from . import config as cfgmod
 
@@ -170,13 +170,42 @@ def _config_yaml(plain: Mapping) -> str:
             continue
         text = _SECTION_YAML.get(ident)
         if text is None:
-            text = _SECTION_YAML[ident] = cfgmod.dump_yaml({key: value})
+            text = _SECTION_YAML[ident] = _section_yaml(key, value)
             if len(_SECTION_YAML) > _SECTION_YAML_SIZE:
                 _SECTION_YAML.popitem(last=False)
         else:
             _SECTION_YAML.move_to_end(ident)
         parts.append(text)
     return "".join(parts)
+
+
+_ENTRY_YAML: OrderedDict[str, str] = OrderedDict()  # JSON of (section, key, value) -> the entry's lines
+_ENTRY_YAML_SIZE = 4096
+
+
+def _section_yaml(section: str, value: Any) -> str:
+    """``dump_yaml({section: value})``, a mapping's entries cached one by one (a grid changes one entry a run).
+
+    A block mapping's YAML is its entries' YAML one after the other, each at the same indentation.
+    """
+    from . import config as cfgmod
+
+    if not isinstance(value, dict) or not value:
+        return cfgmod.dump_yaml({section: value})
+    lines = [f"{section}:\n"]
+    for k, v in value.items():
+        ident = json.dumps([section, k, v], allow_nan=True)
+        text = _ENTRY_YAML.get(ident)
+        if text is None:
+            text = cfgmod.dump_yaml({section: {k: v}}).split("\n", 1)[1]
+            _ENTRY_YAML[ident] = text
+            if len(_ENTRY_YAML) > _ENTRY_YAML_SIZE:
+                _ENTRY_YAML.popitem(last=False)
+        else:
+            _ENTRY_YAML.move_to_end(ident)
+        lines.append(text)
+    text = "".join(lines)
+    return text
 
 
 def config_text(cfg: RunConfig, final_dir: str | os.PathLike) -> str:

@@ -151,7 +151,13 @@ def test_config_yaml_by_cached_sections_is_dump_yaml_of_the_whole(tmp_path):
 
     spec = sweep.load_sweep(Path(__file__).resolve().parent.parent / "experiments" / "sweeps" / "thesis.yaml")
     planned, _ = sweep.plan(sweep.expand(spec), tmp_path)
-    for run in planned:
-        text = rundir.config_text(run.cfg, run.run_dir)
-        assert text.split("\n", 2)[2] == cfgmod.dump_yaml(run.cfg.plain())
-        assert rundir.config_text(run.cfg, run.run_dir) == text  # from the cache, the same
+
+    def extreme(g: float) -> list[str]:
+        return [f"rack.gap_motor1_um={g}", "controller.dynamic_b=[1e-12, 2, 3]", "strategy.name=thesis",
+                f"strategy.thesis.tau_trqctrl_permille={min(g, 999.0) / 3}"]  # fmt: skip
+
+    grid = [runner.resolve("step", sets=extreme(g)) for g in (1e-7, 150.0, 1e300, 333.33)]
+    for cfg, d in [(run.cfg, run.run_dir) for run in planned] + [(cfg, tmp_path) for cfg in grid]:
+        text = rundir.config_text(cfg, d)
+        assert text.split("\n", 2)[2] == cfgmod.dump_yaml(cfg.plain())
+        assert rundir.config_text(cfg, d) == text  # from the cache, the same
