@@ -10,6 +10,7 @@ it run by run on the thesis suite).
 
 from __future__ import annotations
 
+import copy
 import json
 import os
 from collections import OrderedDict
@@ -36,17 +37,65 @@ class Resolver:
         self.cache_size = cache_size
         self._bases: dict[str, tuple[dict, dict]] = {}
         self._sections: OrderedDict[tuple[str, str], Any] = OrderedDict()
+        self._sets: dict[str, tuple[tuple[str, ...], Any]] = {}  # --set text -> parsed (parse_set runs YAML)
 
     def _base(self, experiment: str) -> tuple[dict, dict]:
         if experiment not in self._bases:
             self._bases[experiment] = cfgmod.compose(runner.config_files_of(experiment, exp_dir=self.exp_dir))
         return self._bases[experiment]
 
+    def _parsed(self, expr: str) -> tuple[tuple[str, ...], Any]:
+        hit = self._sets.get(expr)
+        if hit is None:
+            path, value = parse_set(expr)
+            hit = self._sets[expr] = (tuple(path), value)
+            if len(self._sets) > 4 * self.cache_size:
+                self._sets.pop(next(iter(self._sets)))
+        return hit
+
+    def _apply(self, merged: dict, sets: Sequence[str]) -> dict | None:
+        """``config.apply_sets(merged, sets)`` without provenance, copying only the mappings on the sets' paths
+        (the rest is shared with ``merged``, which nothing modifies); None where ``apply_sets`` would raise."""
+        out = dict(merged)
+        copied: set[int] = {id(out)}
+        for expr in sets:
+            try:
+                path, value = self._parsed(expr)
+            except ConfigError:
+                return None
+            node = out
+            for seg in path[:-1]:
+                child = node.get(seg)
+                if child is None:
+                    child = {}
+                elif not isinstance(child, dict):
+                    return None
+                elif id(child) not in copied:
+                    child = dict(child)
+                copied.add(id(child))
+                node[seg] = child
+                node = child
+            node[path[-1]] = copy.deepcopy(value)
+        return out
+
     def resolve(self, experiment: str, sets: Sequence[str] = ()) -> runner.RunConfig:
-        """The run's configuration; raises :class:`ConfigError` exactly as ``runner.resolve`` would."""
+        """The run's configuration; raises :class:`ConfigError` exactly as ``runner.resolve`` would.
+
+        The fast path applies the overrides without provenance (it only names files in messages); any problem
+        is then reported by the exact path, ``config.apply_sets`` and ``config.validate`` with provenance.
+        """
         merged, base_prov = self._base(experiment)
+        data = self._apply(merged, sets)
+        if data is not None:
+            try:
+                return self._validated(experiment, data, None)
+            except ConfigError:
+                pass
         prov = dict(base_prov)
         data = cfgmod.apply_sets(merged, list(sets), prov)
+        return self._validated(experiment, data, prov)
+
+    def _validated(self, experiment: str, data: dict, prov: dict | None) -> runner.RunConfig:
         schema = runner.SCHEMA
         if any(k not in schema for k in data):
             cfgmod.validate(data, schema, prov)  # raises the unknown-section error

@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 from sweep_helpers import REPO_SWEEPS, SHORT, write_sweep
 
+from dualmotor_cli import config as cfgmod
 from dualmotor_cli import runner
 from dualmotor_cli import sweep as sw
 from dualmotor_cli.config import ConfigError
@@ -75,6 +76,8 @@ def test_the_cached_resolver_gives_runner_resolves_configuration_run_by_run(tmp_
     for run_spec in sw.expand(spec):
         run_spec, cfg = planner.resolve(run_spec)
         assert cfg == runner.resolve(run_spec.experiment, sets=list(run_spec.sets))
+    for experiment, (merged, _) in resolver._bases.items():  # the shared composition was never modified
+        assert merged == cfgmod.compose(runner.config_files_of(experiment))[0]
     for sets in (["rack.gap_motor1_um=-3"], ["rack.nope=1"], ["nosection.x=1"], ["strategy.name=nope"]):
         with pytest.raises(ConfigError) as mine:
             resolver.resolve("step", sets)
