@@ -197,7 +197,7 @@ def sweep(
         typer.Option(
             "--executor",
             metavar="process|dask",
-            help="process: a pool of --jobs processes; dask: a Dask cluster (pip install 'dualmotor[cluster]')",
+            help="process: a pool of --jobs processes; dask: a Dask cluster (needs dualmotor's 'cluster' extra)",
         ),
     ] = "process",
     scheduler: Annotated[
@@ -212,9 +212,10 @@ def sweep(
     """Run a sweep file (experiments x strategies x variants x grids x repetitions) in parallel.
 
     Each run is an experiment with --set overrides; its results go to OUT/<experiment>-<hash of its resolved
-    configuration>/ as with `dualmotor run`. summary.csv (one row per run: experiment, strategy, lambda, sign,
-    initial_sign, repetition, overrides, status, error, run_dir, elapsed_s and every metric) is rewritten as
-    runs finish. A failed run is reported and the others go on.
+    configuration>/ as with `dualmotor run` (time series as Parquet unless --timeseries says otherwise).
+    Finished runs are appended to OUT/results.jsonl and summary.csv (one row per run: the identifying columns,
+    one column per varied key, status, error, log, run_dir, elapsed_s and every metric) is written from it every
+    few seconds and at the end. A failed run is reported (its traceback in OUT/logs/) and the others go on.
     """
     if resume and force:
         raise _fail("--resume and --force exclude each other: --resume keeps finished runs, --force runs all again")
