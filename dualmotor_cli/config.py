@@ -740,12 +740,20 @@ def validate(
 # ---------------------------------------------------------------------------------------------------------
 
 
+_PLAIN_SCALARS = frozenset({float, int, bool, str, type(None)})  # exactly these types: to_plain returns them as is
+
+
 def to_plain(obj: Any) -> Any:
     """Dataclass instances (or dicts/lists of them) -> plain YAML/JSON-safe Python data.
 
     Dataclasses become dicts of their ``init`` fields in field order, tuples become lists, enums their
     values, numpy scalars/arrays Python numbers/lists, paths strings.
     """
+    t = type(obj)
+    if t in _PLAIN_SCALARS:  # the common leaves first: the ABC checks below cost most of a sweep's hashing
+        return obj
+    if t is list or t is tuple:
+        return [to_plain(v) for v in obj]
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
         return {f.name: to_plain(getattr(obj, f.name)) for f in _init_fields(type(obj))}
     if isinstance(obj, enum.Enum):
