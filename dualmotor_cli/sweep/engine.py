@@ -30,12 +30,11 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
-from typing import Any
 
 from .. import rundir, runner
 from ..config import ConfigError
 from ..fileio import atomic_write_text, json_safe
-from .executors import Executor, ExecutorError, SchedulerLost, SerialExecutor, make_executor
+from .executors import Executor, ExecutorError, SchedulerLost, SerialExecutor, error_line, make_executor
 from .plan import PlannedRun, Planner, Resolver, varied_columns
 from .results import (
     LOG_FILE,
@@ -89,10 +88,6 @@ class Outcome:
     files: dict[str, bytes] | None = None  # the run directory's files, when the worker did not write them
 
 
-def _one_line(text: Any) -> str:
-    return " ".join(str(text).split())
-
-
 def execute_task(task: Task) -> Outcome:
     """Simulate one run and build (or write) its directory; never raises."""
     from ..sim import SimulationDiverged
@@ -111,11 +106,11 @@ def execute_task(task: Task) -> Outcome:
             else:
                 out.files = files
     except SimulationDiverged as exc:
-        out.status, out.error, out.metrics = STATUS_DIVERGED, _one_line(exc), None
+        out.status, out.error, out.metrics = STATUS_DIVERGED, error_line(exc, typed=False), None
         out.traceback = traceback.format_exc()
     except Exception as exc:  # noqa: BLE001 - any failure of one run is reported, the others go on
         out.status, out.metrics, out.files = STATUS_FAILED, None, None
-        out.error = _one_line(exc) if isinstance(exc, ConfigError) else _one_line(f"{type(exc).__name__}: {exc}")
+        out.error = error_line(exc, typed=not isinstance(exc, ConfigError))
         out.traceback = traceback.format_exc()
     out.elapsed_s = time.perf_counter() - t0
     return out

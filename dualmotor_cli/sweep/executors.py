@@ -54,6 +54,12 @@ EXECUTORS = ("process", "dask")
 CONNECT_TIMEOUT_S = 10.0
 
 
+def error_line(exc: BaseException, *, typed: bool = True) -> str:
+    """A run's exception as the one line of its summary row: ``Type: message`` (the traceback goes to a log)."""
+    text = f"{type(exc).__name__}: {exc}" if typed else str(exc)
+    return " ".join(text.split())
+
+
 class ExecutorError(Exception):
     """The executor cannot start: bad options, Dask missing, a scheduler that cannot be reached (bad input)."""
 
@@ -210,7 +216,7 @@ class ProcessExecutor(Executor):
                         died.append(item)
                         continue
                     except Exception as exc:  # noqa: BLE001 - e.g. a result that cannot be sent back
-                        on_fail(item, " ".join(f"{type(exc).__name__}: {exc}".split()))
+                        on_fail(item, error_line(exc))
                         continue
                     on_done(item, result)
                 if died:
@@ -289,7 +295,7 @@ class DaskExecutor(Executor):
                 self.client = distributed.Client(self.scheduler, timeout=self.connect_timeout_s, set_as_default=False)
             except (OSError, TimeoutError, ValueError, TypeError) as exc:
                 raise ExecutorError(
-                    f"cannot reach the Dask scheduler at {self.scheduler}: {' '.join(str(exc).split())}"
+                    f"cannot reach the Dask scheduler at {self.scheduler}: {error_line(exc, typed=False)}"
                 ) from None
             n = sum(w.get("nthreads", 1) for w in self.client.scheduler_info().get("workers", {}).values())
             self.jobs = max(self.jobs, n)  # keep every worker thread busy
@@ -368,7 +374,7 @@ class DaskExecutor(Executor):
                         if type(exc).__name__ == "KilledWorker":
                             on_fail(item, "the Dask workers running it died (killed or out of memory?), every try")
                         else:
-                            on_fail(item, " ".join(f"{type(exc).__name__}: {exc}".split()))
+                            on_fail(item, error_line(exc))
                     fut.release()
                 fill()
         except KeyboardInterrupt:

@@ -22,6 +22,7 @@ from typing import Any
 from .. import config as cfgmod
 from .. import runner
 from ..config import ConfigError, parse_set
+from .executors import error_line
 from .spec import ID_COLUMNS, STRATEGY_PLACEHOLDER, RunSpec
 
 
@@ -275,7 +276,7 @@ class Planner:
         except ConfigError as exc:
             error = str(exc)
         except (ValueError, TypeError, OSError) as exc:
-            error = " ".join(f"{type(exc).__name__}: {exc}".split())
+            error = error_line(exc)
         run = PlannedRun(self._next, spec, identity_columns(spec, cfg), cfg, error=error)
         if cfg is not None:
             run.run_dir = runner.run_dir(cfg, self.out_dir)
