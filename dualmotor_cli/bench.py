@@ -200,8 +200,9 @@ def _rss_mb(pid: int) -> float | None:
     return None
 
 
-def large_sweep_rss(n: int, jobs: int) -> dict:
-    """Run ``dualmotor sweep`` over ``n`` metrics-only 10 s steps; sample the parent's RSS against runs done."""
+def large_sweep_rss(n: int, jobs: int, duration_s: float = 2.0) -> dict:
+    """Run ``dualmotor sweep`` over ``n`` metrics-only steps of ``duration_s``; sample the parent's RSS against
+    runs done (short runs: the parent's bookkeeping per run is the same, the sweep takes a fifth of the time)."""
     import yaml
 
     with tempfile.TemporaryDirectory(prefix="dualmotor-bench-") as tmp:
@@ -241,6 +242,7 @@ def large_sweep_rss(n: int, jobs: int) -> dict:
     at_1000 = after[0] if after else float("nan")
     return {
         "sweep_10k_runs": n,
+        "sweep_10k_run_duration_s": duration_s,
         "sweep_10k_wall_s": wall,
         "sweep_10k_parent_rss_mb": max(r for _, r in samples),
         "sweep_10k_parent_rss_mb_at_1000_runs": at_1000,

@@ -35,7 +35,6 @@ import io
 import json
 import os
 import re
-from collections import OrderedDict
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -148,64 +147,44 @@ def timeseries_bytes(ts: pd.DataFrame, fmt: str) -> bytes | None:
     return parquet_bytes(ts)
 
 
-_SECTION_YAML: OrderedDict[str, str] = OrderedDict()  # JSON of (section, plain value) -> its YAML text
-_SECTION_YAML_SIZE = 256
+_SCALARS = frozenset({float, int, bool, str, type(None)})
+_ENTRY_YAML: dict[tuple[str, str, Any], tuple[Any, str]] = {}  # (section, key, id(value)) -> (value, its YAML)
+_ENTRY_YAML_SIZE = 8192
 
 
 def _config_yaml(plain: Mapping) -> str:
-    """``config.dump_yaml(plain)``, one top-level section at a time, each cached by its content.
+    """``config.dump_yaml(plain)``, assembled from the YAML of each section's entries, each cached.
 
-    A block mapping's YAML is the concatenation of its top-level keys' (checked on every run of the thesis
-    suite and on grids in the tests); PyYAML's emitter took 5 ms a run, most of a sweep run's cost outside the
-    core, and the runs of a sweep share most sections and, within the others, most entries.
+    A block mapping's YAML is its entries' YAML one after the other at the same indentation (checked on every
+    run of the thesis suite and on extreme values in the tests).  PyYAML's emitter took 5 ms a run, most of a
+    sweep run's cost outside the core, and the runs of a sweep share most entries -- as the very same objects
+    (validated sections are shared, and a float validates to itself), so an entry is found by the identity of
+    its value; the cache holds the value, so its id cannot be reused while the entry lives.
     """
     from . import config as cfgmod
 
     parts = []
-    for key, value in plain.items():
-        try:
-            ident = json.dumps([key, value], allow_nan=True)  # order-sensitive: the YAML keeps the order
-        except (TypeError, ValueError):
-            parts.append(cfgmod.dump_yaml({key: value}))
+    for section, value in plain.items():
+        if not isinstance(value, dict) or not value:
+            parts.append(cfgmod.dump_yaml({section: value}))
             continue
-        text = _SECTION_YAML.get(ident)
-        if text is None:
-            text = _SECTION_YAML[ident] = _section_yaml(key, value)
-            if len(_SECTION_YAML) > _SECTION_YAML_SIZE:
-                _SECTION_YAML.popitem(last=False)
-        else:
-            _SECTION_YAML.move_to_end(ident)
-        parts.append(text)
+        parts.append(f"{section}:\n")
+        for k, v in value.items():
+            if type(v) in _SCALARS:
+                ident, same = (section, k, id(v)), lambda hit, v=v: hit[0] is v
+            else:  # lists and mappings are built anew for each run: by content
+                try:
+                    ident, same = (section, k, json.dumps(v, allow_nan=True)), lambda hit: True
+                except (TypeError, ValueError):
+                    parts.append(cfgmod.dump_yaml({section: {k: v}}).split("\n", 1)[1])
+                    continue
+            hit = _ENTRY_YAML.get(ident)
+            if hit is None or not same(hit):
+                if len(_ENTRY_YAML) >= _ENTRY_YAML_SIZE:
+                    _ENTRY_YAML.clear()  # a sweep's entries come back by the thousand: start over, rarely
+                hit = _ENTRY_YAML[ident] = (v, cfgmod.dump_yaml({section: {k: v}}).split("\n", 1)[1])
+            parts.append(hit[1])
     return "".join(parts)
-
-
-_ENTRY_YAML: OrderedDict[str, str] = OrderedDict()  # JSON of (section, key, value) -> the entry's lines
-_ENTRY_YAML_SIZE = 4096
-
-
-def _section_yaml(section: str, value: Any) -> str:
-    """``dump_yaml({section: value})``, a mapping's entries cached one by one (a grid changes one entry a run).
-
-    A block mapping's YAML is its entries' YAML one after the other, each at the same indentation.
-    """
-    from . import config as cfgmod
-
-    if not isinstance(value, dict) or not value:
-        return cfgmod.dump_yaml({section: value})
-    lines = [f"{section}:\n"]
-    for k, v in value.items():
-        ident = json.dumps([section, k, v], allow_nan=True)
-        text = _ENTRY_YAML.get(ident)
-        if text is None:
-            text = cfgmod.dump_yaml({section: {k: v}}).split("\n", 1)[1]
-            _ENTRY_YAML[ident] = text
-            if len(_ENTRY_YAML) > _ENTRY_YAML_SIZE:
-                _ENTRY_YAML.popitem(last=False)
-        else:
-            _ENTRY_YAML.move_to_end(ident)
-        lines.append(text)
-    text = "".join(lines)
-    return text
 
 
 def config_text(cfg: RunConfig, final_dir: str | os.PathLike) -> str:

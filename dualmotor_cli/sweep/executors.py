@@ -30,6 +30,7 @@ import logging
 import multiprocessing
 import os
 import signal
+import time
 import uuid
 from collections.abc import Callable, Iterable
 from typing import Any
@@ -177,77 +178,104 @@ class ProcessExecutor(Executor):
             self._pool.shutdown(wait=False, cancel_futures=True)
         self._pool = self._new_pool()
 
+    #: A chunk of items goes to a worker in one message, sized to take about this long [s]: a run of a few ms
+    #: otherwise waits on the parent's round trip (and under load on its scheduling) more than it computes.
+    chunk_target_s = 0.05
+    max_chunk = 32
+
     def run(self, fn, items, on_done, on_fail) -> None:
-        """See :meth:`Executor.run`.  Ctrl-C stops submitting, lets the running items finish (reporting them),
-        then re-raises; a second Ctrl-C terminates the workers."""
+        """See :meth:`Executor.run`.  Items go to the workers in chunks (one at first, then as many as take
+        about :attr:`chunk_target_s`); Ctrl-C stops submitting, lets the running chunks finish (reporting
+        them), then re-raises; a second Ctrl-C terminates the workers."""
         self.start()
         it = iter(items)
-        retry: list = []
-        in_flight: dict[cf.Future, Any] = {}
+        retry: list = []  # chunks of a broken pool, to run once more
+        in_flight: dict[cf.Future, list] = {}
         tries: dict[int, int] = {}
         exhausted = False
+        per_item_s = None  # measured in the workers
+
+        def next_chunk() -> list:
+            nonlocal exhausted
+            size = 1 if per_item_s is None else max(1, min(self.max_chunk, int(self.chunk_target_s / per_item_s)))
+            chunk = []
+            while len(chunk) < size:
+                item = next(it, _END)
+                if item is _END:
+                    exhausted = True
+                    break
+                chunk.append(item)
+            return chunk
+
         try:
             while True:
-                while not exhausted and len(in_flight) < self.max_in_flight:
-                    if retry:
-                        item = retry.pop()
-                    else:
-                        item = next(it, _END)
-                        if item is _END:
-                            exhausted = True
-                            break
+                while len(in_flight) < self.max_in_flight and (retry or not exhausted):
+                    chunk = retry.pop() if retry else next_chunk()
+                    if not chunk:
+                        break
                     try:
-                        in_flight[self._pool.submit(fn, item)] = item
+                        in_flight[self._pool.submit(_run_chunk, fn, chunk)] = chunk
                     except cf.process.BrokenProcessPool:
-                        retry.append(item)
+                        retry.append(chunk)
                         self._replace_pool()
-                if exhausted and retry:
-                    exhausted = False  # items to try again after the source ran dry
-                    continue
                 if not in_flight:
                     break
                 finished, _ = cf.wait(in_flight, return_when=cf.FIRST_COMPLETED)
                 died = []
                 for fut in finished:
-                    item = in_flight.pop(fut)
+                    chunk = in_flight.pop(fut)
                     try:
-                        result = fut.result()
+                        results, elapsed = fut.result()
                     except cf.process.BrokenProcessPool:
-                        died.append(item)
+                        died.append(chunk)
                         continue
                     except Exception as exc:  # noqa: BLE001 - e.g. a result that cannot be sent back
-                        on_fail(item, error_line(exc))
+                        for item in chunk:
+                            on_fail(item, error_line(exc))
                         continue
-                    on_done(item, result)
+                    per_item_s = (
+                        elapsed / len(chunk) if per_item_s is None else 0.8 * per_item_s + 0.2 * elapsed / len(chunk)
+                    )
+                    for item, result in zip(chunk, results, strict=True):
+                        on_done(item, result)
                 if died:
-                    # A worker died: every item in flight is lost with the pool. Each gets one more try in a fresh
-                    # pool; an item that was in flight when a pool broke twice fails.
+                    # A worker died: every chunk in flight is lost with the pool. Each gets one more try in a fresh
+                    # pool, one item a chunk (so the item that kills its worker is found); an item that was in
+                    # flight when a pool broke twice fails.
                     died.extend(in_flight.values())
                     in_flight.clear()
-                    for item in died:
+                    for item in (item for chunk in died for item in chunk):
                         key = id(item)
                         tries[key] = tries.get(key, 0) + 1
                         if tries[key] >= 2:
                             on_fail(item, "worker process died (twice; killed or out of memory?)")
                         else:
-                            retry.append(item)
+                            retry.append([item])
                     logger.info("a worker process died; %d runs get another try in a fresh pool", len(retry))
                     self._replace_pool()
-                    exhausted = False
         except KeyboardInterrupt:
             for fut in in_flight:
                 fut.cancel()
             try:
-                for fut, item in in_flight.items():
+                for fut, chunk in in_flight.items():
                     if not fut.cancelled():
                         try:
-                            on_done(item, fut.result())
+                            results, _ = fut.result()
                         except (cf.CancelledError, cf.process.BrokenProcessPool):
-                            pass
+                            continue
+                        for item, result in zip(chunk, results, strict=True):
+                            on_done(item, result)
             except KeyboardInterrupt:
                 if self._pool is not None:
                     _terminate(self._pool)
             raise
+
+
+def _run_chunk(fn, chunk: list) -> tuple[list, float]:
+    """In a worker: ``fn`` over a chunk of items, and the time it took."""
+    t0 = time.perf_counter()
+    results = [fn(item) for item in chunk]
+    return results, time.perf_counter() - t0
 
 
 _END = object()
