@@ -1,0 +1,1 @@
+"""Thesis chapter 6 across runs (see the modules)."""
