@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pytest
 import yaml
 
@@ -112,3 +113,109 @@ def test_resolved_config_yaml_is_plain_and_complete(step_result):
     saved = yaml.safe_load((result.path / "config.yaml").read_text())
     assert set(saved) == {"rack", "controller", "trajectory", "strategy", "scenario", "simulation"}
     assert saved["controller"]["delta_v_mm_s"] == 1e-10  # floats survive YAML (no '1e-10' string)
+
+
+# --------------------------------------------------------------- the chapter-6 experiments' analysis metrics
+
+THESIS_SETS = {
+    "none": ["strategy.name=none"],
+    "lv_av": ["strategy.name=thesis", "strategy.thesis.switching=v", "strategy.thesis.sign=av"],
+    "ls_av": ["strategy.name=thesis", "strategy.thesis.switching=s", "strategy.thesis.sign=av"],
+}
+
+#: The all-effects-off rack (tests/test_sim_linear.py): one rigid mass under the linear chapter-4 loop.
+LINEAR_RACK = [
+    "rack.backlash_enabled=false",
+    "rack.friction_enabled=false",
+    "rack.current_loop_enabled=false",
+    "rack.speed_limit_enabled=false",
+    "rack.quantization_enabled=false",
+    "rack.torque_quantization_enabled=false",
+    "controller.friction_ff_enabled=false",
+    "controller.dynamic_ff_enabled=false",
+    "strategy.name=none",
+]
+
+
+def simulate(experiment, *sets):
+    return runner.simulate_run(runner.resolve(experiment, sets=list(sets)))
+
+
+def test_analysis_section_appears_in_the_config_only_when_set():
+    assert "analysis" not in runner.resolve("step").plain()
+    assert runner.resolve("limit-cycle").plain()["analysis"]["limit_cycle_from_s"] == 5.0
+
+
+def test_limit_cycle_is_removed_in_full_torque_control():
+    from dualmotor_cli.constants import LIN_ENCODER_MM_PER_TICK
+
+    _, regular = simulate("limit-cycle")
+    _, torque = simulate("limit-cycle", *THESIS_SETS["lv_av"])
+    ticks = torque["lc_p_peak_to_peak_mm"] / LIN_ENCODER_MM_PER_TICK
+    assert torque["lc_p_peak_to_peak_ticks"] == pytest.approx(ticks)
+    assert ticks <= 1.5  # at or near the linear encoder's tick
+    assert torque["lc_p_peak_to_peak_mm"] <= regular["lc_p_peak_to_peak_mm"]
+    assert regular["lc_samples"] == 5001 and torque["lambda_min_applied"] == 1.0  # λ = 1 throughout
+
+
+def test_weight_on_the_linear_rack_is_taken_up_exactly_and_removed_symmetrically():
+    """Force balance once the integral action has taken the weight up: ΔF_motors = −F_D, error 0; a linear loop
+    answers the removal with the mirror image of the application."""
+    from dualmotor_cli.constants import N_PER_PERMILLE
+
+    ts, m = simulate("weight", *LINEAR_RACK)
+    t = ts["t_s"].to_numpy()
+    before, held = np.flatnonzero(t < m["scenario_t_on_s"])[-1], np.flatnonzero(t < m["scenario_t_off_s"])[-1]
+    tau = (ts["tau_m1_cmd_permille"] + ts["tau_m2_cmd_permille"]).to_numpy()
+    assert (tau[held] - tau[before]) * N_PER_PERMILLE == pytest.approx(-m["scenario_force_n"], rel=1e-6)
+    assert abs(ts["p_error_mm"].iloc[held]) < 1e-9
+    assert m["removed_max_abs_error_mm"] == pytest.approx(m["applied_max_abs_error_mm"], rel=1e-6)
+
+
+def test_weight_without_compensation_errors_are_a_tenth_of_the_gaps_a_true_step_more():
+    """Thesis chapter 7, on figure 6.6: without compensation the errors were "about 10^-1 of the magnitude of the
+    backlash"."""
+    smooth = {c: simulate("weight", f"scenario.force_sign_relative_to_motor2={c}")[1] for c in ("same", "opposite")}
+    step = {
+        c: simulate("weight", f"scenario.force_sign_relative_to_motor2={c}", "scenario.rise_s=0", "scenario.fall_s=0")[
+            1
+        ]
+        for c in ("same", "opposite")
+    }
+
+    def mean_error_um(ms):
+        return np.mean([ms[c][f"{ev}_max_abs_error_mm"] * 1e3 for c in ms for ev in ("applied", "removed")])
+
+    tenth_of_gap_um = 0.1 * (256.9 + 163.4) / 2  # table 2.3's gaps: 21.0 um
+    assert 0.5 * tenth_of_gap_um <= mean_error_um(smooth) <= 2 * tenth_of_gap_um
+    assert mean_error_um(step) > mean_error_um(smooth)
+    m = smooth["same"]
+    # without compensation both motors hold forward torque: a forward force reverses it, both pinions cross
+    assert m["applied_traversed_m1"] and m["applied_traversed_m2"] and m["applied_gap_crossings_m1"] >= 1
+    assert m["applied_settled"] and m["applied_settling_time_s"] < m["scenario_t_off_s"] - m["scenario_t_on_s"]
+    assert m["scenario_t_on_s"] == 3.0 and m["scenario_rise_s"] == 1.0
+
+
+def test_stiffness_on_the_linear_rack_is_the_ramp_following_closed_form():
+    """Under F = r t the integral part must ramp at r / (2 N) permille/s, so K_i/v K_p x_ss = r / (2 N): the
+    deflection tends to x_ss = r / (2 N K_i/v K_p) and the secant stiffness is F_max / x_ss."""
+    from dualmotor_cli.constants import N_PER_PERMILLE
+
+    cfg = runner.resolve("stiffness", sets=[*LINEAR_RACK, "scenario.force_sign_relative_to_motor2=opposite"])
+    _, m = runner.simulate_run(cfg)
+    rate, f_max = 200.0, 200.0  # stiffness.yaml: 0 -> 200 N over 1 s
+    x_ss_um = rate / (2 * N_PER_PERMILLE * cfg.controller.k_iv_permille_per_mm * cfg.controller.k_p_per_s) * 1e3
+    assert abs(m["stiffness_ramp_rate_n_per_s"]) == pytest.approx(rate, rel=1e-9)
+    assert abs(m["stiffness_end_deflection_um"]) == pytest.approx(x_ss_um, rel=5e-3)  # 15.6 um
+    assert m["stiffness_secant_n_per_um"] == pytest.approx(f_max / x_ss_um, rel=5e-3)  # 12.8 N/um
+    # |x| <= x_ss throughout, so Σ F² / Σ F x >= Σ F² / (x_ss Σ F) = (2/3) F_max / x_ss for a linear ramp
+    assert m["stiffness_n_per_um"] >= (2 / 3) * f_max / x_ss_um * (1 - 5e-3)
+
+
+def test_stiffness_of_the_default_rack_keeps_the_motors_on_their_flanks():
+    # the direction that keeps each setting's motors on their flanks (no compensation: against their torque)
+    for key, case in (("none", "opposite"), ("ls_av", "same")):
+        _, m = simulate("stiffness", *THESIS_SETS[key], f"scenario.force_sign_relative_to_motor2={case}")
+        assert np.sign(m["stiffness_max_deflection_um"]) == np.sign(m["scenario_force_n"])
+        assert abs(m["stiffness_ramp_rate_n_per_s"]) == pytest.approx(200.0, rel=0.01)
+        assert m["stiffness_gap_crossings_m1"] == 0 and m["stiffness_n_per_um"] > 0
