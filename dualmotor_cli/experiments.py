@@ -40,7 +40,8 @@ class Experiment:
     thesis_figures : tuple of str
         Thesis figures the experiment mirrors (e.g. ``("6.2", "6.3")``).
     hint : str
-        Commands that add the runs its report section needs to a results directory.
+        Commands that add the runs its report section needs to a results directory: one shell command per
+        line, ``DIR`` standing for that directory (the report substitutes it).
     """
 
     name: str
@@ -57,25 +58,81 @@ BUILTIN: tuple[Experiment, ...] = (
         "limit-cycle",
         "p_ref = 0 held after a short push (figure 6.1); --lambda v --sign av: full torque control.",
         thesis_figures=("6.1",),
+        report_section="dualmotor_cli.chapter6.sections:limit_cycle",
+        hint=("dualmotor run limit-cycle --out DIR\ndualmotor run limit-cycle --lambda v --sign av --out DIR"),
     ),
     Experiment(
-        "step", "Finite-jerk step of figure 6.2 (j 300, a 200, v 200 mm/s, 300 mm).", thesis_figures=("6.2", "6.3")
+        "step",
+        "Finite-jerk step of figure 6.2 (j 300, a 200, v 200 mm/s, 300 mm).",
+        thesis_figures=("6.2", "6.3"),
+        report_section="dualmotor_cli.chapter6.sections:step",
+        hint=(
+            "dualmotor run step --lambda none --out DIR\n"
+            "dualmotor run step --lambda v --sign av --out DIR\n"
+            "dualmotor run step --lambda s --sign av --out DIR\n"
+            "dualmotor run step --lambda s --sign s --out DIR"
+        ),
     ),
     Experiment("step-infinite-jerk", "Infinite-jerk step (eqs. 3.1-3.9) with the figure 6.2 limits."),
-    Experiment("cosine", "Cosine trajectory of figure 6.4 (A = 90 mm, T = 3 s).", thesis_figures=("6.4", "6.5")),
+    Experiment(
+        "cosine",
+        "Cosine trajectory of figure 6.4 (A = 90 mm, T = 3 s).",
+        thesis_figures=("6.4", "6.5"),
+        report_section="dualmotor_cli.chapter6.sections:cosine",
+        hint=(
+            "dualmotor run cosine --lambda none --out DIR\n"
+            "dualmotor run cosine --lambda v --sign av --out DIR\n"
+            "dualmotor run cosine --lambda s --sign av --out DIR\n"
+            "dualmotor run cosine --lambda s --sign s --out DIR"
+        ),
+    ),
     Experiment(
         "weight",
         "140 N weight applied and removed after a step (figures 6.6-6.15); cases: --initial-sign same|opposite; "
         "repetition k: --set scenario.seed=k.",
         thesis_figures=("6.6", "6.7", "6.8", "6.9", "6.10", "6.11", "6.12", "6.13", "6.14", "6.15"),
+        report_section="dualmotor_cli.chapter6.sections_disturbance:weight",
+        hint=(
+            "dualmotor run weight --lambda none "
+            "--set scenario.force_sign_relative_to_motor2=same --out DIR\n"
+            "dualmotor run weight --lambda none "
+            "--set scenario.force_sign_relative_to_motor2=opposite --out DIR\n"
+            "dualmotor run weight --lambda v --sign av "
+            "--set scenario.force_sign_relative_to_motor2=same --out DIR\n"
+            "dualmotor run weight --lambda v --sign av "
+            "--set scenario.force_sign_relative_to_motor2=opposite --out DIR\n"
+            "dualmotor run weight --lambda s --sign av "
+            "--set scenario.force_sign_relative_to_motor2=same --out DIR\n"
+            "dualmotor run weight --lambda s --sign av "
+            "--set scenario.force_sign_relative_to_motor2=opposite --out DIR\n"
+            "dualmotor run weight --lambda s --sign s "
+            "--set scenario.force_sign_relative_to_motor2=same --out DIR\n"
+            "dualmotor run weight --lambda s --sign s "
+            "--set scenario.force_sign_relative_to_motor2=opposite --out DIR"
+        ),
     ),
     Experiment(
         "weight-sweep",
         "Smooth force pulse (half-sine; --set scenario.profile=trapezoid: ramps) of any magnitude "
         "(--set scenario.force_n=F), section 8.1.",
+        report_section="dualmotor_cli.chapter6.sections_disturbance:weight_sweep",
+        hint=(
+            "dualmotor run weight-sweep --lambda none --set scenario.force_n=50 --out DIR\n"
+            "dualmotor run weight-sweep --lambda none --set scenario.force_n=140 --out DIR\n"
+            "dualmotor run weight-sweep --lambda v --sign av --set scenario.force_n=50 --out DIR\n"
+            "dualmotor run weight-sweep --lambda v --sign av --set scenario.force_n=140 --out DIR\n"
+            "dualmotor run weight-sweep --lambda s --sign av --set scenario.force_n=50 --out DIR\n"
+            "dualmotor run weight-sweep --lambda s --sign av --set scenario.force_n=140 --out DIR"
+        ),
     ),
     Experiment(
-        "stiffness", "Slow force ramp at standstill: deflection against force, stiffness in N/um (section 8.1)."
+        "stiffness",
+        "Slow force ramp at standstill: deflection against force, stiffness in N/um (section 8.1).",
+        report_section="dualmotor_cli.chapter6.sections_disturbance:stiffness",
+        hint=(
+            "dualmotor run stiffness --lambda none --set scenario.force_sign_relative_to_motor2=opposite --out DIR\n"
+            "dualmotor run stiffness --lambda s --sign av --set scenario.force_sign_relative_to_motor2=same --out DIR"
+        ),
     ),
 )
 
