@@ -65,17 +65,18 @@ def decimate(t: np.ndarray, y: np.ndarray, n: int = MAX_POINTS) -> tuple[np.ndar
     return np.concatenate([ts, t[m * b :]]), np.concatenate([ys, y[m * b :]])
 
 
-def style(ax, xlabel=None, ylabel=None, title=None, legend=True, yticks: int = 6, loc: str = "upper right") -> None:
-    """Grid, labels, title, legend at ``loc``; at most ``yticks`` y ticks and 8 x ticks.
+def style(ax, xlabel=None, ylabel=None, title=None, legend=True, yticks: int = 5, loc: str = "upper right") -> None:
+    """Grid, labels, title, legend at ``loc``; at most ``yticks`` y ticks and 6 x ticks.
 
     Cheap on purpose: the axis labels and the title sit at fixed offsets (matplotlib would otherwise measure
-    every tick label to place them) and the legend at a fixed corner (``best`` tests every vertex of every line).
+    every tick label to place them), the legend at a fixed corner (``best`` tests every vertex of every line),
+    and few ticks: drawing a text costs more than drawing a line of thousands of points.
     """
     ax.grid(True, alpha=0.3)
     if isinstance(ax.yaxis.get_major_locator(), AutoLocator):  # not where the caller placed the ticks
         ax.yaxis.set_major_locator(MaxNLocator(yticks))
     if isinstance(ax.xaxis.get_major_locator(), AutoLocator):
-        ax.xaxis.set_major_locator(MaxNLocator(8))
+        ax.xaxis.set_major_locator(MaxNLocator(6))
     if xlabel:
         ax.set_xlabel(xlabel)
         ax.xaxis.set_label_coords(0.5, 0.0, transform=offset_copy(ax.transAxes, ax.figure, y=-24, units="points"))

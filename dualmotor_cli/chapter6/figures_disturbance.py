@@ -151,9 +151,10 @@ class TraversalFigure:
             axs.set_yticks([-1.0, 0.0, 1.0])
             style(axs, ylabel="λ —\nsign --" if col == 0 else None, legend=False)
             force = axf.plot([], [], color="gray", lw=0.9)[0]
-            style(axf, xlabel="time t [s]", ylabel="F_D [N]" if col == 0 else None, legend=False, yticks=3)
+            style(axf, ylabel="F_D [N]" if col == 0 else None, legend=False, yticks=3)
             self.cols.append((ax, axf, enc, gaps, lam, sign, force))
         self.title = fig.suptitle("", fontsize="medium")
+        fig.supxlabel("time t [s]", y=0.01, fontsize="medium")
 
     def draw(self, run: Run, number: str | None = None) -> bool:
         """Put ``run`` into the figure; False (figure unchanged) without its time series or force times."""
