@@ -98,6 +98,7 @@ def test_findings_of_the_step_report_compare_our_numbers(step_dir):
     assert found["limit_cycles"].verdict == "not run" and found["weight"].verdict == "not run"
 
 
+@pytest.mark.slow
 def test_report_with_weight_runs_draws_the_backlash_traversal_and_says_what_it_pooled(tmp_path):
     short = ["scenario.t_off_s=5", "simulation.duration_s=7", "scenario.force_sign_relative_to_motor2=same"]
     make_results(
@@ -130,6 +131,7 @@ def test_report_uses_the_summary_row_when_a_run_directory_is_gone(tmp_path):
     assert "| no compensation | 1 |" in md.read_text()
 
 
+@pytest.mark.slow
 def test_a_directory_of_plain_runs_is_reported(tmp_path):
     for opts in (["--lambda", "none"], ["--lambda", "s", "--sign", "av"]):
         res = cli.invoke(app, ["run", "step", *opts, "--duration", "4", "--out", str(tmp_path)])
@@ -197,6 +199,7 @@ def test_every_hint_of_the_report_adds_what_it_says_is_missing(tmp_path):
     assert "Variant: true step" in md and "The edge time whose errors come closest" in md
 
 
+@pytest.mark.slow
 def test_cli_report_exit_0(step_dir):
     res = cli.invoke(app, ["report", str(step_dir)])
     assert res.exit_code == 0, res.output
