@@ -90,10 +90,10 @@ def style(ax, xlabel=None, ylabel=None, title=None, legend=True, yticks: int = 5
 
 
 def one_per_setting(runs: list[Run], context: Context | None = None) -> dict[str, Run]:
-    """One run per control setting (of ``context``): the lowest repetition seed with a run directory."""
+    """One run per control setting (of ``context``): the lowest repetition seed with a time series."""
     out: dict[str, Run] = {}
     for r in sorted(runs, key=lambda r: (r.seed is not None, r.seed or 0)):
-        if r.path is not None and (context is None or r.context == context):
+        if r.has_timeseries and (context is None or r.context == context):
             out.setdefault(r.key, r)
     return {k: out[k] for k in order(out)}
 
@@ -101,7 +101,7 @@ def one_per_setting(runs: list[Run], context: Context | None = None) -> dict[str
 def figure_limit_cycle(res: Results, context: Context | None = None) -> Figure | None:
     """Figure 6.1: measured cart position with p_ref = 0, regular control and full torque control."""
     rows = [
-        r for r in limit_cycle_table(res) if r["run"].path is not None and (context is None or r["context"] == context)
+        r for r in limit_cycle_table(res) if r["run"].has_timeseries and (context is None or r["context"] == context)
     ]
     if not rows:
         return None

@@ -192,6 +192,7 @@ class Run:
 
     @property
     def has_timeseries(self) -> bool:
+        """Whether :func:`load_timeseries` can give this run's time series (what figures choose runs by)."""
         return self.path is not None and (self.path / TIMESERIES_FILE).is_file()
 
 
