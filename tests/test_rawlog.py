@@ -13,6 +13,7 @@ from dualmotor_cli.rawlog import (
     REQUIRED_COLUMNS,
     RawLogError,
     raw_log_from_timeseries,
+    read_log,
     read_raw_log,
     signals,
     validate_raw_log,
@@ -134,3 +135,128 @@ def test_extra_columns_are_kept_and_whitespace_tolerated(tmp_path):
     assert back["comment"].iloc[0] == "ok"
     assert back["v_traj_mm_s"].dtype == float
     assert back["cart_ticks"].dtype == np.int64
+
+
+# ------------------------------------------------------------------------------------------ real recordings
+
+
+def test_errors_print_plain_numbers_not_numpy_reprs(tmp_path):
+    p = _write(tmp_path, _log().assign(cart_ticks=np.arange(200) * 1.953727e-5))
+    with pytest.raises(RawLogError) as info:
+        read_raw_log(p)
+    msg = str(info.value)
+    assert "np." not in msg and "1.953727e-05" in msg
+
+
+def test_semicolon_and_decimal_comma_are_read_and_named(tmp_path):
+    d = _log().assign(v_traj_mm_s=np.linspace(-1.5, 2.25, 200))
+    comma = _write(tmp_path, d, "comma.csv")
+    semi = tmp_path / "semi.csv"
+    semi.write_text(d.to_csv(index=False, sep=";", decimal=","))
+    a, ia = read_log(comma)
+    b, ib = read_log(semi)
+    pd.testing.assert_frame_equal(a, b)
+    assert ia.details["separator"] == "," and ib.details["separator"] == ";" and ib.details["decimal"] == ","
+
+
+def test_an_unknown_separator_is_named_instead_of_listing_every_column(tmp_path):
+    p = tmp_path / "pipe.csv"
+    p.write_text(_log().to_csv(index=False, sep="|"))
+    with pytest.raises(RawLogError) as info:
+        read_raw_log(p)
+    msg = str(info.value)
+    assert "one column only" in msg and "separator" in msg and "t_ms|cart_ticks" in msg
+
+
+def test_measured_torque_a_few_permille_beyond_the_limit_is_kept_and_counted(tmp_path):
+    tau = np.full(200, -998)
+    tau[[10, 11, 50]] = [-1001, -1003, 1002]
+    frame, info = read_log(_write(tmp_path, _log(tau_m1_meas=tau)))
+    np.testing.assert_array_equal(frame["tau_m1_meas"].to_numpy(), tau)
+    assert len(info.warnings) == 1 and "3 samples beyond ±1000" in info.warnings[0]
+    assert "-1003" in info.warnings[0] and "line 12" in info.warnings[0]
+
+
+@pytest.mark.parametrize(
+    ("col", "value", "words"),
+    [
+        ("tau_m1_meas", -1030, ["measured torque -1030", "by more than noise"]),
+        ("tau_m2_ref", 1001, ["reference 1001", "exceeds the ±1000"]),
+    ],
+)
+def test_a_command_beyond_the_limit_or_a_measurement_far_beyond_it_is_refused(tmp_path, col, value, words):
+    tau = np.zeros(200, dtype=int)
+    tau[7] = value
+    with pytest.raises(RawLogError) as info:
+        read_log(_write(tmp_path, _log(**{col: tau})))
+    for w in [col, "line 9", *words]:
+        assert w in str(info.value)
+
+
+def _ramp_log(n=400):
+    """A log whose every column changes linearly, so an interpolated sample is known exactly."""
+    k = np.arange(n)
+    return _log(
+        n,
+        cart_ticks=(2**32 - 300 + 3 * k) % 2**32,  # wraps through 0
+        motor1_ticks=-1000 + 2 * k,
+        motor2_ticks=2**31 - 200 + k - np.where(2**31 - 200 + k >= 2**31, 2**32, 0),  # DINT wrap
+        tau_m1_ref=k % 500,
+        tau_m1_meas=(k % 500) - 1,
+        p_traj_mm=0.5 * k,
+    )
+
+
+def test_a_lost_sample_is_refused_with_a_message_naming_repair_and_interpolated_with_it(tmp_path):
+    full = _ramp_log()
+    p = _write(tmp_path, full.drop(index=[123]))
+    with pytest.raises(RawLogError) as info:
+        read_log(p)
+    msg = str(info.value)
+    assert "--repair" in msg and "t_ms" in msg and "line 124" in msg and "a gap of 1 missing sample" in msg
+    frame, li = read_log(p, repair=True)
+    pd.testing.assert_frame_equal(frame, validate_raw_log(full))  # linear columns: interpolation is exact
+    assert [r.kind for r in li.repairs] == ["missing"] and li.repairs[0].t_ms == 1123
+    assert "1 missing sample at t_ms 1123 (before line 125): interpolated" in li.summary()["repairs"][0]
+
+
+def test_lost_samples_across_an_encoder_wrap_are_interpolated_on_the_unwrapped_count(tmp_path):
+    full = _ramp_log()
+    wrap = int(np.flatnonzero(np.diff(full["cart_ticks"].to_numpy()) < 0)[0]) + 1
+    p = _write(tmp_path, full.drop(index=[wrap - 1, wrap, wrap + 1]))
+    frame, li = read_log(p, repair=True)
+    pd.testing.assert_frame_equal(frame, validate_raw_log(full))
+    assert li.repairs[0].samples == 3
+
+
+def test_a_repeated_sample_is_dropped_under_repair(tmp_path):
+    full = _ramp_log()
+    p = _write(tmp_path, pd.concat([full.iloc[:60], full.iloc[59:]]))
+    with pytest.raises(RawLogError, match="repeated sample.*--repair drops"):
+        read_log(p)
+    frame, li = read_log(p, repair=True)
+    pd.testing.assert_frame_equal(frame, validate_raw_log(full))
+    assert li.repairs[0].kind == "repeated" and li.repairs[0].action == "dropped"
+
+
+def test_an_empty_cell_is_a_missing_sample(tmp_path):
+    full = _ramp_log()
+    d = full.astype({"motor1_ticks": float})
+    d.loc[200, "motor1_ticks"] = np.nan
+    p = _write(tmp_path, d)
+    with pytest.raises(RawLogError, match=r"motor1_ticks: empty value at line 202 .*--repair"):
+        read_log(p)
+    frame, li = read_log(p, repair=True)
+    pd.testing.assert_frame_equal(frame, validate_raw_log(full))
+    assert li.repairs[0].column == "motor1_ticks"
+
+
+def test_long_gaps_and_too_many_repairs_are_refused_even_with_repair(tmp_path):
+    full = _ramp_log(1000)
+    with pytest.raises(RawLogError, match=r"gap of 6 ms -- too long to repair"):
+        read_log(_write(tmp_path, full.drop(index=range(300, 306))), repair=True)
+    lost = full.drop(index=range(100, 900, 50))  # 16 lost frames in 1000 samples
+    with pytest.raises(RawLogError, match=r"16 samples would need repair .* more than 1 %"):
+        read_log(_write(tmp_path, lost), repair=True)
+    with pytest.raises(RawLogError, match="time runs backwards"):
+        read_log(_write(tmp_path, full.iloc[::-1]), repair=True)
