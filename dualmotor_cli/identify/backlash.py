@@ -23,7 +23,7 @@ from ..constants import backlash_angle_deg
 from ..control.params import ControllerParams
 from ..rack.params import RackParams
 from ..rawlog import signals
-from .common import Identification, IdentificationError, simulate_raw
+from .common import Identification, refuse, simulate_raw
 from .signal import lowpass_zero_phase
 
 __all__ = ["identify_backlash", "simulate_backlash_log"]
@@ -34,7 +34,17 @@ DEFAULTS = {
     "flat_tol_um": 2.0,
     "min_plateau_s": 0.1,
     "velocity_lowpass_hz": 10.0,
+    # unsuitable logs: motors driven while the levels were read; implausible gaps (warned)
+    "max_reference_permille": 2.0,
+    "max_driven_fraction": 0.5,
+    "plausible_gap_um": (1.0, 2000.0),
 }
+
+#: What log the experiment needs (appended to every refusal).
+NEEDS = (
+    "the backlash experiment needs both torque references at zero while the cart is pushed back and forth (by "
+    "hand) far enough that each motor is dragged on both flanks (section 2.3, fig. 2.4)"
+)
 
 
 def simulate_backlash_log(
@@ -69,22 +79,16 @@ def _rolling_ptp(x: np.ndarray, n: int) -> np.ndarray:
 def _levels(e: np.ndarray, plateau: np.ndarray, motor: int, min_samples: int, source) -> tuple[float, float, dict]:
     vals = np.sort(e[plateau])
     if vals.size < 2 * min_samples:
-        raise IdentificationError(
-            f"motor {motor}: the cart dragged the motor for only {vals.size} ms; push the cart back and forth "
-            "far enough that each motor is dragged on both flanks",
-            None,
-            source,
-        )
+        raise refuse(f"motor {motor}: the cart dragged the motor for only {vals.size} ms", NEEDS, source)
     gaps = np.diff(vals)
     k = int(np.argmax(gaps))
     low, high = vals[: k + 1], vals[k + 1 :]
     spread = max(float(np.ptp(low)), float(np.ptp(high)))
     if low.size < min_samples or high.size < min_samples or gaps[k] < 3.0 * max(spread, 1.0):
-        raise IdentificationError(
+        raise refuse(
             f"motor {motor}: the encoder difference shows one flank only (plateaus between {vals[0]:.1f} and "
-            f"{vals[-1]:.1f} um); the estimator must see the full gap: push the cart both ways until the motor "
-            "is dragged in each direction",
-            None,
+            f"{vals[-1]:.1f} um); the estimator must see the full gap",
+            NEEDS,
             source,
         )
     lo, hi = float(np.median(low)), float(np.median(high))
@@ -106,25 +110,39 @@ def identify_backlash(log: pd.DataFrame, *, source: str = "simulated rack", **se
     Raises
     ------
     IdentificationError
-        The cart never moved, or a motor was not dragged on both flanks.
+        The cart never moved, a motor was not dragged on both flanks, or the motors were driven (a torque
+        reference above ``max_reference_permille`` in most samples the levels come from); each refusal says what
+        log the experiment needs (:data:`NEEDS`).
     """
     cfg = {**DEFAULTS, **settings}
     s = signals(log)
     v = lowpass_zero_phase(s.v_uflt_mm_s, cfg["velocity_lowpass_hz"])
     moving = np.abs(v) > cfg["v_min_mm_s"]
     if not moving.any():
-        raise IdentificationError(
-            f"the cart never moved faster than {cfg['v_min_mm_s']} mm/s: nothing to identify", None, source
-        )
+        raise refuse(f"the cart never moved faster than {cfg['v_min_mm_s']} mm/s: nothing to identify", NEEDS, source)
     win = max(int(round(cfg["flat_window_s"] * 1000)), 3)
     min_samples = max(int(round(cfg["min_plateau_s"] * 1000)), 1)
     values: dict = {}
     info: dict = {}
+    warnings: list[str] = []
     processed = {"t_s": s.t_s, "p_mm": s.p_mm, "v_mm_s": v}
+    driving = np.maximum(np.abs(s.tau_m1_ref), np.abs(s.tau_m2_ref)) > cfg["max_reference_permille"]
     for i, e in ((1, s.enc_diff_m1_um), (2, s.enc_diff_m2_um)):
         plateau = moving & (_rolling_ptp(e, win) <= cfg["flat_tol_um"])
+        if plateau.any() and float(np.mean(driving[plateau])) > cfg["max_driven_fraction"]:
+            raise refuse(
+                f"the motors were driven while the cart dragged motor {i} (a torque reference above "
+                f"{cfg['max_reference_permille']:g} permille in {100 * np.mean(driving[plateau]):.0f} % of the samples "
+                "the levels come from): driven flanks are compressed by the drive torque",
+                NEEDS,
+                source,
+            )
         lo, hi, extra = _levels(e, plateau, i, min_samples, source)
         gap = hi - lo
+        g_lo, g_hi = cfg["plausible_gap_um"]
+        if not g_lo <= gap <= g_hi:
+            warnings.append(f"motor {i}: a gap of {gap:.1f} um is outside {g_lo:g}..{g_hi:g} um, unusual for a "
+                            "rack-and-pinion mesh: check the encoder scales (table 2.1)")  # fmt: skip
         values[f"gap_motor{i}_um"] = gap
         values[f"alpha_motor{i}_deg"] = backlash_angle_deg(gap)
         info[f"motor{i}"] = {"level_low_um": lo, "level_high_um": hi, **extra}
@@ -138,6 +156,7 @@ def identify_backlash(log: pd.DataFrame, *, source: str = "simulated rack", **se
         settings={**cfg, "levels": info},
         figures=figures_backlash,
         source=source,
+        warnings=warnings,
     )
 
 

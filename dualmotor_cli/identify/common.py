@@ -22,6 +22,7 @@ __all__ = [
     "Identification",
     "IdentificationError",
     "controller_with_preset",
+    "refuse",
     "simulate_raw",
     "write_identification",
 ]
@@ -29,6 +30,11 @@ __all__ = [
 
 class IdentificationError(RawLogError):
     """The log holds no usable experiment (e.g. the cart never crossed the gap); names what is missing."""
+
+
+def refuse(message: str, needs: str, source) -> IdentificationError:
+    """An :class:`IdentificationError` that says what is wrong with the log and what log the experiment needs."""
+    return IdentificationError(f"{message}; {needs}", None, source)
 
 
 @dataclass
@@ -53,6 +59,11 @@ class Identification:
         ``figures(self) -> {name: Figure}``: the figures mirroring the thesis's.
     source : str
         Where the log came from (``simulated rack`` or the log file).
+    warnings : list of str
+        What the analysis noticed but did not refuse (a log that barely suits the experiment, a spread between
+        repetitions, ...); shown by the CLI and written to ``identified.json``.
+    log_info : dict, optional
+        How the log was read (:meth:`dualmotor_cli.rawlog.LogInfo.summary`: format, warnings, repairs).
     """
 
     experiment: str
@@ -63,10 +74,15 @@ class Identification:
     settings: dict = field(default_factory=dict)
     figures: Callable[[Identification], dict] | None = None
     source: str = "simulated rack"
+    warnings: list[str] = field(default_factory=list)
+    log_info: dict | None = None
 
     def summary(self) -> dict:
-        """What ``identified.json`` holds: the values, the settings and the source."""
-        return {"experiment": self.experiment, "source": self.source, **self.values, "settings": self.settings}
+        """What ``identified.json`` holds: the values, the warnings, how the log was read, the settings."""
+        out = {"experiment": self.experiment, "source": self.source, **self.values, "warnings": list(self.warnings)}
+        if self.log_info is not None:
+            out["log"] = self.log_info
+        return {**out, "settings": self.settings}
 
 
 def controller_with_preset(controller: ControllerParams, preset: str, **overrides: Any) -> ControllerParams:

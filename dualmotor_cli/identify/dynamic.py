@@ -32,12 +32,12 @@ import math
 import numpy as np
 import pandas as pd
 
-from ..constants import N_PER_PERMILLE, SAMPLE_TIME_S
+from ..constants import N_PER_PERMILLE, SAMPLE_TIME_S, TORQUE_LIMIT_PERMILLE
 from ..control.params import ControllerParams
 from ..rack.params import RackParams
 from ..rawlog import signals
 from ..trajectories import cosine_profile, step_finite_jerk, upcoming_stationary_point_mm
-from .common import Identification, IdentificationError, controller_with_preset, simulate_raw
+from .common import Identification, controller_with_preset, refuse, simulate_raw
 from .signal import derivative, hampel, lowpass_zero_phase, moving_average
 
 __all__ = ["b3_from_mass", "dynamic_traj", "identify_dynamic", "simulate_dynamic_log"]
@@ -48,7 +48,26 @@ DEFAULTS = {
     "hampel_half_window": 10,
     "hampel_sigmas": 3.0,
     "sign_deadband_mm_s": 0.2,
+    # what makes a log unsuitable (see :func:`identify_dynamic`)
+    "min_travel_mm": 1.0,
+    "min_peak_acceleration_mm_s2": 20.0,
+    "max_zero_reference_fraction": 0.5,
+    "max_saturated_fraction": 0.01,
+    "max_unequal_reference_fraction": 0.2,
+    "max_feedforward_b3": 0.05,
+    "min_r2": 0.8,
+    "max_abs_b1": 1.0,
+    "max_abs_b2": 1.0,
+    "mass_range_kg": (1.0, 10000.0),
 }
+
+#: What log the experiment needs (appended to every refusal).
+NEEDS = (
+    "the dynamic experiment needs the cascade of table 4.5 following trajectories with accelerations (steps, "
+    "cosines), the friction feed-forward on, the dynamic feed-forward off and both motors fed tau_totref (no "
+    "compensation strategy); log tau_ref, the velocity PI's output, or leave it out to use the motor references "
+    "(docs/identification.md)"
+)
 
 
 def b3_from_mass(total_mass_kg: float) -> float:
@@ -158,41 +177,47 @@ def identify_dynamic(
 
     ``controller`` is only needed for a log without ``tau_ref`` (its friction model is subtracted).
 
+    Suitability checks (each refusal says what log the experiment needs, :data:`NEEDS`): the motors drove the
+    cart (not both references zero, not saturated, both fed the same reference while moving), the cart moved and
+    accelerated, the dynamic feed-forward was off (with ``tau_ref`` logged: τ_totref - τ_ref must not follow the
+    acceleration), and the fit is a mass on a rack (b3 > 0, a plausible mass, small b1 and b2, R² of at least
+    ``min_r2``).  A friction feed-forward that looks off is a warning.
+
     Raises
     ------
     IdentificationError
-        The cart did not move, or the regressors are rank-deficient (e.g. no acceleration in the log).
+        The log does not suit the experiment (see above).
     """
     cfg = {**DEFAULTS, **settings}
     s = signals(log)
+    warnings: list[str] = []
+    _check_drive(s, cfg, source)
     if "tau_ref" in log.columns:
         tau_raw = log["tau_ref"].to_numpy(dtype=float)
         tau_source = "logged tau_ref"
     else:
         tau_raw = reconstruct_tau_ref(log, controller or ControllerParams(), cfg["sign_deadband_mm_s"])
         tau_source = "reconstructed: motor references minus the friction feed-forward"
-    if np.ptp(s.p_mm) < 1.0:
-        raise IdentificationError(
-            f"the cart moved only {np.ptp(s.p_mm) * 1e3:.0f} um: follow trajectories to identify the dynamics",
-            None,
-            source,
-        )
+    travel = float(np.ptp(s.p_mm))
+    if travel < cfg["min_travel_mm"]:
+        raise refuse(f"the cart moved only {travel * 1e3:.0f} um", NEEDS, source)
     fc, ma = cfg["lowpass_hz"], cfg["ma_samples"]
     p = moving_average(lowpass_zero_phase(s.p_global_mm, fc), ma)
     v = moving_average(lowpass_zero_phase(derivative(p), fc), ma)
     a = moving_average(lowpass_zero_phase(derivative(v), fc), ma)
+    a_peak = float(np.max(np.abs(a)))
+    if a_peak < cfg["min_peak_acceleration_mm_s2"]:
+        raise refuse(f"the acceleration never exceeds {a_peak:.1f} mm/s^2: b3 cannot be told from the rest", NEEDS,
+                     source)  # fmt: skip
+    if "tau_ref" in log.columns:
+        warnings += _check_feedforward(s, tau_raw, v, a, cfg, source)
     tau_h, outliers = hampel(tau_raw, cfg["hampel_half_window"], cfg["hampel_sigmas"])
     tau_lp = lowpass_zero_phase(tau_h, fc)
     tau = moving_average(tau_lp, ma)
     X = np.column_stack([p, v, a])
     b, _, rank, sv = np.linalg.lstsq(X, tau, rcond=None)
     if rank < 3:
-        raise IdentificationError(
-            "the regressors p, v, a are linearly dependent in this log (rank "
-            f"{rank}): it needs motion with acceleration",
-            None,
-            source,
-        )
+        raise refuse(f"the regressors p, v, a are linearly dependent in this log (rank {rank})", NEEDS, source)
     fit = X @ b
     resid = tau - fit
     values = {
@@ -201,7 +226,9 @@ def identify_dynamic(
         "b_r2": float(1.0 - np.sum(resid**2) / np.sum((tau - tau.mean()) ** 2)),
         "b_condition_number": float(sv[0] / sv[-1]),
         "hampel_outliers": int(outliers.sum()),
+        "b_total_mass_kg": float(b[2] * 2.0 * N_PER_PERMILLE * 1000.0),
     }
+    _check_fit(values, cfg, source)
     processed = pd.DataFrame(
         {
             "t_s": s.t_s,
@@ -226,7 +253,71 @@ def identify_dynamic(
         settings={**cfg, "tau_ref_source": tau_source, "lstsq": "numpy.linalg.lstsq (SVD)"},
         figures=figures_dynamic,
         source=source,
+        warnings=warnings,
     )
+
+
+def _check_drive(s, cfg: dict, source) -> None:
+    """Refuse a log in which the controller did not drive the cart as the experiment needs."""
+    t1, t2 = s.tau_m1_ref, s.tau_m2_ref
+    zero = float(np.mean((t1 == 0) & (t2 == 0)))
+    if zero > cfg["max_zero_reference_fraction"]:
+        raise refuse(f"both torque references are zero in {100 * zero:.0f} % of the log: the motors did not drive "
+                     "the cart (a log of the backlash experiment?)", NEEDS, source)  # fmt: skip
+    sat = float(np.mean(np.maximum(np.abs(t1), np.abs(t2)) >= 0.999 * TORQUE_LIMIT_PERMILLE))
+    if sat > cfg["max_saturated_fraction"]:
+        raise refuse(f"the torque references are saturated in {100 * sat:.1f} % of the samples: the model "
+                     "tau = b1 p + b2 v + b3 a does not hold at the limit", NEEDS, source)  # fmt: skip
+    moving = np.abs(lowpass_zero_phase(s.v_uflt_mm_s, 10.0)) > 1.0
+    if moving.any():
+        unequal = float(np.mean(np.abs(t1 - t2)[moving] > 2.0))
+        if unequal > cfg["max_unequal_reference_fraction"]:
+            raise refuse(f"the two motors' references differ by more than 2 permille in {100 * unequal:.0f} % of "
+                         "the moving samples: a compensation strategy or open-loop torques", NEEDS, source)  # fmt: skip
+
+
+def _check_feedforward(s, tau_ref: np.ndarray, v: np.ndarray, a: np.ndarray, cfg: dict, source) -> list[str]:
+    """The feed-forward in the log, τ_totref - τ_ref: refuse if it followed the acceleration (τ_dyn on).
+
+    The feed-forward is fitted as c0 + c1 sign(v) + c2 v + c3 a; with the dynamic feed-forward off c3 is ~0, with
+    it on c3 is the b3 it fed forward, and τ_ref (what the fit explains) then holds almost no inertia.
+    """
+    fc, ma = cfg["lowpass_hz"], cfg["ma_samples"]
+    ff = moving_average(lowpass_zero_phase(0.5 * (s.tau_m1_ref + s.tau_m2_ref) - tau_ref, fc), ma)
+    X = np.column_stack([np.ones_like(v), np.sign(v) * (np.abs(v) > 0.5), v, a])
+    c = np.linalg.lstsq(X, ff, rcond=None)[0]
+    if c[3] > cfg["max_feedforward_b3"]:
+        raise refuse(
+            f"the dynamic feed-forward was on: tau_totref - tau_ref follows the acceleration with b3 = {c[3]:.3f} "
+            "permille/(mm/s^2), so tau_ref holds almost none of the inertia to identify (e.g. a `run --raw-log` log); "
+            "record with controller.dynamic_ff_enabled=false, or drop the tau_ref column to identify from the motor "
+            "references",
+            NEEDS,
+            source,
+        )
+    moving = np.abs(v) > 1.0
+    if moving.any() and float(np.mean(np.abs(ff[moving]) < 1.0)) > 0.9:
+        return ["the friction feed-forward looks off (tau_totref - tau_ref is below 1 permille while the cart moves): "
+                "b1 and b2 then absorb the friction (section 4.3 fed the friction model forward)"]  # fmt: skip
+    return []
+
+
+def _check_fit(values: dict, cfg: dict, source) -> None:
+    """Refuse a fit that is not a mass on a rack: b3 <= 0, an implausible mass or b1/b2, or a poor R^2."""
+    b1, b2, b3 = values["b"]
+    m = values["b_total_mass_kg"]
+    lo, hi = cfg["mass_range_kg"]
+    got = f"b = [{b1:.4g}, {b2:.4g}, {b3:.4g}]"
+    if b3 <= 0:
+        raise refuse(f"{got}: b3 <= 0 is a negative mass; the log does not hold the inertia", NEEDS, source)
+    if not lo <= m <= hi:
+        raise refuse(f"{got}: b3 means a moving mass of {m:.0f} kg, outside {lo:g}..{hi:g} kg", NEEDS, source)
+    if abs(b1) > cfg["max_abs_b1"] or abs(b2) > cfg["max_abs_b2"]:
+        raise refuse(f"{got}: |b1| or |b2| above {cfg['max_abs_b1']:g} (the thesis found -0.0024 and -0.012): the "
+                     "torque does not follow position and speed like a feed-forward term", NEEDS, source)  # fmt: skip
+    if values["b_r2"] < cfg["min_r2"]:
+        raise refuse(f"{got} explains only R^2 = {values['b_r2']:.2f} of tau_ref (at least {cfg['min_r2']:g})",
+                     NEEDS, source)  # fmt: skip
 
 
 def figures_dynamic(result: Identification) -> dict:

@@ -27,7 +27,7 @@ import pandas as pd
 from ..control.params import ControllerParams
 from ..rack.params import RackParams
 from ..rawlog import signals
-from .common import Identification, IdentificationError, controller_with_preset, simulate_raw
+from .common import Identification, controller_with_preset, refuse, simulate_raw
 from .signal import first_order_lowpass, fit_piecewise_polynomial, lowpass_zero_phase
 
 __all__ = ["DEFAULT_SPEEDS_MM_S", "friction_velocity_traj", "identify_friction", "simulate_friction_log"]
@@ -48,7 +48,15 @@ DEFAULTS = {
     "min_steady_s": 0.2,
     "torque_filter_omega_rad_s": 20.0,
     "v_max_fit_mm_s": 200.0,
+    "min_distinct_speeds": 7,
+    "max_braking_fraction": 0.2,
 }
+
+#: What log the experiment needs (appended to every refusal).
+NEEDS = (
+    "the friction experiment needs velocity steps held until the torque settles, at least 7 distinct speeds in "
+    "both directions from ~0.5 to 200 mm/s, both motors fed tau_totref (section 4.3, fig. 4.3)"
+)
 
 
 def friction_velocity_traj(speeds_mm_s=DEFAULT_SPEEDS_MM_S, *, hold_s: float = 1.5, rest_s: float = 0.4) -> np.ndarray:
@@ -160,20 +168,38 @@ def identify_friction(log: pd.DataFrame, *, source: str = "simulated rack", **se
     Raises
     ------
     IdentificationError
-        Fewer stationary points than the fit needs (the message says how many were found).
+        Fewer distinct stationary speeds than the fit needs (the message says how many were found), torques that
+        oppose the motion (the motors braked a cart moved by something else), or a fitted magnitude that is not
+        positive; each refusal says what log the experiment needs (:data:`NEEDS`).
     """
     cfg = {**DEFAULTS, **settings}
     points, processed = stationary_points(log, cfg)
     use = points[points["v_mm_s"].abs() <= cfg["v_max_fit_mm_s"] * 1.02]
     speeds = use["v_mm_s"].abs().to_numpy()
-    if np.unique(np.round(speeds, 3)).size < 7:
-        raise IdentificationError(
-            f"found {len(points)} stationary velocity steps at {np.unique(np.round(speeds, 1)).size} distinct speeds; "
-            "the piece-wise fit needs at least 7 distinct speeds (hold each velocity step until the torque settles)",
-            None,
+    distinct = np.unique(np.round(speeds, 1)).size
+    if np.unique(np.round(speeds, 3)).size < cfg["min_distinct_speeds"]:
+        raise refuse(f"found {len(points)} stationary velocity steps at {distinct} distinct speeds", NEEDS, source)
+    braking = use["tau_permille"].to_numpy() * use["v_mm_s"].to_numpy() <= 0
+    if braking.mean() > cfg["max_braking_fraction"]:
+        raise refuse(
+            f"in {int(braking.sum())} of {len(use)} stationary steps the motors' torque opposes the motion: something "
+            "else moved the cart, the motors braked",
+            NEEDS,
             source,
         )
     fit = fit_piecewise_polynomial(speeds, use["tau_permille"].abs().to_numpy(), 1, 2)
+    warnings: list[str] = []
+    vv = np.linspace(0.0, cfg["v_max_fit_mm_s"], 401)
+    mag = np.where(vv < fit.breakpoint, np.polyval(fit.poly1, vv), np.polyval(fit.poly2, vv))
+    if (mag <= 0).any():
+        raise refuse(f"the fitted friction magnitude is not positive at {vv[np.argmax(mag <= 0)]:.1f} mm/s", NEEDS,
+                     source)  # fmt: skip
+    if not fit.consistent:
+        warnings.append(f"the two polynomials do not intersect between their groups of points: the breakpoint "
+                        f"{fit.breakpoint:.2f} mm/s is approximate (more steps near it help)")  # fmt: skip
+    if speeds.min() > fit.breakpoint or distinct < 10:
+        warnings.append(f"few low speeds ({distinct} distinct speeds, the lowest {speeds.min():.2f} mm/s): "
+                        "polynomial 1, the Stribeck part, rests on few points")  # fmt: skip
     points["used_in_fit"] = points.index.isin(use.index).astype(int)
     values = {
         "friction_poly1": list(fit.poly1),
@@ -192,6 +218,7 @@ def identify_friction(log: pd.DataFrame, *, source: str = "simulated rack", **se
         settings=cfg,
         figures=figures_friction,
         source=source,
+        warnings=warnings,
     )
 
 

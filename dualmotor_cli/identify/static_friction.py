@@ -29,11 +29,25 @@ import pandas as pd
 from ..control.params import ControllerParams
 from ..rack.params import RackParams
 from ..rawlog import signals
-from .common import Identification, IdentificationError, simulate_raw
+from .common import Identification, refuse, simulate_raw
 
 __all__ = ["identify_static_friction", "simulate_static_friction_log", "static_friction_profile"]
 
-DEFAULTS = {"move_speed_mm_s": 0.5, "speed_window_s": 0.02, "min_ramp_s": 0.5, "drag_check_um": 50.0}
+DEFAULTS = {
+    "move_speed_mm_s": 0.5,
+    "speed_window_s": 0.02,
+    "min_ramp_s": 0.5,
+    "drag_check_um": 50.0,
+    # warnings: a fast ramp (the detection lags by the torque the ramp adds in the speed window), a spread
+    "max_ramp_permille_s": 100.0,
+    "max_spread": 0.1,
+}
+
+#: What log the experiment needs (appended to every refusal).
+NEEDS = (
+    "the static-friction experiment needs motor 2's reference at zero while motor 1's rises slowly (~20 "
+    "permille/s) from rest until the cart moves, several times (section 4.4)"
+)
 
 
 def static_friction_profile(
@@ -105,27 +119,31 @@ def _ramps(t1: np.ndarray, t2: np.ndarray, min_len: int) -> list[tuple[int, int,
 def identify_static_friction(log: pd.DataFrame, *, source: str = "simulated rack", **settings) -> Identification:
     """Breakaway torque of motor 1 in each ramp and their mean (``static_friction_permille``).
 
+    Ramps that begin while the cart still moves are left out; a fast ramp, a spread between the breakaways and
+    a motor 2 dragged in some ramps only are warnings.
+
     Raises
     ------
     IdentificationError
-        No ramp of motor 1 with motor 2 at zero, or the cart never moved in any ramp.
+        No ramp of motor 1 with motor 2 at zero, or the cart never broke away in any ramp from rest; each
+        refusal says what log the experiment needs (:data:`NEEDS`).
     """
     cfg = {**DEFAULTS, **settings}
     s = signals(log)
     ramps = _ramps(s.tau_m1_ref, s.tau_m2_ref, int(round(cfg["min_ramp_s"] * 1000)))
     if not ramps:
-        raise IdentificationError(
-            "no torque ramp of motor 1 with motor 2's reference at zero (section 4.4 needs tau_m2_ref = 0 while "
-            "tau_m1_ref rises)",
-            None,
-            source,
-        )
+        raise refuse("no torque ramp of motor 1 with motor 2's reference at zero", NEEDS, source)
     w = max(int(round(cfg["speed_window_s"] * 1000)), 1)
     v_trail = np.zeros(len(s))
     v_trail[w:] = (s.p_mm[w:] - s.p_mm[:-w]) / (w * 1e-3)
     rows = []
+    warnings: list[str] = []
     moved_mask = np.zeros(len(s), dtype=int)
+    rolling = 0
     for a, b, sgn in ramps:
+        if abs(v_trail[min(a + w, b - 1)]) > cfg["move_speed_mm_s"]:
+            rolling += 1  # the cart was still moving when the ramp began: no breakaway to see
+            continue
         idx = np.flatnonzero(sgn * v_trail[a + w : b] > cfg["move_speed_mm_s"])
         row = {"t_start_s": s.t_s[a], "sign": sgn, "t_move_s": np.nan, "tau_m1_permille": np.nan}
         row["motor2_dragged"] = np.nan
@@ -139,17 +157,34 @@ def identify_static_friction(log: pd.DataFrame, *, source: str = "simulated rack
             if far.size:
                 j = k + int(far[0])
                 row["motor2_dragged"] = float(abs((s.m2_mm[j] - s.m2_mm[k]) / (s.p_mm[j] - s.p_mm[k])) > 0.5)
+        slope = float(np.polyfit(s.t_s[a:b], np.abs(s.tau_m1_ref[a:b]), 1)[0]) if b - a > 2 else 0.0
+        row["ramp_permille_s"] = slope
         rows.append(row)
-    table = pd.DataFrame(rows, columns=["t_start_s", "sign", "t_move_s", "tau_m1_permille", "motor2_dragged"])
+    if rolling:
+        warnings.append(f"{rolling} ramp(s) began while the cart was still moving and were left out")
+    table = pd.DataFrame(
+        rows, columns=["t_start_s", "sign", "t_move_s", "tau_m1_permille", "motor2_dragged", "ramp_permille_s"]
+    )
     ok = table["tau_m1_permille"].notna()
     if not ok.any():
-        raise IdentificationError(
+        raise refuse(
             f"the cart never moved faster than {cfg['move_speed_mm_s']} mm/s in any of the {len(table)} ramps of "
-            "motor 1: ramp to a higher torque",
-            None,
+            "motor 1 from rest (ramp to a higher torque)",
+            NEEDS,
             source,
         )
     vals = table.loc[ok, "tau_m1_permille"].to_numpy()
+    fast = table.loc[ok, "ramp_permille_s"].to_numpy() > cfg["max_ramp_permille_s"]
+    if fast.any():
+        warnings.append(f"{int(fast.sum())} ramp(s) rose faster than {cfg['max_ramp_permille_s']:g} permille/s: the "
+                        "breakaway reads high by what the ramp adds while the speed builds up")  # fmt: skip
+    if vals.size > 1 and np.std(vals, ddof=1) > cfg["max_spread"] * np.mean(vals):
+        warnings.append(f"the breakaways spread by {100 * np.std(vals, ddof=1) / np.mean(vals):.0f} % "
+                        f"({', '.join(f'{v:.0f}' for v in vals)} permille)")  # fmt: skip
+    dragged = table.loc[ok, "motor2_dragged"].dropna().to_numpy()
+    if dragged.size and 0 < dragged.sum() < dragged.size:
+        warnings.append(f"motor 2 was dragged from the start in {int(dragged.sum())} of {dragged.size} ramps: those "
+                        "overcome the whole rack's breakaway, the others the rail and motor 1 only")  # fmt: skip
     values = {
         "static_friction_permille": float(np.mean(vals)),
         "static_friction_std_permille": float(np.std(vals, ddof=1)) if vals.size > 1 else 0.0,
@@ -176,6 +211,7 @@ def identify_static_friction(log: pd.DataFrame, *, source: str = "simulated rack
         settings=cfg,
         figures=figures_static_friction,
         source=source,
+        warnings=warnings,
     )
 
 

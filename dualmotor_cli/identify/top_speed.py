@@ -20,7 +20,7 @@ from ..constants import TORQUE_LIMIT_PERMILLE
 from ..control.params import ControllerParams
 from ..rack.params import RackParams
 from ..rawlog import signals
-from .common import Identification, IdentificationError, simulate_raw
+from .common import Identification, refuse, simulate_raw
 from .signal import lowpass_zero_phase
 
 __all__ = ["identify_top_speed", "simulate_top_speed_log", "top_speed_closed_form_mm_s"]
@@ -31,7 +31,14 @@ DEFAULTS = {
     "tail_fraction": 0.25,
     "max_drift": 0.01,
     "velocity_lowpass_hz": 20.0,
+    "max_direction_difference": 0.05,
 }
+
+#: What log the experiment needs (appended to every refusal).
+NEEDS = (
+    "the top-speed experiment needs both torque references at the same full torque (+-1000 permille) long enough "
+    "for the speed to settle, in each direction (section 2.2)"
+)
 
 
 def top_speed_profile(run_s: float = 1.2) -> np.ndarray:
@@ -123,20 +130,27 @@ def identify_top_speed(log: pd.DataFrame, *, source: str = "simulated rack", **s
         rows, columns=["t_start_s", "t_end_s", "sign", "speed_mm_s", "drift", "steady", "tau_meas_permille"]
     ).sort_values("t_start_s", kind="stable")
     if table.empty:
-        raise IdentificationError(
+        raise refuse(
             f"no stretch of at least {cfg['min_stretch_s']} s with both torque references at ±{full:.0f} permille",
-            None,
+            NEEDS,
             source,
         )
     ok = table[table["steady"]]
     if ok.empty:
-        raise IdentificationError(
+        raise refuse(
             f"the speed did not settle in any of the {len(table)} full-torque stretches (it still changed by "
             f"{100 * table['drift'].abs().min():.1f} % over their last {100 * cfg['tail_fraction']:.0f} %): "
             "hold full torque longer",
-            None,
+            NEEDS,
             source,
         )
+    warnings: list[str] = []
+    by_sign = ok.groupby("sign")["speed_mm_s"].mean()
+    if len(by_sign) < 2:
+        warnings.append("the top speed was reached in one direction only")
+    elif abs(by_sign.iloc[0] - by_sign.iloc[1]) > cfg["max_direction_difference"] * by_sign.mean():
+        warnings.append(f"the top speed differs between the directions ({by_sign.loc[1.0]:.1f} and "
+                        f"{by_sign.loc[-1.0]:.1f} mm/s): the mean is reported")  # fmt: skip
     values = {
         "top_speed_mm_s": float(ok["speed_mm_s"].mean()),
         "top_speed_each_mm_s": [float(x) for x in ok["speed_mm_s"]],
@@ -163,6 +177,7 @@ def identify_top_speed(log: pd.DataFrame, *, source: str = "simulated rack", **s
         settings=cfg,
         figures=figures_top_speed,
         source=source,
+        warnings=warnings,
     )
 
 

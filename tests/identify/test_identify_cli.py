@@ -93,7 +93,7 @@ def _bad(tmp_path, name, mutate, logs, experiment="backlash"):
         (lambda d: d.assign(tau_m1_ref=d["tau_m1_ref"] + 0.25), ["tau_m1_ref", "non-integer"]),
         (lambda d: d.drop(index=range(500, 520)), ["t_ms", "gap"]),
         (lambda d: d.iloc[:20], ["too short"]),
-        (lambda d: d.iloc[:1500], ["motor 1", "push the cart"]),
+        (lambda d: d.iloc[:1500], ["motor 1", "pushed back and forth"]),
     ],
 )
 def test_bad_logs_exit_2_name_the_problem_and_leave_output_untouched(tmp_path, logs, mutate, words):

@@ -62,5 +62,5 @@ def test_no_motion_is_an_error(rack):
     from dualmotor_cli.identify.static_friction import simulate_static_friction_log
 
     log = simulate_static_friction_log(rack, repetitions=1, cap_permille=50.0)
-    with pytest.raises(IdentificationError, match="moved only"):
+    with pytest.raises(IdentificationError, match="did not drive the cart|moved only"):
         identify_dynamic(log)

@@ -1,0 +1,56 @@
+"""Every identification on logs with the defects of a real recording still meets its calibration tolerance."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dualmotor_cli import runner
+from dualmotor_cli.identify import EXPERIMENTS, analyse, report, simulate_log
+from dualmotor_cli.identify.noise import add_recording_defects
+from dualmotor_cli.rawlog import RawLogError, check_raw_log, validate_raw_log
+
+CLOSED_LOOP = ("friction", "dynamic")  # the controller passes encoder noise on to its torque references
+
+
+@pytest.fixture(scope="module")
+def clean():
+    cfg = runner.resolve("step")
+    return cfg, {e: simulate_log(e, cfg.rack, cfg.controller) for e in EXPERIMENTS}
+
+
+def test_the_defects_are_what_a_real_recording_has(clean):
+    _, logs = clean
+    log = logs["top-speed"]
+    noisy = add_recording_defects(log, 3, lost_samples=4, repeated_samples=2)
+    assert len(noisy) == len(log) - 4 + 2
+    with pytest.raises(RawLogError, match="--repair"):
+        validate_raw_log(noisy)
+    fixed, info = check_raw_log(noisy, repair=True)
+    assert sorted(r.kind for r in info.repairs) == ["missing"] * 4 + ["repeated"] * 2
+    assert len(fixed) == len(log)
+    jitter = fixed["motor1_ticks"].to_numpy() - log["motor1_ticks"].to_numpy()
+    assert 0 < np.abs(jitter).max() <= 2 + 2  # ±2 ticks, interpolated neighbours of a lost frame add at most 2
+    tau = fixed["tau_m1_meas"].to_numpy() - log["tau_m1_meas"].to_numpy()
+    assert np.abs(tau).max() <= 6 and np.abs(fixed["tau_m1_meas"]).max() > 1000  # beyond the limit near full torque
+    assert any("beyond ±1000" in w for w in info.warnings)
+    np.testing.assert_array_equal(fixed["tau_m1_ref"], log["tau_m1_ref"])  # open loop: what the PLC sent
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.parametrize("experiment", EXPERIMENTS)
+def test_each_identification_meets_its_calibration_tolerance_on_a_noisy_log(clean, experiment, seed):
+    cfg, logs = clean
+    noisy = add_recording_defects(logs[experiment], seed, closed_loop=experiment in CLOSED_LOOP)
+    log, info = check_raw_log(noisy, repair=True)
+    assert len(info.repairs) == 6
+    res = analyse(experiment, log, controller=cfg.controller)
+    checks = [
+        c for c in report.calibration_checks(report.identified_values({experiment: res})) if c["pass"] is not None
+    ]
+    assert checks and all(c["pass"] for c in checks), checks
+    # and the noise moved the result by little against the clean log's (well inside the tolerance)
+    ref = report.identified_values({experiment: analyse(experiment, logs[experiment], controller=cfg.controller)})
+    for c in checks:
+        clean_row = next(r for r in report.calibration_checks(ref) if r["quantity"] == c["quantity"])
+        assert abs(c["deviation_pct"] - clean_row["deviation_pct"]) < 0.25 * c["tolerance_pct"], (c, clean_row)
