@@ -14,6 +14,7 @@ from rich.table import Table
 
 from . import runner
 from .commands import identify as identify_cmd
+from .commands import logs as logs_cmd
 from .commands import report as report_cmd
 from .commands import sweep
 from .commands import trajectory as trajectory_cmd
@@ -44,6 +45,8 @@ app.add_typer(trajectory_cmd.app, name="trajectory")
 app.add_typer(report_cmd.app, name="report")
 app.add_typer(sweep.app, name="sweep")
 app.add_typer(identify_cmd.app, name="identify")
+app.command("export-log")(logs_cmd.export_log)
+app.command("replay")(logs_cmd.replay)
 
 OutOpt = Annotated[Path, typer.Option("--out", "-o", help="results root; the run goes to OUT/<experiment>-<hash>")]
 DurationOpt = Annotated[float | None, typer.Option("--duration", help="simulated time [s]")]

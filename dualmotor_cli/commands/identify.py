@@ -1,77 +1,110 @@
-"""``dualmotor identify``: the identification experiments of thesis sections 2.3, 4.3 and 4.4.
+"""``dualmotor identify``: the identification experiments of thesis sections 2.2, 2.3, 4.3 and 4.4.
 
 Each experiment runs on the simulated rack (configured like ``dualmotor run``: ``--config``, ``--set
-rack.x=...``) or, with ``--from-log CSV``, analyses a raw log of a real rack (format: ``dualmotor_cli.rawlog``
-and the README).  Results go to one directory per experiment: ``raw_log.csv``, ``processed.csv``,
-``identified.json`` and the figures.  ``identify all`` runs the five, checks them against the thesis and writes
-``report.md``.  ``identify simulate-log`` writes the simulated rack's log of one experiment in the raw format.
+rack.x=...``, ``--rack NAME``) or analyses a log of a rack: ``--from-log FILE`` (a raw log or a TwinCAT Scope View
+export, ``--log-format``, ``--channels MAP.yaml``, ``--repair``) or ``--from-run RUN_DIR`` (a ``dualmotor run``
+result).  Results go to one directory per experiment: ``raw_log.csv``, ``processed.csv``, ``identified.json``
+and the figures.  ``identify all`` is the pipeline: the five experiments (simulated, or ``--from-logs DIR``),
+the checks against the thesis, ``report.md``/``report.html``, and with ``--write-rack``/``--write-controller``
+a rack profile and the controller's feed-forward.  ``identify simulate-log`` writes the simulated rack's log of
+one experiment.
 
-Exit codes: 0 success, 2 bad input (configuration, a log that is missing columns, has wrong units or gaps, or
-holds no usable experiment) -- nothing is written then, 3 the simulation diverged.
+Exit codes: 0 success, 1 a calibration target fails (``identify all`` on the simulated rack), 2 bad input
+(configuration, a log that cannot be read or does not suit the experiment) -- nothing is written then, 3 the
+simulation diverged.
 """
 
 from __future__ import annotations
 
+import enum
 import time
 from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.table import Table
 
-from ..config import ConfigError
+from ..identify import EXPERIMENTS
 from ._common import ConfigOpt, ExpDirOpt, SetOpt, console, fail, one_line_errors
+from ._logopts import ChannelsOpt, LogFormat, LogFormatOpt, RackOpt, RepairOpt, print_log_notes, rack_config_files
 
 app = typer.Typer(
-    help="Identify the rack's backlash, friction, static friction, dynamics and top speed (thesis 2.3, 4.3, 4.4).",
+    help="Identify the rack's backlash, friction, static friction, dynamics and top speed (thesis 2.2-4.4), on "
+    "the simulated rack or from a rack's logs.",
     no_args_is_help=True,
 )
 RESULTS_ROOT = Path("results") / "identification"
 
+Experiment = enum.StrEnum("Experiment", {e.replace("-", "_"): e for e in EXPERIMENTS})
+Experiment.__doc__ = "An identification experiment (:data:`dualmotor_cli.identify.EXPERIMENTS`)."
+ExperimentOrAll = enum.StrEnum("ExperimentOrAll", {**{e.replace("-", "_"): e for e in EXPERIMENTS}, "all": "all"})
+
+
+class OutFormat(enum.StrEnum):
+    """The file a log is written as."""
+
+    raw = "raw"
+    twincat_scope = "twincat-scope"
+
+
 FromLogOpt = Annotated[
-    Path | None, typer.Option("--from-log", help="analyse this raw log (table 2.1 units) instead of simulating")
+    Path | None,
+    typer.Option("--from-log", exists=True, dir_okay=False, help="analyse this log of a rack instead of simulating"),
+]
+FromRunOpt = Annotated[
+    Path | None,
+    typer.Option("--from-run", exists=True, file_okay=False, help="analyse the raw log of a `dualmotor run` result"),
 ]
 OutOpt = Annotated[Path | None, typer.Option("--out", "-o", help="result directory")]
 FiguresOpt = Annotated[bool, typer.Option("--figures/--no-figures", help="write the PNG figures")]
 
 
-_fail = fail
+def _config_files(config, rack, exp_dir) -> list[Path]:
+    return [*rack_config_files(rack, exp_dir), *(config or [])]
 
 
-def _resolve(config, sets, exp_dir):
-    """Rack, controller and substeps from the same configuration files as ``dualmotor run``."""
-    from .. import runner
+def _fmt_value(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, list):
+        return "[" + ", ".join(_fmt_value(x) for x in v) + "]"
+    return str(v)
 
-    cfg = runner.resolve("step", config or [], list(sets or []), exp_dir=exp_dir)
-    return cfg
 
+def _values_table(title: str, values: dict):
+    from rich.table import Table
 
-def _values_table(title: str, values: dict) -> Table:
     table = Table(title=title, show_header=True, header_style="bold")
     table.add_column("identified")
     table.add_column("value", justify="right")
     for k, v in values.items():
-        if isinstance(v, float):
-            text = f"{v:.6g}"
-        elif isinstance(v, list):
-            text = "[" + ", ".join(f"{x:.6g}" if isinstance(x, float) else str(x) for x in v) + "]"
-        else:
-            text = str(v)
-        table.add_row(k, text)
+        table.add_row(k, _fmt_value(v))
     return table
 
 
-def _run_one(experiment: str, config, sets, from_log, out, figures, exp_dir) -> None:
+def _run_one(experiment, config, sets, from_log, from_run, out, figures, exp_dir, log_format, channels, repair,
+             rack) -> None:  # fmt: skip
+    from .. import runner
     from ..identify import analyse, simulate_log, write_identification
-    from ..rawlog import read_raw_log
+    from ..rawlog import read_log
 
+    if from_log is not None and from_run is not None:
+        raise fail("give --from-log or --from-run, not both")
+    if channels is not None and from_log is None:
+        raise fail("--channels maps the channels of a log given with --from-log")
     t0 = time.perf_counter()
+    info = None
     with one_line_errors("; nothing was written"):
-        cfg = _resolve(config, sets, exp_dir)
+        cfg = runner.resolve("step", _config_files(config, rack, exp_dir), list(sets or []), exp_dir=exp_dir)
         if from_log is not None:
-            log = read_raw_log(from_log)
+            log, info = read_log(from_log, log_format=str(log_format), channels=channels, repair=repair)
             source = str(from_log)
             out = out or RESULTS_ROOT / f"{experiment}-log-{from_log.stem}"
+        elif from_run is not None:
+            from ..runlog import run_raw_log
+
+            log = run_raw_log(from_run)
+            source = str(from_run)
+            out = out or RESULTS_ROOT / f"{experiment}-run-{from_run.name}"
         else:
             fm = None
             if experiment == "dynamic":
@@ -86,22 +119,30 @@ def _run_one(experiment: str, config, sets, from_log, out, figures, exp_dir) -> 
             )
             source = "simulated rack"
             out = out or RESULTS_ROOT / experiment
-        result = analyse(experiment, log, controller=cfg.controller, source=source)
+        result = analyse(experiment, log, controller=cfg.controller, source=source,
+                         log_info=None if info is None else info.summary())  # fmt: skip
         path = write_identification(result, out, figures=figures)
     console.print(_values_table(f"identify {experiment} ({source})", result.values))
+    print_log_notes(info, result.warnings)
     console.print(f"results: [bold]{path}[/bold]  ({time.perf_counter() - t0:.1f} s)")
 
 
 def _make(experiment: str, doc: str):
     def command(
         from_log: FromLogOpt = None,
+        from_run: FromRunOpt = None,
+        log_format: LogFormatOpt = LogFormat.auto,
+        channels: ChannelsOpt = None,
+        repair: RepairOpt = False,
         out: OutOpt = None,
         config: ConfigOpt = None,
         set_: SetOpt = None,
+        rack: RackOpt = None,
         figures: FiguresOpt = True,
         experiments: ExpDirOpt = None,
     ) -> None:
-        _run_one(experiment, config, set_, from_log, out, figures, experiments)
+        _run_one(experiment, config, set_, from_log, from_run, out, figures, experiments, log_format, channels,
+                 repair, rack)  # fmt: skip
 
     command.__doc__ = doc
     return command
@@ -122,96 +163,136 @@ for _name, _doc in (
 @app.command("all")
 def identify_all(
     out: OutOpt = None,
+    from_logs: Annotated[
+        Path | None,
+        typer.Option(
+            "--from-logs",
+            exists=True,
+            file_okay=False,
+            help="a directory with one log per experiment, named after it (backlash*.csv, ...)",
+        ),
+    ] = None,  # fmt: skip
+    write_rack: Annotated[
+        Path | None,
+        typer.Option(
+            "--write-rack",
+            dir_okay=False,
+            help="with --from-logs: write the identified rack profile here (experiments/racks/NAME.yaml)",
+        ),
+    ] = None,  # fmt: skip
+    write_controller: Annotated[
+        Path | None,
+        typer.Option(
+            "--write-controller",
+            dir_okay=False,
+            help="with --from-logs: write the identified feed-forward (friction model, b, τ_trqctrl) here",
+        ),
+    ] = None,  # fmt: skip
+    log_format: LogFormatOpt = LogFormat.auto,
+    channels: ChannelsOpt = None,
+    repair: RepairOpt = False,
     config: ConfigOpt = None,
     set_: SetOpt = None,
+    rack: RackOpt = None,
     figures: FiguresOpt = True,
-    quick: Annotated[bool, typer.Option("--quick", help="shorter experiments (for tests)")] = False,
+    quick: Annotated[bool, typer.Option("--quick", help="shorter simulated experiments (for tests)")] = False,
     experiments: ExpDirOpt = None,
 ) -> None:
-    """Run the five experiments on the simulated rack; write report.md and identified.json (exit 1: a target fails)."""
+    """The identification pipeline: the five experiments (simulated, or --from-logs DIR), the checks against the
+    thesis, report.md/.html and identified.json; exit 1 if a calibration target of the simulated rack fails."""
     from .. import runner
     from ..identify import report
 
+    if (write_rack or write_controller) and from_logs is None:
+        raise fail("--write-rack and --write-controller turn the identification of a rack's logs into a profile: "
+                   "give --from-logs DIR")  # fmt: skip
+    if from_logs is None and (channels is not None or repair or log_format != LogFormat.auto):
+        raise fail("--log-format, --channels and --repair read logs: give --from-logs DIR")
     t0 = time.perf_counter()
-    out = out or RESULTS_ROOT
+    files = _config_files(config, rack, experiments)
     with one_line_errors("; nothing was written"):
-        cfg = _resolve(config, set_, experiments)
-        results = report.run_all(cfg.rack, cfg.controller, substeps=cfg.simulation.substeps, quick=quick)
-        identified = report.identified_values(results)
-        checks = report.calibration_checks(identified)
-        behaviour, runs = report.behaviour_targets(config or [], list(set_ or []), exp_dir=experiments)
-        res = report.AllResult(results, identified, checks, behaviour, runs, command=runner.command_line())
+        if from_logs is None:
+            out = out or RESULTS_ROOT
+            res = report.identify_simulated(files, list(set_ or []), exp_dir=experiments, quick=quick,
+                                            command=runner.command_line())  # fmt: skip
+        else:
+            out = out or RESULTS_ROOT / f"logs-{from_logs.resolve().name}"
+            res = report.identify_logs(
+                from_logs, files, list(set_ or []), exp_dir=experiments, log_format=str(log_format),
+                channels=channels, repair=repair, write_rack=write_rack, write_controller=write_controller,
+                command=runner.command_line(),
+            )  # fmt: skip
         path = report.write_all(res, out, figures=figures)
-    table = Table(title="identify all: calibration against the thesis", header_style="bold")
+    _print_checks(res)
+    for exp, r in res.results.items():
+        for w in (r.log_info or {}).get("warnings", []):
+            print_log_notes(None, [f"{exp}: {r.source}: {w}"])
+        for rep in (r.log_info or {}).get("repairs", []):
+            print_log_notes(None, [f"{exp}: {r.source}: repaired {rep}"])
+        print_log_notes(None, [f"{exp}: {w}" for w in r.warnings])
+    for kind, p in res.profiles.items():
+        console.print(f"{kind} {'profile' if kind == 'rack' else 'feed-forward'}: [bold]{p}[/bold]")
+    console.print(f"report: [bold]{path / 'report.md'}[/bold], [bold]{path / 'report.html'}[/bold]  "
+                  f"({time.perf_counter() - t0:.1f} s)")  # fmt: skip
+    if res.mode == "simulated" and not res.all_pass:
+        raise typer.Exit(1)
+
+
+def _print_checks(res) -> None:
+    from rich.table import Table
+
+    what = "calibration against the thesis" if res.mode == "simulated" else "compared with the thesis's rack"
+    table = Table(title=f"identify all: {what}", header_style="bold")
     for col in ("quantity", "identified", "thesis", "tolerance", "result"):
         table.add_column(col, justify="left" if col == "quantity" else "right")
-    for r in checks:
+    for r in res.checks:
         tol = "" if r["tolerance_pct"] is None else f"{r['tolerance_pct']:g} %"
         result = "" if r["pass"] is None else ("PASS" if r["pass"] else "FAIL")
         table.add_row(r["quantity"], f"{r['identified']:.5g}", f"{r['thesis']:.5g}", tol, result)
     console.print(table)
-    for b in behaviour:
+    for b in res.behaviour:
         console.print(f"{'PASS' if b.passed else 'FAIL'}  {b.target}")
-    console.print(f"report: [bold]{path / 'report.md'}[/bold]  ({time.perf_counter() - t0:.1f} s)")
-    if not res.all_pass:
-        raise typer.Exit(1)
 
 
 @app.command("simulate-log")
 def simulate_log_cmd(
-    experiment: Annotated[str, typer.Argument(help="backlash, friction, static-friction, dynamic or top-speed")],
-    out: Annotated[Path, typer.Option("--out", "-o", help="CSV file to write")],
+    experiment: Annotated[ExperimentOrAll, typer.Argument(help="the experiment whose log to simulate, or all")],
+    out: Annotated[
+        Path, typer.Option("--out", "-o", help="file to write (a directory for all: one <experiment>.csv each)")
+    ],
+    log_format: Annotated[OutFormat, typer.Option("--format", help="raw log CSV or TwinCAT Scope View export")] = (
+        OutFormat.raw
+    ),
     config: ConfigOpt = None,
     set_: SetOpt = None,
+    rack: RackOpt = None,
     extras: Annotated[
         bool, typer.Option("--extras/--no-extras", help="also write the optional controller columns")
     ] = True,
     experiments: ExpDirOpt = None,
 ) -> None:
-    """Write the simulated rack's raw log of one experiment (the format --from-log reads)."""
-    from ..identify import EXPERIMENTS, simulate_log
+    """Write the simulated rack's log of one experiment (what --from-log reads), or of all five into a directory
+    (what identify all --from-logs reads)."""
+    from .. import runner
+    from ..identify import simulate_log
     from ..rawlog import OPTIONAL_COLUMNS, write_raw_log
 
-    if experiment not in EXPERIMENTS:
-        raise _fail(f"unknown experiment {experiment!r}; known: {', '.join(EXPERIMENTS)}")
+    names = EXPERIMENTS if experiment == "all" else (str(experiment),)
+    written = []
     with one_line_errors("; nothing was written"):
-        cfg = _resolve(config, set_, experiments)
-        log = simulate_log(experiment, cfg.rack, cfg.controller, substeps=cfg.simulation.substeps)
-        if not extras:
-            log = log.drop(columns=[c for c in OPTIONAL_COLUMNS if c in log.columns])
-        write_raw_log(log, out)
-    console.print(f"raw log ({len(log)} samples): [bold]{out}[/bold]")
+        cfg = runner.resolve("step", _config_files(config, rack, experiments), list(set_ or []), exp_dir=experiments)
+        logs = {e: simulate_log(e, cfg.rack, cfg.controller, substeps=cfg.simulation.substeps) for e in names}
+        for exp, log in logs.items():
+            if not extras:
+                log = log.drop(columns=[c for c in OPTIONAL_COLUMNS if c in log.columns])
+            path = out / f"{exp}.csv" if experiment == "all" else out
+            path.parent.mkdir(parents=True, exist_ok=True)
+            if log_format == OutFormat.twincat_scope:
+                from ..twincat import write_scope_export
 
-
-@app.command("export-raw")
-def export_raw(
-    run_dir: Annotated[
-        Path, typer.Argument(help="a result directory of `dualmotor run` (timeseries.csv, config.yaml)")
-    ],
-    out: Annotated[Path, typer.Option("--out", "-o", help="CSV file to write")],
-    extras: Annotated[
-        bool, typer.Option("--extras/--no-extras", help="also write the optional controller columns")
-    ] = True,
-) -> None:
-    """Convert a `dualmotor run` result to a raw log (table 2.1 units), e.g. to try --from-log on it."""
-    import pandas as pd
-
-    from .. import config as cfgmod
-    from ..rack.params import RackParams
-    from ..rawlog import raw_log_from_timeseries, validate_raw_log, write_raw_log
-
-    ts_path, cfg_path = run_dir / "timeseries.csv", run_dir / "config.yaml"
-    try:
-        for p in (ts_path, cfg_path):
-            if not p.is_file():
-                raise ConfigError(f"{p}: no such file (expected a result directory of `dualmotor run`)")
-        plain = cfgmod.load_yaml(cfg_path)
-        rack = cfgmod.validate_section(plain.get("rack"), RackParams, prefix="rack", provenance=None)
-        ts = pd.read_csv(ts_path)
-        log = validate_raw_log(raw_log_from_timeseries(ts, rack, extras=extras), ts_path)
-        write_raw_log(log, out)
-    except ConfigError as exc:
-        raise _fail(f"{exc}; nothing was written") from None
-    except (OSError, ValueError, KeyError) as exc:
-        raise _fail(f"{ts_path}: {exc}; nothing was written") from None
-    console.print(f"raw log ({len(log)} samples): [bold]{out}[/bold]")
+                write_scope_export(log, path, name=f"dualmotor {exp}")
+            else:
+                write_raw_log(log, path)
+            written.append((path, len(log)))
+    for path, n in written:
+        console.print(f"{log_format} log ({n} samples): [bold]{path}[/bold]")

@@ -1,4 +1,4 @@
-"""Identification experiments of the thesis (sections 2.3, 4.3, 4.4), on the simulated rack or a real rack's log.
+"""Identification experiments of the thesis (sections 2.2, 2.3, 4.3, 4.4), on the simulated rack or a rack's log.
 
 One module per experiment, each with a pure analysis of a raw log (:mod:`dualmotor_cli.rawlog` format),
 ``identify_<experiment>(log) -> Identification``, and a function that produces such a log on the simulated rack,
@@ -10,19 +10,33 @@ One module per experiment, each with a pure analysis of a raw log (:mod:`dualmot
 - ``dynamic`` (:mod:`.dynamic`): b of eqs. 4.10-4.12, figs. 4.7-4.12;
 - ``top-speed`` (:mod:`.top_speed`): the steady speed at full torque, section 2.2.
 
-:mod:`.signal` holds the offline processing (Hampel, zero-phase low-pass, moving average, piece-wise fit) and
-:mod:`.report` runs all five, checks them against the thesis and writes ``report.md``.
+:mod:`.signal` holds the offline processing (Hampel, zero-phase low-pass, moving average, piece-wise fit),
+:mod:`.report` the pipeline (experiments -> analysis -> checks against the targets -> report), :mod:`.profile`
+the rack profile and feed-forward written from identified values, :mod:`.noise` the defects of a real recording.
+
+Importing this package is cheap (the CLI lists :data:`EXPERIMENTS` without numpy); the rest loads on first use.
 """
 
-from .common import Identification, IdentificationError, write_identification
-from .report import EXPERIMENTS, analyse, run_all, simulate_log
+from __future__ import annotations
 
-__all__ = [
-    "EXPERIMENTS",
-    "Identification",
-    "IdentificationError",
-    "analyse",
-    "run_all",
-    "simulate_log",
-    "write_identification",
-]
+import importlib
+
+#: The experiments in the order ``identify all`` runs them (friction before dynamic, which feeds it forward).
+EXPERIMENTS = ("backlash", "friction", "static-friction", "dynamic", "top-speed")
+
+_LAZY = {
+    "Identification": ".common",
+    "IdentificationError": ".common",
+    "write_identification": ".common",
+    "analyse": ".report",
+    "run_all": ".report",
+    "simulate_log": ".report",
+}
+
+__all__ = ["EXPERIMENTS", *_LAZY]
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name], __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

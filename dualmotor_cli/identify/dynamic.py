@@ -17,7 +17,10 @@ Offline, non-causal processing (the thesis used MATLAB's hampel, lowpass and fil
 - τ_ref: Hampel outlier removal (``hampel_half_window``, ``hampel_sigmas``), low-pass, moving average --
   fig. 4.10;
 - least squares y = X b with X = [p_global, v, a], y = τ_ref over all samples (``numpy.linalg.lstsq``, an
-  SVD solver; no normal equations, no explicit inverse) -- figs. 4.11-4.12.
+  SVD solver; no normal equations, no explicit inverse) -- figs. 4.11-4.12;
+- the same fit over the sliding samples only (``b_sliding``, |v| > ``sliding_min_mm_s``): the friction
+  feed-forward misses the pre-sliding and Stribeck transients at each start of motion, which coincide with the
+  acceleration and bias b3 (+1.1 % on the default rack, +0.1 % sliding); a rack profile takes the mass from it.
 
 τ_ref is read from the log's optional ``tau_ref`` column.  A log without it gets τ_ref reconstructed as the
 motors' mean torque reference minus the friction feed-forward of eqs. 4.6-4.9 recomputed from the log:
@@ -59,6 +62,9 @@ DEFAULTS = {
     "max_abs_b1": 1.0,
     "max_abs_b2": 1.0,
     "mass_range_kg": (1.0, 10000.0),
+    # the rack's mass (for a rack profile) from the sliding samples only: the friction feed-forward misses the
+    # pre-sliding and Stribeck transients at the start of motion, which correlate with the acceleration
+    "sliding_min_mm_s": 5.0,
 }
 
 #: What log the experiment needs (appended to every refusal).
@@ -228,6 +234,11 @@ def identify_dynamic(
         "hampel_outliers": int(outliers.sum()),
         "b_total_mass_kg": float(b[2] * 2.0 * N_PER_PERMILLE * 1000.0),
     }
+    sliding = np.abs(v) > cfg["sliding_min_mm_s"]
+    if sliding.sum() > 100:
+        b_s = np.linalg.lstsq(X[sliding], tau[sliding], rcond=None)[0]
+        values["b_sliding"] = [float(x) for x in b_s]
+        values["mass_sliding_kg"] = float(b_s[2] * 2.0 * N_PER_PERMILLE * 1000.0)
     _check_fit(values, cfg, source)
     processed = pd.DataFrame(
         {

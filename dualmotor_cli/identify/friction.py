@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..control.params import ControllerParams
+from ..control.params import FEEDFORWARD_SETS, ControllerParams
 from ..rack.params import RackParams
 from ..rawlog import signals
 from .common import Identification, controller_with_preset, refuse, simulate_raw
@@ -232,11 +232,11 @@ def friction_magnitude(values: dict, v_mm_s) -> np.ndarray:
     )
 
 
-#: Eq. 4.7 as printed.
+#: Eq. 4.7 as printed: the controller's ``thesis`` feed-forward set, under the names of the identified values.
 THESIS_FRICTION = {
-    "friction_poly1": [-3.40, 65.1],
-    "friction_poly2": [-0.000233, 0.345, 47.7],
-    "friction_breakpoint_mm_s": 4.65,
+    "friction_poly1": list(FEEDFORWARD_SETS["thesis"]["friction_poly1_permille"]),
+    "friction_poly2": list(FEEDFORWARD_SETS["thesis"]["friction_poly2_permille"]),
+    "friction_breakpoint_mm_s": FEEDFORWARD_SETS["thesis"]["friction_breakpoint_mm_s"],
 }
 
 

@@ -1,5 +1,21 @@
-"""``identify all``: the five experiments on the simulated rack, the calibration check against the thesis, the
-behaviour targets of chapter 6 measured on the same rack, and ``report.md`` / ``identified.json``.
+"""The identification pipeline: run the experiments -> analyse -> check against the targets -> report.
+
+Two sources of logs, one path after that:
+
+- **the simulated rack** (:func:`identify_simulated`, ``dualmotor identify all``): each experiment runs on the
+  rack of the configuration and its raw log is analysed as a real rack's would be; the dynamic experiment feeds
+  the friction model just identified forward, as the thesis did (section 4.3).  The values are checked against
+  ``calibration_targets`` of ``reference/thesis_values.yaml`` -- the thesis's values and our tolerances, the
+  pass thresholds of the behaviour targets too; none lives in code -- and the behaviour targets of chapter 6 are
+  measured on the same rack;
+- **logs of a rack** (:func:`identify_logs`, ``identify all --from-logs DIR``): one log per experiment, named
+  after it (``backlash*.csv``, ...), raw or TwinCAT Scope exports; the values are compared with the thesis's
+  (another rack: a comparison, not a pass/fail) and can become a rack profile and the controller's
+  feed-forward (:mod:`.profile`).
+
+The report (``report.md`` and ``report.html``) is built on the project's document model
+(:mod:`dualmotor_cli.document`): each identified value beside the thesis's and its tolerance, what reading each
+log found (warnings, repairs), the behaviour targets, and the figures mirroring the thesis's.
 """
 
 from __future__ import annotations
@@ -8,6 +24,7 @@ import datetime as _dt
 import json
 import os
 import shutil
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -19,30 +36,51 @@ from ..constants import LIN_ENCODER_MM_PER_TICK
 from ..control.params import ControllerParams
 from ..fileio import atomic_dir, json_safe
 from ..rack.params import RackParams
-from . import backlash, dynamic, friction, static_friction, top_speed
-from .common import Identification, fill_identification_dir
+from . import EXPERIMENTS, backlash, dynamic, friction, static_friction, top_speed
+from .common import Identification, IdentificationError, fill_identification_dir
 
 __all__ = [
     "EXPERIMENTS",
     "AllResult",
+    "Behaviour",
     "analyse",
+    "analyse_logs",
     "behaviour_targets",
     "calibration_checks",
+    "calibration_targets",
+    "find_logs",
     "identified_values",
+    "identify_logs",
+    "identify_simulated",
+    "read_logs",
+    "report_document",
     "run_all",
     "simulate_log",
     "thesis_reference",
     "write_all",
 ]
 
-#: The experiments in the order ``identify all`` runs them (friction before dynamic, which feeds it forward).
-EXPERIMENTS = ("backlash", "friction", "static-friction", "dynamic", "top-speed")
+TITLES = {
+    "backlash": "Backlash (section 2.3, fig. 2.4)",
+    "friction": "Friction model (section 4.3, figs. 4.3-4.4)",
+    "static-friction": "Static friction (section 4.4)",
+    "dynamic": "Dynamic model (eqs. 4.10-4.12, figs. 4.7-4.12)",
+    "top-speed": "Top speed (section 2.2)",
+}
 
 
 def thesis_reference() -> dict:
     """``dualmotor_cli/reference/thesis_values.yaml``."""
     text = resources.files("dualmotor_cli").joinpath("reference/thesis_values.yaml").read_text(encoding="utf-8")
     return yaml.safe_load(text)
+
+
+def calibration_targets(reference: Mapping | None = None) -> dict:
+    """The ``calibration_targets`` section: the thesis's values, our tolerances and behaviour thresholds."""
+    return dict((reference or thesis_reference())["calibration_targets"])
+
+
+# ---------------------------------------------------------------------------------- 1. the experiments
 
 
 def simulate_log(
@@ -74,36 +112,77 @@ def simulate_log(
     raise ValueError(f"unknown experiment {experiment!r}; known: {', '.join(EXPERIMENTS)}")
 
 
-def analyse(experiment: str, log, *, controller: ControllerParams | None = None, source: str = "simulated rack"):
-    """Run one experiment's analysis on a validated raw log."""
-    if experiment == "backlash":
-        return backlash.identify_backlash(log, source=source)
-    if experiment == "friction":
-        return friction.identify_friction(log, source=source)
-    if experiment == "static-friction":
-        return static_friction.identify_static_friction(log, source=source)
-    if experiment == "dynamic":
-        return dynamic.identify_dynamic(log, controller=controller, source=source)
-    if experiment == "top-speed":
-        return top_speed.identify_top_speed(log, source=source)
-    raise ValueError(f"unknown experiment {experiment!r}; known: {', '.join(EXPERIMENTS)}")
+#: Suffixes of the log files ``identify all --from-logs`` looks at.
+LOG_SUFFIXES = (".csv", ".txt", ".tsv")
 
 
-def identified_values(results: dict[str, Identification]) -> dict:
-    """The flat set of identified values (``identified.json``) from whichever experiments are present."""
-    out: dict = {}
-    keys = {
-        "backlash": ("gap_motor1_um", "gap_motor2_um", "alpha_motor1_deg", "alpha_motor2_deg"),
-        "friction": ("friction_poly1", "friction_poly2", "friction_breakpoint_mm_s"),
-        "static-friction": ("static_friction_permille",),
-        "dynamic": ("b",),
-        "top-speed": ("top_speed_mm_s",),
+def find_logs(directory: str | os.PathLike) -> dict[str, Path]:
+    """The log of each experiment in a directory: a file whose name starts with the experiment's name.
+
+    Raises
+    ------
+    IdentificationError
+        Not a directory, two logs for one experiment, or no log at all.
+    """
+    d = Path(directory)
+    if not d.is_dir():
+        raise IdentificationError("no such directory", None, d)
+    found: dict[str, Path] = {}
+    for p in sorted(d.iterdir()):
+        if not p.is_file() or p.suffix.lower() not in LOG_SUFFIXES:
+            continue
+        # the longest experiment name that starts the file name ("static-friction" before "friction")
+        exp = next((e for e in sorted(EXPERIMENTS, key=len, reverse=True) if p.name.startswith(e)), None)
+        if exp is None:
+            continue
+        if exp in found:
+            raise IdentificationError(f"two logs of the {exp} experiment: {found[exp].name} and {p.name}; keep one",
+                                      None, d)  # fmt: skip
+        found[exp] = p
+    if not found:
+        raise IdentificationError(
+            f"no logs: name each log after its experiment ({', '.join(e + '*.csv' for e in EXPERIMENTS)})", None, d
+        )
+    return {e: found[e] for e in EXPERIMENTS if e in found}
+
+
+def read_logs(directory, *, log_format: str = "auto", channels=None, repair: bool = False) -> dict:
+    """``{experiment: (log, LogInfo)}`` of the logs in a directory (:func:`find_logs`, :func:`rawlog.read_log`)."""
+    from ..rawlog import read_log
+
+    return {
+        exp: read_log(path, log_format=log_format, channels=channels, repair=repair)
+        for exp, path in find_logs(directory).items()
     }
-    for exp, names in keys.items():
-        if exp in results:
-            for k in names:
-                out[k] = results[exp].values[k]
-    return out
+
+
+# -------------------------------------------------------------------------------------------- 2. analyse
+
+
+def analyse(
+    experiment: str,
+    log,
+    *,
+    controller: ControllerParams | None = None,
+    source: str = "simulated rack",
+    log_info: Mapping | None = None,
+) -> Identification:
+    """Run one experiment's analysis on a validated raw log; ``log_info`` (how it was read) is kept with it."""
+    if experiment == "backlash":
+        res = backlash.identify_backlash(log, source=source)
+    elif experiment == "friction":
+        res = friction.identify_friction(log, source=source)
+    elif experiment == "static-friction":
+        res = static_friction.identify_static_friction(log, source=source)
+    elif experiment == "dynamic":
+        res = dynamic.identify_dynamic(log, controller=controller, source=source)
+    elif experiment == "top-speed":
+        res = top_speed.identify_top_speed(log, source=source)
+    else:
+        raise ValueError(f"unknown experiment {experiment!r}; known: {', '.join(EXPERIMENTS)}")
+    if log_info is not None:
+        res.log_info = dict(log_info)
+    return res
 
 
 def run_all(
@@ -127,7 +206,33 @@ def run_all(
     return results
 
 
-# ------------------------------------------------------------------------------------------ calibration
+def analyse_logs(logs: Mapping, controller: ControllerParams | None = None) -> dict[str, Identification]:
+    """Each log of :func:`read_logs` analysed; ``controller`` is the one that recorded them (its friction model
+    is subtracted from a dynamic log without ``tau_ref``)."""
+    return {
+        exp: analyse(exp, log, controller=controller, source=info.source, log_info=info.summary())
+        for exp, (log, info) in logs.items()
+    }
+
+
+# ---------------------------------------------------------------------------------------------- 3. check
+
+
+def identified_values(results: Mapping[str, Identification]) -> dict:
+    """The flat set of identified values (``identified.json``) from whichever experiments are present."""
+    out: dict = {}
+    keys = {
+        "backlash": ("gap_motor1_um", "gap_motor2_um", "alpha_motor1_deg", "alpha_motor2_deg"),
+        "friction": ("friction_poly1", "friction_poly2", "friction_breakpoint_mm_s"),
+        "static-friction": ("static_friction_permille",),
+        "dynamic": ("b",),
+        "top-speed": ("top_speed_mm_s",),
+    }
+    for exp, names in keys.items():
+        if exp in results:
+            for k in names:
+                out[k] = results[exp].values[k]
+    return out
 
 
 def friction_curve_deviation(values: dict, v_max_mm_s: float = 200.0, n: int = 401) -> tuple[float, float]:
@@ -160,7 +265,7 @@ def calibration_checks(identified: dict, reference: dict | None = None) -> list[
     Rows with ``tolerance_pct = None`` are shown for comparison only (the thesis's other coefficients).
     """
     ref = reference or thesis_reference()
-    tg = ref["calibration_targets"]
+    tg = calibration_targets(ref)
     bl = ref["backlash"]
     rows = []
     if "gap_motor1_um" in identified:
@@ -212,9 +317,6 @@ def calibration_checks(identified: dict, reference: dict | None = None) -> list[
     return rows
 
 
-# -------------------------------------------------------------------------------------- behaviour targets
-
-
 @dataclass
 class Behaviour:
     """One behaviour target of chapter 6 measured on the simulated rack."""
@@ -227,22 +329,11 @@ class Behaviour:
     note: str = ""
 
 
-@dataclass
-class AllResult:
-    results: dict[str, Identification]
-    identified: dict
-    checks: list[dict]
-    behaviour: list[Behaviour] = field(default_factory=list)
-    behaviour_runs: dict = field(default_factory=dict)
-    command: str = ""
-
-    @property
-    def all_pass(self) -> bool:
-        return all(r["pass"] is not False for r in self.checks)
-
-
-def behaviour_targets(config_files=(), sets=(), *, exp_dir=None) -> tuple[list[Behaviour], dict]:
-    """Measure ``behaviour_targets`` of ``thesis_values.yaml`` on the rack of the configuration.
+def behaviour_targets(
+    config_files=(), sets=(), *, exp_dir=None, reference: Mapping | None = None
+) -> tuple[list[Behaviour], dict]:
+    """Measure ``behaviour_targets`` of ``thesis_values.yaml`` on the rack of the configuration; the pass
+    thresholds are ``calibration_targets.behaviour``.
 
     - step of fig. 6.2 without compensation: peak torque, chatter index after the trajectory's end, gap
       crossings after the end, overshoot;
@@ -259,11 +350,13 @@ def behaviour_targets(config_files=(), sets=(), *, exp_dir=None) -> tuple[list[B
     from ..trajectories import trajectory_end_s
 
     sets = list(sets)
-    ref = thesis_reference()
+    ref = reference or thesis_reference()
     bt = ref["behaviour_targets"]
+    th = calibration_targets(ref)["behaviour"]
     out: list[Behaviour] = []
     runs: dict = {}
 
+    lim = th["step_no_compensation"]
     cfg = runner.resolve("step", config_files, [*sets, "strategy.name=none"], exp_dir=exp_dir)
     te = trajectory_end_s(cfg.trajectory)
     ts, m = runner.simulate_run(cfg)
@@ -276,24 +369,32 @@ def behaviour_targets(config_files=(), sets=(), *, exp_dir=None) -> tuple[list[B
         "gap_crossings_after_end": cross,
         "overshoot_um": 1e3 * m["overshoot_mm"],
     }
-    ok = meas["max_abs_torque_permille"] <= 500 and m["chatter_index"] <= 1.0 and cross == 0
-    ok = ok and meas["overshoot_um"] <= 5.0
-    out.append(Behaviour("step without compensation", bt["step_no_compensation"], meas,
-                         "max |τ| ≤ 500 ‰, chatter index ≤ 1 ‰/sample, 0 gap crossings after the end, overshoot ≤ 5 µm",
-                         bool(ok)))  # fmt: skip
+    ok = (
+        meas["max_abs_torque_permille"] <= lim["max_abs_torque_permille"]
+        and m["chatter_index"] <= lim["max_chatter_index_permille_per_sample"]
+        and cross <= lim["max_gap_crossings_after_end"]
+        and meas["overshoot_um"] <= lim["max_overshoot_um"]
+    )
+    crit = (f"max |τ| ≤ {lim['max_abs_torque_permille']:g} ‰, chatter index ≤ "
+            f"{lim['max_chatter_index_permille_per_sample']:g} ‰/sample, ≤ {lim['max_gap_crossings_after_end']} gap "
+            f"crossings after the end, overshoot ≤ {lim['max_overshoot_um']:g} µm")  # fmt: skip
+    out.append(Behaviour("step without compensation", bt["step_no_compensation"], meas, crit, bool(ok)))
 
     # Limit cycles: the chapter-6 experiment (p_ref = 0 held after a short push; metrics from its analysis window).
+    tick_um = 1e3 * LIN_ENCODER_MM_PER_TICK
+    reg_max = th["limit_cycle_regular_control"]["max_peak_to_peak_um"]
     cfg = runner.resolve("limit-cycle", config_files, [*sets, "strategy.name=none"], exp_dir=exp_dir)
     ts, m_lc = runner.simulate_run(cfg)
     runs["limit_cycle_regular"] = ts
     ptp_reg = 1e3 * m_lc["lc_p_peak_to_peak_mm"]
-    tick_um = 1e3 * LIN_ENCODER_MM_PER_TICK
     out.append(Behaviour("limit cycle, regular control", bt["limit_cycle_regular_control"],
                          {"p_peak_to_peak_um": ptp_reg, "encoder_ticks": ptp_reg / tick_um,
                           "dominant_frequency_hz": m_lc["lc_dominant_frequency_hz"]},
-                         "peak-to-peak ≤ 5 µm", bool(ptp_reg <= 5.0),
+                         f"peak-to-peak ≤ {reg_max:g} µm", bool(ptp_reg <= reg_max),
                          "the simulated rack settles to within a few encoder ticks: smaller than the thesis's "
                          "few-µm cycles" if ptp_reg < 0.5 else ""))  # fmt: skip
+    full = th["limit_cycle_full_torque_control"]
+    ticks = full["max_peak_to_peak_ticks"]
     if "thesis" in REGISTRY:
         cfg = runner.resolve(
             "limit-cycle", config_files,
@@ -307,14 +408,16 @@ def behaviour_targets(config_files=(), sets=(), *, exp_dir=None) -> tuple[list[B
         out.append(Behaviour("limit cycle, full torque control", bt["limit_cycle_full_torque_control"],
                              {"p_peak_to_peak_um": ptp, "encoder_ticks": ptp / tick_um, "lambda_at_rest": lam,
                               "tau_m2_at_rest_permille": float(ts["tau_m2_cmd_permille"].iloc[-1])},
-                             "peak-to-peak ≤ 3 linear-encoder ticks (0.059 µm) with λ = 1",
-                             bool(ptp <= 3 * tick_um + 1e-9 and lam == 1.0),
+                             f"peak-to-peak ≤ {ticks:g} linear-encoder ticks ({ticks * tick_um:.3f} µm) with λ = "
+                             f"{full['lambda_at_rest']:g}",
+                             bool(ptp <= ticks * tick_um + 1e-9 and lam == full["lambda_at_rest"]),
                              "regular control is as small here, so the simulated rack does not show the contrast of "
-                             "fig. 6.1" if ptp_reg <= 3 * tick_um + 1e-9 else ""))  # fmt: skip
+                             "fig. 6.1" if ptp_reg <= ticks * tick_um + 1e-9 else ""))  # fmt: skip
     else:
         out.append(Behaviour("limit cycle, full torque control", bt["limit_cycle_full_torque_control"], {},
                              "thesis strategy not available", False, "not measured"))  # fmt: skip
 
+    lo, hi = th["weight_140N"]["max_error_applied_um"]
     t_on = te + 2.0
     w_sets = [*sets, "strategy.name=none", f"simulation.duration_s={te + 10.0}", "scenario.force_n=140",
               f"scenario.t_on_s={t_on}", f"scenario.t_off_s={t_on + 4.0}", "scenario.rise_s=0.5",
@@ -331,8 +434,9 @@ def behaviour_targets(config_files=(), sets=(), *, exp_dir=None) -> tuple[list[B
                           "fraction_of_mean_gap": err_on / gap_mean,
                           "settling_applied_s": dm["applied_settling_time_s"],
                           "gap_crossings_applied": dm["applied_gap_crossings_m1"] + dm["applied_gap_crossings_m2"]},
-                         "10 µm ≤ max error while applied < 100 µm", bool(10.0 <= err_on < 100.0)))  # fmt: skip
+                         f"{lo:g} µm ≤ max error while applied < {hi:g} µm", bool(lo <= err_on < hi)))  # fmt: skip
 
+    max_change = th["convergence"]["max_change_pct"]
     conv = {}
     for n in (20, 40):
         cfg = runner.resolve("step", config_files, [*sets, "strategy.name=none", f"simulation.substeps={n}"],
@@ -344,12 +448,86 @@ def behaviour_targets(config_files=(), sets=(), *, exp_dir=None) -> tuple[list[B
     }
     out.append(Behaviour("convergence in the substep", bt["convergence"],
                          {f"{k}_change_pct": 100 * v for k, v in rel.items()},
-                         "IAE and peak error change by < 1 % from 20 to 40 substeps",
-                         bool(max(rel.values()) < 0.01)))  # fmt: skip
+                         f"IAE and peak error change by < {max_change:g} % from 20 to 40 substeps",
+                         bool(100 * max(rel.values()) < max_change)))  # fmt: skip
     return out, runs
 
 
-# ------------------------------------------------------------------------------------------------ writing
+# --------------------------------------------------------------------------------------------- 4. report
+
+
+@dataclass
+class AllResult:
+    """What the pipeline produced: the identifications, the values, the checks, the behaviour targets.
+
+    ``mode`` is ``simulated`` (checked against the calibration targets: :attr:`all_pass` decides the exit code;
+    the behaviour targets are reported beside them) or ``logs`` (another rack: the checks are a comparison with
+    the thesis, never a failure).
+    """
+
+    results: dict[str, Identification]
+    identified: dict
+    checks: list[dict]
+    behaviour: list[Behaviour] = field(default_factory=list)
+    behaviour_runs: dict = field(default_factory=dict)
+    command: str = ""
+    mode: str = "simulated"
+    source: str = "the simulated rack"
+    profiles: dict[str, Path] = field(default_factory=dict)
+
+    @property
+    def all_pass(self) -> bool:
+        return all(r["pass"] is not False for r in self.checks)
+
+
+def identify_simulated(
+    config_files: Sequence = (),
+    sets: Sequence[str] = (),
+    *,
+    exp_dir=None,
+    quick: bool = False,
+    behaviour: bool = True,
+    command: str = "",
+) -> AllResult:
+    """The pipeline on the simulated rack of the configuration: experiments, analysis, checks, behaviour."""
+    from .. import runner
+
+    cfg = runner.resolve("step", config_files, list(sets), exp_dir=exp_dir)
+    results = run_all(cfg.rack, cfg.controller, substeps=cfg.simulation.substeps, quick=quick)
+    identified = identified_values(results)
+    checks = calibration_checks(identified)
+    beh, runs = behaviour_targets(config_files, sets, exp_dir=exp_dir) if behaviour else ([], {})
+    return AllResult(results, identified, checks, beh, runs, command=command)
+
+
+def identify_logs(
+    directory,
+    config_files: Sequence = (),
+    sets: Sequence[str] = (),
+    *,
+    exp_dir=None,
+    log_format: str = "auto",
+    channels=None,
+    repair: bool = False,
+    write_rack=None,
+    write_controller=None,
+    command: str = "",
+) -> AllResult:
+    """The pipeline on the logs of a rack (:func:`find_logs`): read, analyse, compare; optionally write the rack
+    profile and the controller's feed-forward (:func:`dualmotor_cli.identify.profile.write_profiles`)."""
+    from .. import runner
+    from .profile import write_profiles
+
+    cfg = runner.resolve("step", config_files, list(sets), exp_dir=exp_dir)
+    results = analyse_logs(read_logs(directory, log_format=log_format, channels=channels, repair=repair),
+                           cfg.controller)  # fmt: skip
+    identified = identified_values(results)
+    checks = [{**c, "pass": None} for c in calibration_checks(identified)]
+    res = AllResult(results, identified, checks, command=command, mode="logs", source=f"the logs in {directory}")
+    if write_rack is not None or write_controller is not None:
+        res.profiles = write_profiles(results, cfg.rack, rack_path=write_rack, controller_path=write_controller,
+                                      command=command, exp_dir=exp_dir)  # fmt: skip
+    return res
 
 
 def _fmt(x) -> str:
@@ -364,71 +542,78 @@ def _fmt(x) -> str:
     return str(x)
 
 
-def _cell(text) -> str:
-    """Table-cell text: a literal | would end the cell."""
-    return str(text).replace("|", "\\|")
+def report_document(res: AllResult, *, figures: bool = True):
+    """The report as a :class:`dualmotor_cli.document.Document` (figures under ``<experiment>/<name>``)."""
+    from ..document import Document
 
-
-def report_markdown(res: AllResult, figure_names: dict[str, list[str]], behaviour_figs: list[str]) -> str:
-    """The text of ``report.md``."""
-    lines = [
-        "# Identification of the simulated rack against the thesis",
-        "",
-        f"Generated {_dt.datetime.now().astimezone().isoformat(timespec='seconds')} by `{res.command}`.",
-        "Each experiment ran on the simulated rack and was analysed from its raw log (table 2.1 units), exactly as a "
-        "log of the real rack would be (`dualmotor identify <experiment> --from-log CSV`). See "
-        "`docs/identification.md` for the procedures.",
-        "",
-        f"**Calibration: {'all targets pass' if res.all_pass else 'SOME TARGETS FAIL'}.**",
-        "",
-        "## Identified values against the thesis",
-        "",
-        "| quantity | identified | thesis | unit | tolerance | deviation | result |",
-        "| --- | ---: | ---: | --- | ---: | ---: | --- |",
-    ]
+    simulated = res.mode == "simulated"
+    title = "Identification of the simulated rack against the thesis" if simulated else (
+        f"Identification of {res.source}")  # fmt: skip
+    doc = Document(title)
+    doc.heading(1, title)
+    doc.paragraph(f"Generated {_dt.datetime.now().astimezone().isoformat(timespec='seconds')} by `{res.command}`.")
+    if simulated:
+        doc.paragraph(
+            "Each experiment ran on the simulated rack and was analysed from its raw log (table 2.1 units), exactly "
+            "as a log of the real rack would be (`dualmotor identify <experiment> --from-log CSV`). The tolerances "
+            "are the `calibration_targets` of `dualmotor_cli/reference/thesis_values.yaml`; the procedures are in "
+            "`docs/identification.md`."
+        )
+        doc.paragraph(f"**Calibration: {'all targets pass' if res.all_pass else 'SOME TARGETS FAIL'}.**")
+    else:
+        logs = ", ".join(f"{exp}: `{r.source}`" for exp, r in res.results.items())
+        missing = [e for e in EXPERIMENTS if e not in res.results]
+        doc.paragraph(f"Logs analysed: {logs}." + (f" Not in the directory: {', '.join(missing)}." if missing else ""))
+        doc.paragraph("This is another rack than the thesis's: the thesis's values are shown for comparison, not as "
+                      "targets.")  # fmt: skip
+        for kind, path in res.profiles.items():
+            doc.paragraph(f"Written: the {kind} {'profile' if kind == 'rack' else 'feed-forward'} `{path}`.")
+    doc.heading(2, "Identified values against the thesis")
+    rows = []
     for r in res.checks:
         tol = "–" if r["tolerance_pct"] is None else f"{r['tolerance_pct']:g} %"
         dev = "–" if r["deviation_pct"] is None else f"{r['deviation_pct']:+.2f} %"
-        result = "(comparison)" if r["pass"] is None else ("PASS" if r["pass"] else "**FAIL**")
+        result = "(comparison)" if r["pass"] is None else ("PASS" if r["pass"] else "FAIL")
         note = f" ({r['note']})" if r["note"] else ""
-        lines.append(
-            f"| {_cell(r['quantity'] + note)} | {_fmt(r['identified'])} | {_fmt(r['thesis'])} | {r['unit']} | {tol} | "
-            f"{dev} | {result} |"
-        )
-    lines += [
-        "",
+        rows.append([r["quantity"] + note, _fmt(r["identified"]), _fmt(r["thesis"]), r["unit"], tol, dev, result])
+    doc.table(["quantity", "identified", "thesis", "unit", "tolerance", "deviation", "result"], rows, "lrrlrrl")
+    doc.paragraph(
         "The thesis's b1 and b2 absorb what its friction model missed on its rack (the text notes the mismatch "
         "after each step); on the simulated rack the identified friction model fits the rack, so b1 and b2 stay "
-        "near zero and only b3 (the mass) is a calibration target.",
-        "",
-        "## Behaviour targets (chapter 6) measured on the same rack",
-        "",
-        "| target | thesis | measured | criterion | result |",
-        "| --- | --- | --- | --- | --- |",
-    ]
-    for b in res.behaviour:
-        meas = ", ".join(f"{k} = {_fmt(v)}" for k, v in b.measured.items()) or "–"
-        note = f" — {b.note}" if b.note else ""
-        result = "PASS" if b.passed else "**FAIL**"
-        lines.append(
-            f"| {_cell(b.target)} | {_cell(b.thesis)} | {_cell(meas + note)} | {_cell(b.criterion)} | {result} |"
-        )
-    lines += ["", "## Figures", ""]
-    titles = {
-        "backlash": "Backlash (fig. 2.4)",
-        "friction": "Friction model (figs. 4.3-4.4)",
-        "static-friction": "Static friction (section 4.4)",
-        "dynamic": "Dynamic model (figs. 4.7-4.12)",
-        "top-speed": "Top speed (section 2.2)",
-    }
-    for exp in EXPERIMENTS:
-        if figure_names.get(exp):
-            lines += [f"### {titles[exp]}", ""]
-            lines += [f"![{name}]({exp}/{name})" for name in figure_names[exp]]
-            lines.append("")
-    if behaviour_figs:
-        lines += ["### Behaviour runs", ""] + [f"![{n}](behaviour/{n})" for n in behaviour_figs] + [""]
-    return "\n".join(lines)
+        "near zero and only b3 (the mass) is a calibration target."
+    )
+    notes = []
+    for exp, r in res.results.items():
+        info = r.log_info or {}
+        for w in [*info.get("warnings", []), *r.warnings]:
+            notes.append(f"{exp}: {w}")
+        for rep in info.get("repairs", []):
+            notes.append(f"{exp}: repaired {rep}")
+    if notes or not simulated:
+        doc.heading(2, "What the logs showed")
+        doc.bullets(notes or ["no warnings, nothing repaired"])
+    if res.behaviour:
+        doc.heading(2, "Behaviour targets (chapter 6) measured on the same rack")
+        brows = []
+        for b in res.behaviour:
+            meas = ", ".join(f"{k} = {_fmt(v)}" for k, v in b.measured.items()) or "–"
+            note = f" — {b.note}" if b.note else ""
+            brows.append([b.target, b.thesis, meas + note, b.criterion, "PASS" if b.passed else "FAIL"])
+        doc.table(["target", "thesis", "measured", "criterion", "result"], brows)
+    if figures:
+        doc.heading(2, "Figures")
+        for exp in EXPERIMENTS:
+            r = res.results.get(exp)
+            if r is None or r.figures is None:
+                continue
+            doc.heading(3, TITLES[exp])
+            for name, fig in r.figures(r).items():
+                doc.figure(f"{exp}/{name}", fig, f"{TITLES[exp]}: {name.replace('_', ' ')} — {r.source}")
+        if res.behaviour_runs:
+            doc.heading(3, "Behaviour runs")
+            for name, fig in _behaviour_figures(res.behaviour_runs).items():
+                doc.figure(f"behaviour/{name}", fig, name.replace("_", " "))
+    return doc
 
 
 def _behaviour_figures(runs: dict) -> dict:
@@ -461,17 +646,34 @@ def _behaviour_figures(runs: dict) -> dict:
     return figs
 
 
+def summary(res: AllResult) -> dict:
+    """What ``identified.json`` holds: the values, each check, the behaviour targets, where each came from."""
+    return {
+        **res.identified,
+        "mode": res.mode,
+        "calibration_pass": res.all_pass if res.mode == "simulated" else None,
+        "checks": res.checks,
+        "behaviour": [b.__dict__ for b in res.behaviour],
+        "sources": {exp: r.source for exp, r in res.results.items()},
+        "warnings": {exp: r.warnings for exp, r in res.results.items() if r.warnings},
+        "logs": {exp: r.log_info for exp, r in res.results.items() if r.log_info is not None},
+        "profiles": {k: os.fspath(v) for k, v in res.profiles.items()},
+        "generated": _dt.datetime.now().astimezone().isoformat(timespec="seconds"),
+        "command": res.command,
+    }
+
+
 def write_all(res: AllResult, out_dir: str | os.PathLike, *, figures: bool = True) -> Path:
-    """Write ``report.md``, ``identified.json``, one directory per experiment and ``behaviour/``.
+    """Write ``report.md``, ``report.html``, ``identified.json``, one directory per experiment (its data files
+    and figures) and ``behaviour/``.
 
     The whole directory is built beside ``out_dir`` and swapped in (:func:`dualmotor_cli.fileio.atomic_dir`);
-    entries of an existing ``out_dir`` that ``identify all`` does not produce (e.g. results of ``--from-log``
-    runs) are copied over first, so they survive.
+    entries of an existing ``out_dir`` that the pipeline does not produce (e.g. results of ``--from-log`` runs)
+    are copied over first, so they survive.
     """
-    from ..plotting import save_figure
-
     out = Path(out_dir)
-    own = {*EXPERIMENTS, "behaviour", "report.md", "identified.json"}
+    own = {*EXPERIMENTS, "behaviour", "report.md", "report.html", "identified.json"}
+    doc = report_document(res, figures=figures)
     with atomic_dir(out) as tmp:
         if out.is_dir():
             for entry in out.iterdir():
@@ -481,25 +683,11 @@ def write_all(res: AllResult, out_dir: str | os.PathLike, *, figures: bool = Tru
                     shutil.copytree(entry, tmp / entry.name)
                 else:
                     shutil.copy2(entry, tmp / entry.name)
-        names = {}
         for exp, r in res.results.items():
             d = tmp / exp
             d.mkdir()
-            names[exp] = fill_identification_dir(r, d, figures=figures)
-        bnames = []
-        if figures and res.behaviour_runs:
-            (tmp / "behaviour").mkdir()
-            for name, fig in _behaviour_figures(res.behaviour_runs).items():
-                save_figure(fig, tmp / "behaviour" / f"{name}.png")
-                bnames.append(f"{name}.png")
-        summary = {
-            **res.identified,
-            "calibration_pass": res.all_pass,
-            "checks": res.checks,
-            "behaviour": [b.__dict__ for b in res.behaviour],
-            "generated": _dt.datetime.now().astimezone().isoformat(timespec="seconds"),
-            "command": res.command,
-        }
-        (tmp / "identified.json").write_text(json.dumps(json_safe(summary), indent=2, ensure_ascii=False) + "\n")
-        (tmp / "report.md").write_text(report_markdown(res, names, bnames) + "\n", encoding="utf-8")
+            fill_identification_dir(r, d, figures=False)  # the document writes the figures
+        doc.write(tmp, figure_dir="", prune=False)
+        text = json.dumps(json_safe(summary(res)), indent=2, ensure_ascii=False, allow_nan=False) + "\n"
+        (tmp / "identified.json").write_text(text, encoding="utf-8")
     return out

@@ -110,3 +110,38 @@ def test_behaviour_targets_are_measured_and_met():
     weight = next(b for b in behaviour if b.target.startswith("140 N"))
     assert 10.0 <= weight.measured["max_error_applied_um"] < 100.0
     assert {"step", "weight_140n", "limit_cycle_regular"} <= set(runs)
+
+
+def test_the_pass_thresholds_are_the_reference_values_not_code():
+    """Tightening a tolerance in the reference makes the same identified value fail; loosening it passes."""
+    import copy
+
+    ref = report.thesis_reference()
+    ident = {"gap_motor1_um": 257.42, "gap_motor2_um": 163.92, "alpha_motor1_deg": 0.9031, "alpha_motor2_deg": 0.5751,
+             "top_speed_mm_s": 287.7}  # fmt: skip
+    assert all(r["pass"] for r in report.calibration_checks(ident, ref) if r["pass"] is not None)
+    tight = copy.deepcopy(ref)
+    tight["calibration_targets"]["backlash_gap_um"]["tolerance_pct"] = 0.1
+    tight["calibration_targets"]["v_max_both_motors_mm_s"]["value"] = 250
+    failed = {r["quantity"] for r in report.calibration_checks(ident, tight) if r["pass"] is False}
+    assert failed == {
+        "Δp_1 gap motor 1",
+        "Δp_2 gap motor 2",
+        "α_1 (eq. 2.1)",
+        "α_2 (eq. 2.1)",
+        "top speed, both motors",
+    }
+
+
+@pytest.mark.slow
+def test_behaviour_thresholds_come_from_the_reference():
+    import copy
+
+    ref = copy.deepcopy(report.thesis_reference())
+    ref["calibration_targets"]["behaviour"]["step_no_compensation"]["max_abs_torque_permille"] = 10
+    ref["calibration_targets"]["behaviour"]["weight_140N"]["max_error_applied_um"] = [1.0, 2.0]
+    behaviour, _ = report.behaviour_targets(reference=ref)
+    failed = {b.target for b in behaviour if not b.passed}
+    assert failed == {"step without compensation", "140 N weight, no compensation"}
+    step = next(b for b in behaviour if b.target == "step without compensation")
+    assert "max |τ| ≤ 10 ‰" in step.criterion
