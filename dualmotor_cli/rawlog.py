@@ -75,7 +75,7 @@ from .constants import (
     TORQUE_LIMIT_PERMILLE,
     UDINT_MODULUS,
 )
-from .fileio import atomic_write_csv
+from .fileio import atomic_write_text
 
 __all__ = [
     "INT_COLUMNS",
@@ -91,6 +91,7 @@ __all__ = [
     "Repair",
     "check_raw_log",
     "detect_format",
+    "frame_csv_text",
     "plain_number",
     "raw_log_from_timeseries",
     "read_log",
@@ -644,13 +645,32 @@ def read_log(
     return frame, info
 
 
+def frame_csv_text(df: pd.DataFrame) -> str:
+    """CSV text of a frame of integer, float and text columns: the text ``DataFrame.to_csv(index=False)`` writes
+    (floats as their shortest round-trip ``repr``, NaN empty), in a fraction of its time."""
+
+    def cells(col: pd.Series) -> list[str]:
+        kind = col.dtype.kind
+        if kind == "b":
+            return list(map(str, col.tolist()))
+        if kind in "iu":
+            return list(map(str, col.to_numpy().astype(np.int64).tolist()))
+        if kind == "f":
+            return ["" if v != v else repr(v) for v in col.to_numpy(dtype=float).tolist()]
+        return ["" if pd.isna(v) else str(v) for v in col.tolist()]
+
+    columns = [cells(df[c]) for c in df.columns]
+    body = "".join(",".join(row) + "\n" for row in zip(*columns, strict=True))
+    return ",".join(map(str, df.columns)) + "\n" + body
+
+
 def write_raw_log(log: pd.DataFrame, path: str | os.PathLike) -> Path:
     """Write a raw log atomically: integer columns as integers, optional columns at full precision."""
     cols = [c for c in REQUIRED_COLUMNS] + [c for c in log.columns if c not in REQUIRED_COLUMNS]
     out = log[cols].copy()
     for c in REQUIRED_COLUMNS:
         out[c] = out[c].astype(np.int64)
-    atomic_write_csv(path, out)
+    atomic_write_text(path, frame_csv_text(out))
     return Path(path)
 
 

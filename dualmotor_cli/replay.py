@@ -244,6 +244,8 @@ def figure_replay(res: ReplayResult):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
+    from .identify.signal import plot_envelope
+
     a = res.aligned
     t = a["t_s"].to_numpy()
     panels = [("p_um", "cart position p [µm]"), ("p_error_um", "position error [µm]"),
@@ -258,9 +260,9 @@ def figure_replay(res: ReplayResult):
         sigs = [k for k in res.residuals if k.startswith(key)]
         for i, k in enumerate(sigs):
             color = f"C{i}"
-            ax.plot(t, a[f"log_{k}"], color=color, lw=1.0, label=f"{k} log")
-            ax.plot(t, a[f"twin_{k}"], color=color, lw=1.0, ls="--", label=f"{k} twin")
-            ax_r.plot(t, a[f"residual_{k}"], color=color, lw=0.8, label=k)
+            ax.plot(*plot_envelope(t, a[f"log_{k}"]), color=color, lw=1.0, label=f"{k} log")
+            ax.plot(*plot_envelope(t, a[f"twin_{k}"]), color=color, lw=1.0, ls="--", label=f"{k} twin")
+            ax_r.plot(*plot_envelope(t, a[f"residual_{k}"]), color=color, lw=0.8, label=k)
         ax.set_ylabel(label)
         ax_r.set_ylabel("log − twin")
         for x in (ax, ax_r):

@@ -12,6 +12,7 @@ from dualmotor_cli.rawlog import (
     OPTIONAL_COLUMNS,
     REQUIRED_COLUMNS,
     RawLogError,
+    frame_csv_text,
     raw_log_from_timeseries,
     read_log,
     read_raw_log,
@@ -260,3 +261,10 @@ def test_long_gaps_and_too_many_repairs_are_refused_even_with_repair(tmp_path):
         read_log(_write(tmp_path, lost), repair=True)
     with pytest.raises(RawLogError, match="time runs backwards"):
         read_log(_write(tmp_path, full.iloc[::-1]), repair=True)
+
+
+def test_frame_csv_text_is_what_pandas_writes(step_run):
+    cfg, ts = step_run
+    log = raw_log_from_timeseries(ts, cfg.rack).assign(note="a", flag=True)
+    log.loc[3, "tau_ref"] = np.nan
+    assert frame_csv_text(log) == log.to_csv(index=False, lineterminator="\n")

@@ -24,7 +24,7 @@ from ..control.params import ControllerParams
 from ..rack.params import RackParams
 from ..rawlog import signals
 from .common import Identification, refuse, simulate_raw
-from .signal import lowpass_zero_phase
+from .signal import lowpass_zero_phase, plot_envelope
 
 __all__ = ["identify_backlash", "simulate_backlash_log"]
 
@@ -172,12 +172,17 @@ def figures_backlash(result: Identification) -> dict:
     for i, color in ((1, "tab:blue"), (2, "tab:orange")):
         lv = result.settings["levels"][f"motor{i}"]
         gap = result.values[f"gap_motor{i}_um"]
-        ax_e.plot(d["t_s"], d[f"enc_diff_m{i}_um"], color=color, lw=1.0, label=f"motor {i}: Δp_{i} = {gap:.1f} µm")
+        ax_e.plot(
+            *plot_envelope(d["t_s"], d[f"enc_diff_m{i}_um"]),
+            color=color,
+            lw=1.0,
+            label=f"motor {i}: Δp_{i} = {gap:.1f} µm",
+        )
         for level in (lv["level_low_um"], lv["level_high_um"]):
             ax_e.axhline(level, color=color, ls="--", lw=0.8, alpha=0.7)
     ax_e.set_ylabel("motor encoder − linear encoder [µm]")
     ax_e.set_title(f"Backlash gap (fig. 2.4, eq. 2.1) — {result.source}")
-    ax_p.plot(d["t_s"], d["p_mm"], color="k", lw=1.0)
+    ax_p.plot(*plot_envelope(d["t_s"], d["p_mm"]), color="k", lw=1.0)
     ax_p.set_ylabel("cart position p [mm]")
     ax_p.set_xlabel("time t [s]")
     for ax in (ax_e, ax_p):

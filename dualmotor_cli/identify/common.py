@@ -15,7 +15,7 @@ import pandas as pd
 from ..control.params import PRESETS, ControllerParams, controller_numeric
 from ..fileio import atomic_dir, json_safe
 from ..rack.params import RackParams, rack_numeric
-from ..rawlog import RawLogError, raw_log_from_timeseries, write_raw_log
+from ..rawlog import RawLogError, frame_csv_text, raw_log_from_timeseries, write_raw_log
 from ..sim import simulate
 
 __all__ = [
@@ -145,9 +145,9 @@ def fill_identification_dir(result: Identification, directory: Path, *, figures:
     from ..plotting import save_figure
 
     write_raw_log(result.log, directory / "raw_log.csv")
-    result.processed.to_csv(directory / "processed.csv", index=False)
+    (directory / "processed.csv").write_text(frame_csv_text(result.processed))
     for name, table in result.tables.items():
-        table.to_csv(directory / f"{name}.csv", index=False)
+        (directory / f"{name}.csv").write_text(frame_csv_text(table))
     _write_json(directory / "identified.json", result.summary())
     names = []
     if figures and result.figures is not None:

@@ -41,7 +41,7 @@ from ..rack.params import RackParams
 from ..rawlog import signals
 from ..trajectories import cosine_profile, step_finite_jerk, upcoming_stationary_point_mm
 from .common import Identification, controller_with_preset, refuse, simulate_raw
-from .signal import derivative, hampel, lowpass_zero_phase, moving_average
+from .signal import derivative, hampel, lowpass_zero_phase, moving_average, plot_envelope
 
 __all__ = ["b3_from_mass", "dynamic_traj", "identify_dynamic", "simulate_dynamic_log"]
 
@@ -383,7 +383,7 @@ def figures_dynamic(result: Identification) -> dict:
     for ax, col, lab in zip(
         axs, ("p_global_mm", "v_mm_s", "a_mm_s2"), ("p_global [mm]", "v [mm/s]", "a [mm/s²]"), strict=True
     ):
-        ax.plot(t, d[col], lw=1.0)
+        ax.plot(*plot_envelope(t, d[col]), lw=1.0)
         ax.set_ylabel(lab)
         ax.grid(True, alpha=0.3)
     axs[0].set_title("Final position, velocity and acceleration data (fig. 4.11)")
@@ -394,8 +394,8 @@ def figures_dynamic(result: Identification) -> dict:
     fig = Figure(figsize=(10.0, 4.5), layout="tight")
     FigureCanvasAgg(fig)
     ax = fig.subplots()
-    ax.plot(t, d["tau_ref_permille"], color="k", lw=1.0, label="τ_ref (processed)")
-    ax.plot(t, d["tau_ref_fit_permille"], color="tab:red", lw=1.0, label="least-squares fit")
+    ax.plot(*plot_envelope(t, d["tau_ref_permille"]), color="k", lw=1.0, label="τ_ref (processed)")
+    ax.plot(*plot_envelope(t, d["tau_ref_fit_permille"]), color="tab:red", lw=1.0, label="least-squares fit")
     ax.set_title(f"Torque data and fit (fig. 4.12): b = [{b[0]:.5f}, {b[1]:.4f}, {b[2]:.4f}]")
     ax.set_xlabel("time t [s]")
     ax.set_ylabel("τ_ref [‰]")

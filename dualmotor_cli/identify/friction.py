@@ -28,7 +28,7 @@ from ..control.params import FEEDFORWARD_SETS, ControllerParams
 from ..rack.params import RackParams
 from ..rawlog import signals
 from .common import Identification, controller_with_preset, refuse, simulate_raw
-from .signal import first_order_lowpass, fit_piecewise_polynomial, lowpass_zero_phase
+from .signal import first_order_lowpass, fit_piecewise_polynomial, lowpass_zero_phase, plot_envelope
 
 __all__ = ["DEFAULT_SPEEDS_MM_S", "friction_velocity_traj", "identify_friction", "simulate_friction_log"]
 
@@ -287,12 +287,20 @@ def figures_friction(result: Identification) -> dict:
     fig = Figure(figsize=(10.0, 6.0), layout="tight")
     FigureCanvasAgg(fig)
     ax_v, ax_t = fig.subplots(2, 1, sharex=True)
-    ax_v.plot(d["t_s"], d["v_mm_s"], lw=0.8, color="k")
+    ax_v.plot(*plot_envelope(d["t_s"], d["v_mm_s"]), lw=0.8, color="k")
     ax_v.set_ylabel("v [mm/s]")
-    ax_t.plot(d["t_s"], d["tau_totref_permille"], lw=0.5, color="0.6", label="τ_totref")
-    ax_t.plot(d["t_s"], d["tau_totref_filtered_permille"], lw=1.0, color="tab:blue", label="low-passed")
+    ax_t.plot(*plot_envelope(d["t_s"], d["tau_totref_permille"]), lw=0.5, color="0.6", label="τ_totref")
+    ax_t.plot(*plot_envelope(d["t_s"], d["tau_totref_filtered_permille"]), lw=1.0, color="tab:blue", label="low-passed")
     st = d["steady"].to_numpy() > 0
-    ax_t.plot(d["t_s"][st], d["tau_totref_filtered_permille"][st], ".", ms=1, color="tab:red", label="steady")
+    every = max(1, int(st.sum()) // 4000)  # markers: a few thousand show the steady windows
+    ax_t.plot(
+        d["t_s"][st][::every],
+        d["tau_totref_filtered_permille"][st][::every],
+        ".",
+        ms=1,
+        color="tab:red",
+        label="steady",
+    )
     ax_t.set_ylabel("torque [‰]")
     ax_t.set_xlabel("time t [s]")
     ax_t.set_ylim(-250, 250)

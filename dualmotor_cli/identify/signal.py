@@ -34,6 +34,7 @@ __all__ = [
     "hampel",
     "lowpass_zero_phase",
     "moving_average",
+    "plot_envelope",
 ]
 
 _MAD_SCALE = 1.4826  # MAD of a Gaussian sample times this estimates its standard deviation
@@ -211,3 +212,25 @@ def fit_piecewise_polynomial(
         n_low=int(i),
         rms_residual=float(np.sqrt(sse / x.size)),
     )
+
+
+def plot_envelope(t, y, max_points: int = 4000) -> tuple[np.ndarray, np.ndarray]:
+    """A long signal reduced for plotting: in each of ``max_points / 2`` bins its minimum and maximum, in order.
+
+    A line through these points covers the same pixels as the full signal at any figure width below
+    ``max_points / 2`` pixels (each bin's extremes are kept), at a fraction of the drawing cost.
+    """
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    n = t.size
+    if n <= max_points:
+        return t, y
+    k = int(np.ceil(n / (max_points // 2)))
+    m = n // k * k
+    tb, yb = t[:m].reshape(-1, k), y[:m].reshape(-1, k)
+    rows = np.arange(yb.shape[0])
+    i_min, i_max = np.argmin(yb, axis=1), np.argmax(yb, axis=1)
+    first, second = np.minimum(i_min, i_max), np.maximum(i_min, i_max)
+    tt = np.column_stack([tb[rows, first], tb[rows, second]]).ravel()
+    yy = np.column_stack([yb[rows, first], yb[rows, second]]).ravel()
+    return np.concatenate([tt, t[m:]]), np.concatenate([yy, y[m:]])

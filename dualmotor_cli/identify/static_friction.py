@@ -30,6 +30,7 @@ from ..control.params import ControllerParams
 from ..rack.params import RackParams
 from ..rawlog import signals
 from .common import Identification, refuse, simulate_raw
+from .signal import plot_envelope
 
 __all__ = ["identify_static_friction", "simulate_static_friction_log", "static_friction_profile"]
 
@@ -225,15 +226,15 @@ def figures_static_friction(result: Identification) -> dict:
     fig = Figure(figsize=(10.0, 6.0), layout="tight")
     FigureCanvasAgg(fig)
     ax_t, ax_p = fig.subplots(2, 1, sharex=True)
-    ax_t.plot(d["t_s"], d["tau_m1_ref_permille"], lw=1.0, label="τ_m1 ref")
-    ax_t.plot(d["t_s"], d["tau_m2_ref_permille"], lw=1.0, label="τ_m2 ref")
+    ax_t.plot(*plot_envelope(d["t_s"], d["tau_m1_ref_permille"]), lw=1.0, label="τ_m1 ref")
+    ax_t.plot(*plot_envelope(d["t_s"], d["tau_m2_ref_permille"]), lw=1.0, label="τ_m2 ref")
     ax_t.plot(tab["t_move_s"], tab["sign"] * tab["tau_m1_permille"], "o", color="tab:red", label="cart starts moving")
     mean = result.values["static_friction_permille"]
     for sgn in (1, -1):
         ax_t.axhline(sgn * mean, color="tab:red", ls="--", lw=0.8)
     ax_t.set_ylabel("torque [‰]")
     ax_t.set_title(f"Single-motor static friction (section 4.4): mean {mean:.1f} ‰ — {result.source}")
-    ax_p.plot(d["t_s"], d["p_mm"], color="k", lw=1.0)
+    ax_p.plot(*plot_envelope(d["t_s"], d["p_mm"]), color="k", lw=1.0)
     ax_p.set_ylabel("cart position p [mm]")
     ax_p.set_xlabel("time t [s]")
     for ax in (ax_t, ax_p):
