@@ -49,6 +49,7 @@ __all__ = [
     "Paragraph",
     "Table",
     "markdown_to_html",
+    "png_bytes",
     "render_pending",
 ]
 
@@ -151,7 +152,7 @@ class Findings:
 Block = Heading | Paragraph | Bullets | Table | Note | Figure | Findings
 
 
-def _as_png(obj: Any, dpi: int = DPI) -> bytes | None:
+def png_bytes(obj: Any, dpi: int = DPI) -> bytes | None:
     """PNG bytes of ``obj``: bytes as they are, a matplotlib figure saved at ``dpi``, None stays None."""
     if obj is None or isinstance(obj, bytes):
         return obj
@@ -207,7 +208,7 @@ class Document:
         if callable(source) and not hasattr(source, "savefig"):
             self.add(Figure(name, caption, render=source))
         else:
-            self.add(Figure(name, caption, png=_as_png(source)))
+            self.add(Figure(name, caption, png=png_bytes(source)))
         return True
 
     def findings(self, findings: Iterable[Finding]) -> None:
@@ -401,7 +402,7 @@ _PENDING: list[Callable[[], Any]] = []
 
 
 def _render_one(index: int) -> bytes | None:
-    return _as_png(_PENDING[index]())
+    return png_bytes(_PENDING[index]())
 
 
 def _workers(jobs: int | None, n: int) -> int:
@@ -419,7 +420,7 @@ def render_pending(renders: Sequence[Callable[[], Any]], jobs: int | None = 1) -
     global _PENDING
     n = _workers(jobs, len(renders))
     if n < 2 or "fork" not in multiprocessing.get_all_start_methods() or threading.active_count() > 1:
-        return [_as_png(r()) for r in renders]
+        return [png_bytes(r()) for r in renders]
     _PENDING = list(renders)
     try:
         with multiprocessing.get_context("fork").Pool(n) as pool:
