@@ -16,8 +16,9 @@ that tick).  Both sides are then read through the same sensors in raw units (:fu
 each signal's residual log - twin is summarised by its RMS, its largest magnitude and the correlation of the
 two signals: cart position, position error, both encoder differences and the torques (references in closed
 loop, where the twin's controller makes them; measured torques always).  Each residual is also given in units of
-its sensor's resolution (a linear-encoder tick, a motor-encoder tick, one permille), which the verdict uses:
-residuals within one resolution step are quantisation level.
+its sensor's resolution (a linear-encoder tick, a motor-encoder tick, one permille) and relative to the logged
+signal's spread, which the verdict uses: residuals within one resolution step are quantisation level, residuals
+below a tenth of each signal's standard deviation close, larger ones clear.
 """
 
 from __future__ import annotations
@@ -45,12 +46,13 @@ SIGNALS: dict[str, tuple[str, str, float]] = {
     "tau_m1_meas": ("measured torque motor 1", "‰", 1.0),
     "tau_m2_meas": ("measured torque motor 2", "‰", 1.0),
 }
-#: Beyond this many resolution steps (RMS) a residual is "clear"; between 1 and this, "close".
-CLEAR_STEPS = 10.0
+#: A residual whose RMS is below this fraction of its signal's standard deviation is "close" (above: "clear").
+CLOSE_RELATIVE = 0.1
 
 
 def residual_stats(logged: np.ndarray, twin: np.ndarray, resolution: float) -> dict:
-    """RMS and largest |logged - twin|, their size in resolution steps, and the correlation of the two signals."""
+    """The residual logged - twin: its RMS and largest magnitude, both also in resolution steps, its RMS relative
+    to the logged signal's standard deviation, and the correlation of the two signals."""
     r = np.asarray(logged, dtype=float) - np.asarray(twin, dtype=float)
     rms = float(np.sqrt(np.mean(r**2)))
     sa, sb = float(np.std(logged)), float(np.std(twin))
@@ -61,6 +63,7 @@ def residual_stats(logged: np.ndarray, twin: np.ndarray, resolution: float) -> d
         "correlation": corr,
         "rms_steps": rms / resolution,
         "max_steps": float(np.max(np.abs(r))) / resolution,
+        "relative_rms": rms / sa if sa > 0 else None,
     }
 
 
@@ -209,13 +212,18 @@ def _steps(x: float) -> str:
 
 
 def verdict(res: ReplayResult) -> str:
-    """One paragraph: how close the twin is, signal by signal, and what the largest residual suggests."""
+    """One paragraph: how close the twin is, signal by signal, and what the largest residual suggests.
+
+    Quantisation level: every residual's RMS within one step of its sensor's resolution.  Close: every residual's
+    RMS below :data:`CLOSE_RELATIVE` of its logged signal's standard deviation.  Else the twin differs clearly.
+    """
     r = res.residuals
-    worst = max(r, key=lambda k: r[k]["rms_steps"])
-    level = r[worst]["rms_steps"]
-    if level <= 1.0:
+    quantised = all(st["rms_steps"] <= 1.0 for st in r.values())
+    rel = {k: st["relative_rms"] for k, st in r.items() if st["relative_rms"] is not None}
+    worst = max(rel, key=rel.get) if rel else max(r, key=lambda k: r[k]["rms_steps"])
+    if quantised:
         head = "The twin reproduces the log at quantisation level"
-    elif level <= CLEAR_STEPS:
+    elif all(v <= CLOSE_RELATIVE for v in rel.values()):
         head = "The twin is close to the log"
     else:
         head = "The twin differs clearly from the log"
@@ -226,7 +234,7 @@ def verdict(res: ReplayResult) -> str:
         parts.append(f"{label} RMS {st['rms']:.3g} {unit} ({_steps(st['rms_steps'])} steps), max {st['max_abs']:.3g} "
                      f"{unit}{corr}")  # fmt: skip
     text = f"{head} ({res.mode}, {len(res.aligned)} samples of {res.source}): " + "; ".join(parts) + "."
-    if level > 1.0:
+    if not quantised:
         label = SIGNALS[worst][0]
         hint = {
             "enc_diff": "the gaps or the motors' inertia and friction differ",
@@ -234,8 +242,12 @@ def verdict(res: ReplayResult) -> str:
             "p_": "the dynamics differ (mass, friction, gaps, or the controller)",
         }
         why = next(v for k, v in hint.items() if worst.startswith(k))
-        text += (f" The largest residual against its sensor's resolution is the {label} "
-                 f"({_steps(level)} steps RMS): {why}.")  # fmt: skip
+        size = (
+            f"{100 * rel[worst]:.1f} % of the signal's spread"
+            if worst in rel
+            else f"{_steps(r[worst]['rms_steps'])} steps"
+        )
+        text += f" The largest residual is in the {label} ({size}): {why}."
     return text
 
 

@@ -62,7 +62,7 @@ def test_replay_on_the_rack_that_made_the_log_and_on_another(run, tmp_path):
     assert r.exit_code == 0, r.output
     assert "differs clearly" in " ".join(r.output.split())
     m = json.loads((tmp_path / "loose" / "metrics.json").read_text())
-    assert m["rack"] == "loose" and m["residuals"]["enc_diff_m1_um"]["rms_steps"] > 10
+    assert m["rack"] == "loose" and m["residuals"]["enc_diff_m1_um"]["relative_rms"] > 0.1
     assert "gap_motor1_um: 400" in (tmp_path / "loose" / "config.yaml").read_text()
     assert {p.name for p in (tmp_path / "loose").iterdir()} == {"metrics.json", "timeseries.csv", "figure.png",
                                                                 "config.yaml"}  # fmt: skip

@@ -10,7 +10,7 @@ import pytest
 
 from dualmotor_cli import runner
 from dualmotor_cli.rawlog import RawLogError, raw_log_from_timeseries, signals, validate_raw_log
-from dualmotor_cli.replay import CLEAR_STEPS, SIGNALS, replay, residual_stats, write_replay
+from dualmotor_cli.replay import CLOSE_RELATIVE, SIGNALS, replay, residual_stats, write_replay
 
 SETS = ["simulation.duration_s=7", "rack.start_position_mm=-35.2"]
 OTHER = ["rack.gap_motor1_um=120", "rack.friction_coulomb_n=45", "rack.cart_mass_kg=280"]
@@ -28,7 +28,7 @@ def test_residual_statistics():
     a = np.sin(np.linspace(0, 6, 500))
     st = residual_stats(a, a + 0.5, 0.25)
     assert st["rms"] == pytest.approx(0.5) and st["max_abs"] == pytest.approx(0.5) and st["rms_steps"] == 2.0
-    assert st["correlation"] == pytest.approx(1.0)
+    assert st["correlation"] == pytest.approx(1.0) and st["relative_rms"] == pytest.approx(0.5 / np.std(a))
     assert residual_stats(np.ones(5), np.ones(5), 1.0)["correlation"] is None  # constant: undefined
 
 
@@ -47,7 +47,8 @@ def test_a_rack_with_other_parameters_shows_clear_residuals(weight_log):
     other = runner.resolve("weight", sets=[*SETS, *OTHER])
     res = replay(log, other)
     r = res.residuals
-    assert r["p_error_um"]["rms_steps"] > CLEAR_STEPS and r["enc_diff_m1_um"]["rms"] > 50.0  # a gap of 120 vs 257 um
+    assert r["p_error_um"]["rms_steps"] > 10 and r["enc_diff_m1_um"]["rms"] > 50.0  # a gap of 120 vs 257 um
+    assert r["enc_diff_m1_um"]["relative_rms"] > CLOSE_RELATIVE
     assert r["tau_m1_ref"]["rms"] > 2.0
     assert res.verdict.startswith("The twin differs clearly") and "encoder difference motor 1" in res.verdict
     assert "gaps" in res.verdict.rsplit(":", 1)[1]
