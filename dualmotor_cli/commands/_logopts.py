@@ -64,14 +64,26 @@ def rack_config_files(rack: str | None, exp_dir: Path | None) -> list[Path]:
     return [path]
 
 
-def print_log_notes(info, warnings=(), console=None) -> None:
-    """The warnings and repairs of reading a log, then the analysis's warnings, one line each on stderr."""
+def print_log_notes(info=None, warnings=(), *, prefix: str = "", limit: int = 3) -> None:
+    """What reading a log found and the analysis's warnings, one line each on stderr (repairs: the first
+    ``limit``, then how many more; all of them are in the result's JSON).
+
+    ``info`` is a :class:`dualmotor_cli.rawlog.LogInfo` or its summary dict.
+    """
     from ._common import err_console
 
-    out = console or err_console
-    for w in getattr(info, "warnings", []) if info is not None else []:
-        out.print(f"warning: {info.source}: {w}", markup=False, style="yellow")
-    for r in getattr(info, "repairs", []) if info is not None else []:
-        out.print(f"repaired: {info.source}: {r.text()}", markup=False, style="yellow")
+    def say(kind: str, text: str) -> None:
+        err_console.print(f"{kind}: {prefix}{text}", markup=False, style="yellow")
+
+    if info is not None:
+        summary = info if isinstance(info, dict) else info.summary()
+        src = f"{summary.get('source')}: "
+        for w in summary.get("warnings", []):
+            say("warning", src + w)
+        repairs = summary.get("repairs", [])
+        for r in repairs[:limit]:
+            say("repaired", src + r)
+        if len(repairs) > limit:
+            say("repaired", f"{src}{len(repairs) - limit} more (listed in the result's JSON)")
     for w in warnings:
-        out.print(f"warning: {w}", markup=False, style="yellow")
+        say("warning", w)

@@ -225,11 +225,7 @@ def identify_all(
         path = report.write_all(res, out, figures=figures)
     _print_checks(res)
     for exp, r in res.results.items():
-        for w in (r.log_info or {}).get("warnings", []):
-            print_log_notes(None, [f"{exp}: {r.source}: {w}"])
-        for rep in (r.log_info or {}).get("repairs", []):
-            print_log_notes(None, [f"{exp}: {r.source}: repaired {rep}"])
-        print_log_notes(None, [f"{exp}: {w}" for w in r.warnings])
+        print_log_notes(r.log_info, r.warnings, prefix=f"{exp}: ", limit=1)
     for kind, p in res.profiles.items():
         console.print(f"{kind} {'profile' if kind == 'rack' else 'feed-forward'}: [bold]{p}[/bold]")
     console.print(f"report: [bold]{path / 'report.md'}[/bold], [bold]{path / 'report.html'}[/bold]  "
@@ -269,6 +265,15 @@ def simulate_log_cmd(
     extras: Annotated[
         bool, typer.Option("--extras/--no-extras", help="also write the optional controller columns")
     ] = True,
+    defects: Annotated[
+        int | None,
+        typer.Option(
+            "--recording-defects",
+            metavar="SEED",
+            min=0,
+            help="add what a real recording has (encoder jitter, torque noise, lost and repeated frames)",
+        ),
+    ] = None,  # fmt: skip
     experiments: ExpDirOpt = None,
 ) -> None:
     """Write the simulated rack's log of one experiment (what --from-log reads), or of all five into a directory
@@ -285,6 +290,10 @@ def simulate_log_cmd(
         for exp, log in logs.items():
             if not extras:
                 log = log.drop(columns=[c for c in OPTIONAL_COLUMNS if c in log.columns])
+            if defects is not None:
+                from ..identify.noise import add_recording_defects
+
+                log = add_recording_defects(log, defects, closed_loop=exp in ("friction", "dynamic"))
             path = out / f"{exp}.csv" if experiment == "all" else out
             path.parent.mkdir(parents=True, exist_ok=True)
             if log_format == OutFormat.twincat_scope:
