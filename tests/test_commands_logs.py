@@ -13,6 +13,8 @@ from dualmotor_cli.cli import app
 from dualmotor_cli.rawlog import raw_log_from_timeseries, read_log, read_raw_log
 
 cli = CliRunner()
+#: Through the CLI, with runs, Scope exports and figures written: integration tests.
+pytestmark = pytest.mark.slow
 
 
 def _run(*args):

@@ -73,6 +73,7 @@ def test_without_a_trajectory_the_closed_loop_replay_is_refused(weight_log):
     assert "p_error_um" not in res.residuals and res.residuals["p_um"]["rms_steps"] <= 1.0
 
 
+@pytest.mark.slow
 def test_write_replay_writes_metrics_series_config_and_figure(weight_log, tmp_path):
     cfg, log = weight_log
     res = replay(log, runner.resolve("weight", sets=[*SETS, *OTHER]))

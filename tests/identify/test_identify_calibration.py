@@ -101,6 +101,7 @@ def test_feedforward_presets():
     assert with_feedforward(own.controller, "identified").dynamic_b == FEEDFORWARD_SETS["identified"]["dynamic_b"]
 
 
+@pytest.mark.slow
 def test_behaviour_targets_are_measured_and_met():
     behaviour, runs = report.behaviour_targets()
     names = [b.target for b in behaviour]

@@ -18,6 +18,8 @@ from dualmotor_cli.rawlog import raw_log_from_timeseries, read_raw_log, write_ra
 from dualmotor_cli.twincat import write_scope_export
 
 cli = CliRunner()
+#: Through the CLI, on full experiment logs and with figures: integration tests.
+pytestmark = pytest.mark.slow
 REQUIRED = (
     "gap_motor1_um", "gap_motor2_um", "alpha_motor1_deg", "alpha_motor2_deg", "friction_poly1", "friction_poly2",
     "friction_breakpoint_mm_s", "static_friction_permille", "b", "top_speed_mm_s",
@@ -54,7 +56,6 @@ def _flat(r):
     return " ".join(re.sub(r"[│╭╮╰╯─]", " ", _msg(r)).split())
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("experiment", EXPERIMENTS)
 def test_raw_log_round_trip_gives_the_same_values(experiment, logs, cfg, tmp_path):
     """simulate -> raw CSV -> --from-log: the same identified values as the in-memory analysis of that log."""
@@ -143,7 +144,6 @@ def test_simulated_experiment_writes_figures(tmp_path):
     assert "gap_motor1_um" in r.output
 
 
-@pytest.mark.slow
 def test_dynamic_figures_mirror_the_thesis(tmp_path, logs):
     r = _run("dynamic", "--from-log", logs["dynamic"], "--out", tmp_path / "dy")
     assert r.exit_code == 0, r.output
@@ -237,7 +237,6 @@ def test_bad_options_exit_2(tmp_path, logs):
     assert not (tmp_path / "x").exists() and not (tmp_path / "x.csv").exists() and not (tmp_path / "r.yaml").exists()
 
 
-@pytest.mark.slow
 def test_identify_all_writes_the_report(tmp_path):
     out = tmp_path / "identification"
     out.mkdir()

@@ -13,10 +13,29 @@ from dualmotor_cli.rawlog import RawLogError, check_raw_log, validate_raw_log
 CLOSED_LOOP = ("friction", "dynamic")  # the controller passes encoder noise on to its torque references
 
 
+class _Clean(dict):
+    def __missing__(self, name):
+        self[name] = simulate_log(name, self.cfg.rack, self.cfg.controller)
+        return self[name]
+
+
 @pytest.fixture(scope="module")
 def clean():
-    cfg = runner.resolve("step")
-    return cfg, {e: simulate_log(e, cfg.rack, cfg.controller) for e in EXPERIMENTS}
+    """Each experiment's clean log on the default rack, simulated when first asked for."""
+    logs = _Clean()
+    logs.cfg = runner.resolve("step")
+    return logs.cfg, logs
+
+
+def test_a_noisy_top_speed_log_still_meets_its_tolerance(clean):
+    """The fast loop's representative of the test below (the shortest log)."""
+    cfg, logs = clean
+    log, _ = check_raw_log(add_recording_defects(logs["top-speed"], 7), repair=True)
+    res = analyse("top-speed", log, controller=cfg.controller)
+    checks = [
+        c for c in report.calibration_checks(report.identified_values({"top-speed": res})) if c["pass"] is not None
+    ]
+    assert checks and all(c["pass"] for c in checks)
 
 
 def test_the_defects_are_what_a_real_recording_has(clean):
@@ -37,6 +56,7 @@ def test_the_defects_are_what_a_real_recording_has(clean):
     np.testing.assert_array_equal(fixed["tau_m1_ref"], log["tau_m1_ref"])  # open loop: what the PLC sent
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1])
 @pytest.mark.parametrize("experiment", EXPERIMENTS)
 def test_each_identification_meets_its_calibration_tolerance_on_a_noisy_log(clean, experiment, seed):

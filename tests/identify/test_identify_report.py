@@ -43,6 +43,7 @@ def test_logs_mode_compares_and_never_fails(two):
     assert "## What the logs showed" in md and "no warnings, nothing repaired" in md
 
 
+@pytest.mark.slow
 def test_report_document_tables_figures_and_html(two):
     res = report.identify_logs(two)
     doc = report.report_document(res)
@@ -52,6 +53,7 @@ def test_report_document_tables_figures_and_html(two):
     assert html.count("data:image/png;base64,") == 2 and "<td>(comparison)</td>" in html
 
 
+@pytest.mark.slow
 def test_write_all_writes_data_figures_report_and_json(two, tmp_path):
     import json
 

@@ -19,16 +19,29 @@ NEEDS = {
 }
 
 
+class _Logs(dict):
+    """Each experiment's log on the default rack, simulated when first asked for (and `run step --raw-log`'s)."""
+
+    def __missing__(self, name):
+        if name == "run-step":
+            run = runner.resolve("step")
+            ts, _ = runner.simulate_run(run)
+            log = raw_log_from_timeseries(ts, run.rack)
+        else:
+            log = simulate_log(name, self.cfg.rack, self.cfg.controller)
+        self[name] = log
+        return log
+
+
 @pytest.fixture(scope="module")
 def logs():
     cfg = runner.resolve("step")
-    out = {e: simulate_log(e, cfg.rack, cfg.controller) for e in EXPERIMENTS}
-    run = runner.resolve("step")  # what `dualmotor run step --raw-log` writes
-    ts, _ = runner.simulate_run(run)
-    out["run-step"] = raw_log_from_timeseries(ts, run.rack)
+    out = _Logs()
+    out.cfg = cfg
     return cfg, out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("log_of", [*EXPERIMENTS, "run-step"])
 @pytest.mark.parametrize("experiment", EXPERIMENTS)
 def test_a_log_of_another_experiment_is_refused_with_what_the_experiment_needs(logs, experiment, log_of):
