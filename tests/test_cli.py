@@ -68,4 +68,5 @@ def test_raw_log_is_the_rack_io_in_table_2_1_units_and_identify_reads_it(tmp_pat
     res = cli.invoke(
         app, ["identify", "dynamic", "--from-log", str(run_dir / "raw_log.csv"), "--out", str(tmp_path / "id")]
     )
-    assert res.exit_code == 0, res.output
+    # identify reads it, and refuses it for the dynamic model: the run fed tau_dyn forward (issue 11)
+    assert res.exit_code == 2 and "dynamic feed-forward was on" in res.output, res.output
