@@ -47,6 +47,9 @@ number plus that difference.  Motor encoders are unwrapped the same way.
 
 :func:`read_log` is the one entry point of every ``--from-log``: it reads a raw log or a TwinCAT Scope View
 export (:mod:`dualmotor_cli.twincat`), detected by content, and validates it.
+
+(One module on purpose, ~800 lines: the raw-log format -- its columns, validation and repair, reading and
+writing, the conversion from the simulator and to thesis units -- lives in one place.)
 """
 
 from __future__ import annotations

@@ -16,6 +16,8 @@ Two sources of logs, one path after that:
 The report (``report.md`` and ``report.html``) is built on the project's document model
 (:mod:`dualmotor_cli.document`): each identified value beside the thesis's and its tolerance, what reading each
 log found (warnings, repairs), the behaviour targets, and the figures mirroring the thesis's.
+
+(One module, ~700 lines, in the pipeline's four stages: splitting them would scatter one path over files.)
 """
 
 from __future__ import annotations
