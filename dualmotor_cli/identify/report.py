@@ -579,11 +579,12 @@ def report_document(res: AllResult, *, figures: bool = True):
         note = f" ({r['note']})" if r["note"] else ""
         rows.append([r["quantity"] + note, _fmt(r["identified"]), _fmt(r["thesis"]), r["unit"], tol, dev, result])
     doc.table(["quantity", "identified", "thesis", "unit", "tolerance", "deviation", "result"], rows, "lrrlrrl")
-    doc.paragraph(
-        "The thesis's b1 and b2 absorb what its friction model missed on its rack (the text notes the mismatch "
-        "after each step); on the simulated rack the identified friction model fits the rack, so b1 and b2 stay "
-        "near zero and only b3 (the mass) is a calibration target."
-    )
+    if simulated:
+        doc.paragraph(
+            "The thesis's b1 and b2 absorb what its friction model missed on its rack (the text notes the mismatch "
+            "after each step); on the simulated rack the identified friction model fits the rack, so b1 and b2 stay "
+            "near zero and only b3 (the mass) is a calibration target."
+        )
     notes = []
     for exp, r in res.results.items():
         info = r.log_info or {}
