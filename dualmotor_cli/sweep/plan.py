@@ -22,6 +22,7 @@ from typing import Any
 from .. import config as cfgmod
 from .. import runner
 from ..config import ConfigError, parse_set
+from ..setting import configured_case, control_setting
 from .executors import error_line
 from .spec import ID_COLUMNS, STRATEGY_PLACEHOLDER, RunSpec
 
@@ -150,16 +151,9 @@ def identity_columns(spec: RunSpec, cfg: runner.RunConfig | None) -> dict:
     siblings.
     """
     lam = sign = init = ""
-    if cfg is not None:
-        params = cfg.strategy.params
-        if cfg.strategy.name == "thesis":
-            lam, sign = params.switching, params.sign
-        elif cfg.strategy.name == "none":
-            lam = "none"
-        for case in (getattr(cfg.scenario, "force_sign_relative_to_motor2", ""), getattr(params, "initial_sign", "")):
-            if case in ("same", "opposite"):
-                init = case
-                break
+    if cfg is not None:  # the classifier the report reads these columns back with (dualmotor_cli.setting)
+        setting = control_setting(cfg)
+        lam, sign, init = setting.switching, setting.sign, configured_case(cfg)
     labels = dict(spec.variants)  # a variant named like a column labels it
     lam, sign, init = labels.get("lambda", lam), labels.get("sign", sign), labels.get("initial_sign", init)
     return {
