@@ -52,6 +52,7 @@ def test_a_reused_traversal_figure_draws_what_a_fresh_one_draws(tmp_path, build)
     build.run(tmp_path, "weight", "lv_av", metrics)  # no time series
     res = load_results(tmp_path)
     runs = {r.key: r for r in res.of("weight")}
+    (runs["lv_av"].path / "config.yaml").unlink()  # nor a config.yaml to simulate it again from
     first = figures_disturbance.traversal_png(runs["none"], "6.8")
     second = figures_disturbance.traversal_png(runs["ls_av"], "6.12")
     assert second == png_bytes(figures_disturbance.figure_traversal(runs["ls_av"], "6.12"))
@@ -67,6 +68,7 @@ def test_a_reused_traversal_figure_draws_what_a_fresh_one_draws(tmp_path, build)
 def test_figures_without_their_runs_are_none(tmp_path, build):
     build.run(tmp_path, "step", "none", {})
     res = load_results(tmp_path)
+    (res.of("step")[0].path / "config.yaml").unlink()  # nor a config.yaml to simulate it again from
     assert figures.figure_step(res) is None  # no time series
     assert figures.figure_limit_cycle(res) is None and figures.figure_cosine(res) is None
     assert figures_disturbance.figure_weight_bars(res, (), "max_error") is None

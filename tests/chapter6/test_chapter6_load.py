@@ -3,6 +3,7 @@
 import pandas as pd
 import pytest
 
+from dualmotor_cli import rundir
 from dualmotor_cli.chapter6.load import experiment_defaults, flatten, load_results, load_timeseries
 
 
@@ -97,7 +98,12 @@ def test_load_timeseries_reads_the_columns_asked_for(tmp_path, build):
     assert list(got.columns) == ["t_s", "lambda", "f_ext_n"]
     pd.testing.assert_frame_equal(got, ts[["t_s", "lambda", "f_ext_n"]])
     assert load_timeseries(w, ["no_such_column"]) is None
-    assert load_timeseries(res.of("step")[0], ["lambda"]) is None and not res.of("step")[0].has_timeseries
+    step = res.of("step")[0]  # kept no time series: simulated again from its config.yaml (issue 9)
+    assert step.has_timeseries
+    again = load_timeseries(step, ["lambda"])
+    pd.testing.assert_frame_equal(again, rundir.regenerate(step.path).timeseries[["t_s", "lambda"]])
+    (step.path / "config.yaml").unlink()  # nothing to simulate it from
+    assert load_timeseries(step, ["lambda"]) is None and not step.has_timeseries
 
 
 def test_flatten_and_the_experiments_own_configuration():
