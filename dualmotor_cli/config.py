@@ -37,6 +37,7 @@ import copy
 import dataclasses
 import difflib
 import enum
+import functools
 import hashlib
 import json
 import math
@@ -536,9 +537,10 @@ def _coerce(value: Any, tp: Any, key: str, meta: Mapping, provenance: Provenance
                 return _coerce(value, option, key, meta, provenance)
             except ConfigError as exc:
                 errors.append(exc)
-        # A value of the right type that broke a bound says more than "expected A | B".
+        # A value of the right type that broke a bound, or an error below this key (the value had the
+        # option's shape: a mapping of a dataclass, a list), says more than "expected A | B".
         for exc in errors:
-            if not exc.message.startswith("expected"):
+            if not exc.message.startswith("expected") or (exc.key or "") != key:
                 raise exc
         _fail(key, f"expected {_type_name(tp)}, got {_describe(value)}", provenance)
     if tp is _NONE_TYPE:
@@ -608,15 +610,20 @@ def _coerce(value: Any, tp: Any, key: str, meta: Mapping, provenance: Provenance
     _fail(key, f"expected {_type_name(tp)}, got {_describe(value)}", provenance)
 
 
+@functools.cache
 def _type_hints(cls: type) -> dict[str, Any]:
+    # Cached: evaluating the string annotations was most of the time of a validation (a sweep validates
+    # thousands of configurations); a class's annotations do not change. Callers do not modify the dict.
     try:
         return get_type_hints(cls, include_extras=True)
     except Exception as exc:  # noqa: BLE001 - unresolvable forward references
         raise TypeError(f"cannot resolve the annotations of {cls.__qualname__}: {exc}") from exc
 
 
-def _init_fields(cls: type) -> list[dataclasses.Field]:
-    return [f for f in dataclasses.fields(cls) if f.init]
+@functools.cache
+def _init_fields(cls: type) -> tuple[dataclasses.Field, ...]:
+    # Cached like _type_hints: to_plain and validate_section call it for every instance of a sweep's runs.
+    return tuple(f for f in dataclasses.fields(cls) if f.init)
 
 
 def _unknown_key_message(name: Any, valid: list[str]) -> str:
@@ -733,12 +740,20 @@ def validate(
 # ---------------------------------------------------------------------------------------------------------
 
 
+_PLAIN_SCALARS = frozenset({float, int, bool, str, type(None)})  # exactly these types: to_plain returns them as is
+
+
 def to_plain(obj: Any) -> Any:
     """Dataclass instances (or dicts/lists of them) -> plain YAML/JSON-safe Python data.
 
     Dataclasses become dicts of their ``init`` fields in field order, tuples become lists, enums their
     values, numpy scalars/arrays Python numbers/lists, paths strings.
     """
+    t = type(obj)
+    if t in _PLAIN_SCALARS:  # the common leaves first: the ABC checks below cost most of a sweep's hashing
+        return obj
+    if t is list or t is tuple:
+        return [to_plain(v) for v in obj]
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
         return {f.name: to_plain(getattr(obj, f.name)) for f in _init_fields(type(obj))}
     if isinstance(obj, enum.Enum):

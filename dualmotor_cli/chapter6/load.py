@@ -192,8 +192,11 @@ class Run:
 
     @property
     def has_timeseries(self) -> bool:
-        """Whether :func:`load_timeseries` can give this run's time series (what figures choose runs by)."""
-        return self.path is not None and (self.path / TIMESERIES_FILE).is_file()
+        """Whether :func:`load_timeseries` can give this run's time series (what figures choose runs by): a
+        time-series file in either format, or a ``config.yaml`` to simulate the run again from."""
+        from ..rundir import CONFIG_FILE, timeseries_path
+
+        return self.path is not None and (timeseries_path(self.path) is not None or (self.path / CONFIG_FILE).is_file())
 
 
 @dataclass
@@ -411,16 +414,19 @@ def _overrides(row: Mapping) -> dict[str, Any]:
 def load_timeseries(run: Run, columns: Sequence[str]) -> Any:
     """Columns ``t_s`` + ``columns`` of a run's time series as a pandas DataFrame (None if unavailable).
 
-    The one place that reads time series: a figure asks for the columns it draws and nothing else.
+    The one place the report reads time series: a figure asks for the columns it draws and nothing else.  It
+    reads CSV or Parquet through :func:`dualmotor_cli.rundir.read_timeseries`, which simulates the run again
+    from its ``config.yaml`` when the sweep kept no time series (``--timeseries none``).
     """
     import pandas as pd
 
+    from ..config import ConfigError
+    from ..rundir import read_timeseries
+    from ..sim import SimulationDiverged
+
     if run.path is None:
         return None
-    f = run.path / TIMESERIES_FILE
-    if not f.is_file():
-        return None
     try:
-        return pd.read_csv(f, usecols=list(dict.fromkeys(["t_s", *columns])), engine="c")
-    except (ValueError, OSError, pd.errors.ParserError):
+        return read_timeseries(run.path, list(dict.fromkeys(["t_s", *columns])))
+    except (KeyError, ValueError, OSError, ConfigError, SimulationDiverged, pd.errors.ParserError):
         return None
