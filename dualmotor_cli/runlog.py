@@ -16,38 +16,34 @@ __all__ = ["read_run_rack", "read_run_timeseries", "run_raw_log"]
 def read_run_timeseries(run_dir: str | os.PathLike, columns: Sequence[str] | None = None):
     """The time series of a run directory (all columns, or ``columns`` in that order) as float columns.
 
+    Whatever the directory keeps (``timeseries.csv``, ``timeseries.parquet``, or nothing: the run is simulated
+    again from its ``config.yaml``) is read by :func:`dualmotor_cli.rundir.read_timeseries`.
+
     Raises
     ------
     ConfigError
-        No time series in the directory, or a column it does not have (one line naming the file).
+        No time series and no ``config.yaml`` in the directory, or a column it does not have (one line naming
+        the directory).
     """
-    import pandas as pd
-
     from .config import ConfigError
+    from .rundir import read_timeseries
 
-    path = Path(run_dir) / "timeseries.csv"
-    if not path.is_file():
-        raise ConfigError("no such file (expected a result directory of `dualmotor run`)", source=os.fspath(path))
-    head = pd.read_csv(path, nrows=0).columns
-    missing = [c for c in (columns or ()) if c not in head]
-    if missing:
-        raise ConfigError(f"no column {', '.join(missing)} in the time series", source=os.fspath(path))
-    df = pd.read_csv(path, usecols=None if columns is None else list(columns))
-    return (df if columns is None else df[list(columns)]).astype(float)
+    try:
+        return read_timeseries(run_dir, None if columns is None else list(columns))
+    except FileNotFoundError:
+        raise ConfigError(
+            "no time series and no config.yaml (expected a result directory of `dualmotor run`)",
+            source=os.fspath(run_dir),
+        ) from None
+    except KeyError as exc:
+        raise ConfigError(str(exc.args[0])) from None  # the message names the directory and the column
 
 
 def read_run_rack(run_dir: str | os.PathLike):
     """The rack a run was simulated with (the ``rack`` section of its ``config.yaml``)."""
-    from . import config as cfgmod
-    from .config import ConfigError
-    from .rack.params import RackParams
+    from .rundir import load_config
 
-    path = Path(run_dir) / "config.yaml"
-    if not path.is_file():
-        raise ConfigError("no such file (expected a result directory of `dualmotor run`)", source=os.fspath(path))
-    plain = cfgmod.load_yaml(path)
-    provenance = {"rack": os.fspath(path)}
-    return cfgmod.validate_section(plain.get("rack") or {}, RackParams, prefix="rack", provenance=provenance)
+    return load_config(run_dir).rack
 
 
 def run_raw_log(run_dir: str | os.PathLike, *, extras: bool = True):

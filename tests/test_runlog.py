@@ -29,10 +29,20 @@ def test_the_raw_log_is_the_one_the_run_would_write(run):
     pd.testing.assert_frame_equal(run_raw_log(run.path), want)
 
 
+def test_a_run_that_kept_no_time_series_is_simulated_again(run, tmp_path):
+    import shutil
+
+    d = tmp_path / run.path.name
+    shutil.copytree(run.path, d)
+    for f in d.glob("timeseries.*"):
+        f.unlink()
+    pd.testing.assert_frame_equal(read_run_timeseries(d), run.timeseries.astype(float), check_exact=True)
+
+
 def test_missing_files_and_columns_are_one_line_errors(run, tmp_path):
-    with pytest.raises(ConfigError, match="timeseries.csv: no such file"):
+    with pytest.raises(ConfigError, match="config.yaml: file not found"):
         read_run_timeseries(tmp_path)
-    with pytest.raises(ConfigError, match="config.yaml: no such file"):
+    with pytest.raises(ConfigError, match="config.yaml: file not found"):
         read_run_rack(tmp_path)
     with pytest.raises(ConfigError, match="no column nope"):
         read_run_timeseries(run.path, ["t_s", "nope"])
