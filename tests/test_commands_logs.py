@@ -44,7 +44,7 @@ def test_export_log_writes_the_runs_rack_io(run, tmp_path, fmt):
 
 def test_export_log_of_no_run_is_a_one_line_error(tmp_path):
     r = _run("export-log", tmp_path, "--out", tmp_path / "x.csv")
-    assert r.exit_code == 2 and "no such file" in _msg(r) and not (tmp_path / "x.csv").exists()
+    assert r.exit_code == 2 and "config.yaml: file not found" in _msg(r) and not (tmp_path / "x.csv").exists()
 
 
 def test_replay_on_the_rack_that_made_the_log_and_on_another(run, tmp_path):
