@@ -32,10 +32,11 @@ from .control.feedforward import friction_magnitude_permille, sign_fric_s, sign_
 from .control.params import ControllerNumeric
 from .control.pi import integral_gain_permille_per_mm, integral_update_permille, proportional_part_permille
 from .control.velocity import velocity_lowpass_mm_s, velocity_unfiltered_mm_s
-from .rack.dynamics import rack_substep
-from .rack.mesh import mesh_contact_side
+from .rack.dynamics import position_lead_s, rack_substep
+from .rack.motor import current_loop_coefficients
 from .rack.params import RackNumeric
-from .rack.sensors import int_permille, linear_encoder_ticks, motor_encoder_ticks, udint_delta_ticks
+from .rack.sensors import drive_command_permille, read_sensors, sensor_zero
+from .rack.state import STATUS_NAN, STATUS_OK, STATUS_RUNAWAY, check_state, initial_state, observe
 from .strategies.base import (
     MEM_LAMBDA,
     MEM_SIGN,
@@ -72,12 +73,6 @@ COLUMNS = (
     C_FEXT, C_LAM, C_SGN,
 ) = range(len(COLUMNS))  # fmt: skip
 N_COL = len(COLUMNS)
-
-STATUS_OK = 0
-STATUS_NAN = 1
-STATUS_RUNAWAY = 2
-_RUNAWAY_SPEED_M_S = 5.0  # 17x the top speed: only a numerical blow-up gets there
-_RUNAWAY_PENETRATION_M = 1e-3  # 1 mm into a steel flank means ~30 kN: not physical
 
 
 class SimulationDiverged(RuntimeError):
@@ -146,11 +141,7 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
     n = traj.shape[0]
     h = cp.h
     dt = h / n_sub
-    alpha_cl = 1.0
-    avg_cl = 0.0
-    if rp.cl_on > 0.0:
-        alpha_cl = 1.0 - math.exp(-dt / rp.tau_cl)
-        avg_cl = rp.tau_cl / dt * alpha_cl
+    alpha_cl, avg_cl = current_loop_coefficients(dt, rp.tau_cl, rp.cl_on > 0.0)
     d = int(rp.delay)
     buf1 = np.zeros(8)
     buf2 = np.zeros(8)
@@ -160,41 +151,18 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
     sig[SIG_DELTA2] = cp.delta2
     sig[SIG_TAU_LIM] = rp.tau_lim
 
-    # Both pinions start touching their initial flank with zero force (thesis section 1.2).
-    x1_0 = rp.flank_1 * rp.half_gap_1 if rp.rigid == 0.0 else 0.0
-    x2_0 = rp.flank_2 * rp.half_gap_2 if rp.rigid == 0.0 else 0.0
-    s = (0.0, 0.0, x1_0, 0.0, x2_0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    lin0 = linear_encoder_ticks(rp.start_m, rp.s_lin_m)
-    mot0_1 = motor_encoder_ticks(s[2] + rp.start_m, rp.s_mot_m)
-    mot0_2 = motor_encoder_ticks(s[4] + rp.start_m, rp.s_mot_m)
+    s = initial_state(rp)
+    zero = sensor_zero(observe(s, rp, 0.0), rp)
+    lead = position_lead_s(rp, dt)
     p_prev = 0.0
     v_flt = 0.0
     i_part = 0.0
     sgn_f = 0.0
-    # Semi-implicit Euler's positions lead the true ones by v dt/2 (a half-substep time shift); read the
-    # sensors at t_k itself so sampled positions are second-order accurate in the substep.  The rigid,
-    # frictionless rack is integrated exactly and needs no shift.
-    half_dt = 0.0 if (rp.rigid > 0.0 and rp.fric_on == 0.0) else 0.5 * dt
     for k in range(n):
-        x_c = s[0] - half_dt * s[1]
-        x_1 = s[2] - half_dt * s[3]
-        x_2 = s[4] - half_dt * s[5]
-        v_1, v_2, t_1, t_2 = s[3], s[5], s[6], s[7]
-        # 1-2. sensors and velocity estimate
-        if rp.quant > 0.0:
-            p = udint_delta_ticks(linear_encoder_ticks(x_c + rp.start_m, rp.s_lin_m), lin0) * rp.s_lin_m * 1e3
-            m1 = (motor_encoder_ticks(x_1 + rp.start_m, rp.s_mot_m) - mot0_1) * rp.s_mot_m * 1e3
-            m2 = (motor_encoder_ticks(x_2 + rp.start_m, rp.s_mot_m) - mot0_2) * rp.s_mot_m * 1e3
-        else:
-            p = x_c * 1e3
-            m1 = (x_1 - (rp.flank_1 * rp.half_gap_1 if rp.rigid == 0.0 else 0.0)) * 1e3
-            m2 = (x_2 - (rp.flank_2 * rp.half_gap_2 if rp.rigid == 0.0 else 0.0)) * 1e3
-        if rp.tquant > 0.0:
-            t1_meas = int_permille(t_1, 32767.0)
-            t2_meas = int_permille(t_2, 32767.0)
-        else:
-            t1_meas = t_1
-            t2_meas = t_2
+        # 1-2. the rack at t_k, its sensors, and the velocity estimate
+        obs = observe(s, rp, lead)
+        meas = read_sensors(obs, rp, zero)
+        p = meas.p_mm
         if k == 0:
             p_prev = p
         v_flt = velocity_lowpass_mm_s(v_flt, velocity_unfiltered_mm_s(p, p_prev, h), cp.alpha_v)
@@ -245,12 +213,8 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
         i_part = integral_update_permille(i_part, e_v, integral_gain_permille_per_mm(v_totref, cp), tau_tot, cp)
 
         # 5. INT commands, saturated; transport delay to the drives
-        if rp.tquant > 0.0:
-            c1 = int_permille(tau1, rp.tau_lim)
-            c2 = int_permille(tau2, rp.tau_lim)
-        else:
-            c1 = min(max(tau1, -rp.tau_lim), rp.tau_lim)
-            c2 = min(max(tau2, -rp.tau_lim), rp.tau_lim)
+        c1 = drive_command_permille(tau1, rp)
+        c2 = drive_command_permille(tau2, rp)
         buf1[k % 8] = c1
         buf2[k % 8] = c2
         a1 = buf1[(k - d) % 8] if k >= d else 0.0
@@ -265,7 +229,7 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
         row[C_JT] = traj[k, 3]
         row[C_ST] = s_t
         row[C_P] = p
-        row[C_PTRUE] = x_c * 1e3
+        row[C_PTRUE] = obs.x_c_m * 1e3
         row[C_PERR] = e_p
         row[C_VFLT] = v_flt
         row[C_VTOT] = v_totref
@@ -276,23 +240,19 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
         row[C_TTOT] = tau_tot
         row[C_T1C] = c1
         row[C_T2C] = c2
-        row[C_T1A] = t_1
-        row[C_T2A] = t_2
-        row[C_T1M] = t1_meas
-        row[C_T2M] = t2_meas
-        row[C_ED1] = (m1 - p) * 1e3
-        row[C_ED2] = (m2 - p) * 1e3
-        d1 = x_1 - x_c
-        d2 = x_2 - x_c
-        row[C_G1] = d1 * 1e6
-        row[C_G2] = d2 * 1e6
-        k1 = mesh_contact_side(d1, rp.half_gap_1) if rp.rigid == 0.0 else 1
-        k2 = mesh_contact_side(d2, rp.half_gap_2) if rp.rigid == 0.0 else 1
-        row[C_K1] = k1
-        row[C_K2] = k2
-        row[C_INC] = (1 if k1 != 0 else 0) + (2 if k2 != 0 else 0)
-        row[C_V1] = v_1 * 1e3
-        row[C_V2] = v_2 * 1e3
+        row[C_T1A] = obs.tau_1_permille
+        row[C_T2A] = obs.tau_2_permille
+        row[C_T1M] = meas.tau1_meas_permille
+        row[C_T2M] = meas.tau2_meas_permille
+        row[C_ED1] = (meas.m1_mm - p) * 1e3
+        row[C_ED2] = (meas.m2_mm - p) * 1e3
+        row[C_G1] = (obs.x_1_m - obs.x_c_m) * 1e6
+        row[C_G2] = (obs.x_2_m - obs.x_c_m) * 1e6
+        row[C_K1] = obs.side_1
+        row[C_K2] = obs.side_2
+        row[C_INC] = (1.0 if obs.side_1 != 0.0 else 0.0) + (2.0 if obs.side_2 != 0.0 else 0.0)
+        row[C_V1] = obs.v_1_m_s * 1e3
+        row[C_V2] = obs.v_2_m_s * 1e3
         row[C_FEXT] = f_ext[k]
         row[C_LAM] = mem[MEM_LAMBDA]
         row[C_SGN] = mem[MEM_SIGN]
@@ -301,17 +261,9 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
         fe = f_ext[k]
         for _ in range(n_sub):
             s = rack_substep(s, a1, a2, fe, rp, dt, alpha_cl, avg_cl)
-
-        x_c, v_c, x_1, v_1, x_2, v_2 = s[0], s[1], s[2], s[3], s[4], s[5]
-        if not (math.isfinite(x_c) and math.isfinite(x_1) and math.isfinite(x_2)):
-            return STATUS_NAN, k
-        if abs(v_c) > _RUNAWAY_SPEED_M_S or abs(v_1) > _RUNAWAY_SPEED_M_S or abs(v_2) > _RUNAWAY_SPEED_M_S:
-            return STATUS_RUNAWAY, k
-        if rp.rigid == 0.0 and (
-            abs(x_1 - x_c) > rp.half_gap_1 + _RUNAWAY_PENETRATION_M
-            or abs(x_2 - x_c) > rp.half_gap_2 + _RUNAWAY_PENETRATION_M
-        ):
-            return STATUS_RUNAWAY, k
+        status = check_state(s, rp)
+        if status != STATUS_OK:
+            return status, k
     return STATUS_OK, n - 1
 
 
@@ -427,6 +379,9 @@ def simulate(*args, **kwargs) -> pd.DataFrame:
 
 __all__ = [
     "COLUMNS",
+    "STATUS_NAN",
+    "STATUS_OK",
+    "STATUS_RUNAWAY",
     "PreparedRun",
     "SimulationDiverged",
     "prepare",

@@ -1,11 +1,7 @@
 """One integration substep of the whole rack: drives, meshes, friction, cart (composes the topic modules).
 
-State tuple ``s = (x_c, v_c, x_1, v_1, x_2, v_2, tau_1, tau_2, z_c, z_1, z_2, zp_c, zp_1, zp_2)``: cart position
-and speed [m, m/s],
-each motor's rack-equivalent position and speed, measured so that ``x_i - x_c`` is the pinion's place in its
-gap relative to the gap's centre, each drive's applied torque [permille], the LuGre bristle deflection of
-rail, motor 1 and motor 2 [m], and each one's last turning-point deflection [m].  The step is a pure function:
-state in, state out.
+The state is a :class:`.state.RackState` (cart, motor positions and speeds, applied torques, bristle states);
+the step is a pure function: state in, state out.
 
 Integration is semi-implicit (symplectic) Euler, which keeps the stiff flank contacts stable at 20 substeps per
 millisecond.  With rigid meshes and no friction the rack is one body under a force held over the substep,
@@ -17,8 +13,7 @@ from numba import njit
 from .friction import karnopp_friction_n, lugre_alpha, lugre_force_n, lugre_peak_update, lugre_z_update
 from .mesh import mesh_force_n
 from .motor import available_torque_permille, current_loop_step_permille
-
-N_STATE = 14
+from .state import RackState
 
 
 @njit(cache=True, inline="always")
@@ -43,13 +38,23 @@ def _body_step(x, v, z, zp, f_other, share, sigma1, inv_mass, rp, dt):
 
 
 @njit(cache=True, inline="always")
+def position_lead_s(rp, dt_s):
+    """How far semi-implicit Euler's positions lead the true ones [s]: half a substep (times the speed).
+
+    The sensors read the position at the sample instant itself, so sampled positions are second-order
+    accurate in the substep; the rigid, frictionless rack is integrated exactly and needs no shift.
+    """
+    return 0.0 if (rp.rigid > 0.0 and rp.fric_on == 0.0) else 0.5 * dt_s
+
+
+@njit(cache=True, inline="always")
 def rack_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl):
     """Advance the rack by one substep.
 
     Parameters
     ----------
-    s : tuple of 14 float
-        State (see module docstring).
+    s : RackState
+        State at the start of the substep.
     cmd1_permille, cmd2_permille : float
         Torque commands as they reach the drives [permille].
     f_ext_n : float
@@ -58,18 +63,17 @@ def rack_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, a
         Rack parameters in SI.
     dt_s : float
         Substep [s].
-    alpha_cl : float
-        Per-substep gain of the current loop, 1 - exp(-dt/T) (1 for an ideal loop).
-    avg_cl : float
-        Weight of the initial torque in the substep average, (T/dt)(1 - exp(-dt/T)); see
-        :func:`dualmotor_cli.rack.motor.current_loop_coefficients` (0 for an ideal loop).
+    alpha_cl, avg_cl : float
+        The current loop's substep coefficients from
+        :func:`dualmotor_cli.rack.motor.current_loop_coefficients` ((1, 0) for an ideal loop).
 
     Returns
     -------
-    tuple of 14 float
-        The new state.
+    RackState
+        The state at the end of the substep.
     """
-    x_c, v_c, x_1, v_1, x_2, v_2, t_1, t_2, z_c, z_1, z_2, zp_c, zp_1, zp_2 = s
+    v_1, v_2 = s.v_1_m_s, s.v_2_m_s
+    t_1, t_2 = s.tau_1_permille, s.tau_2_permille
     # The force over the substep is the current loop's average torque, which keeps the step second order.
     tgt_1 = available_torque_permille(cmd1_permille, v_1, rp.tau_lim, rp.v_noload, rp.sl_on)
     tgt_2 = available_torque_permille(cmd2_permille, v_2, rp.tau_lim, rp.v_noload, rp.sl_on)
@@ -77,6 +81,7 @@ def rack_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, a
     f_2 = rp.kf * (tgt_2 + (t_2 - tgt_2) * avg_cl)
     t_1 = current_loop_step_permille(t_1, tgt_1, alpha_cl)
     t_2 = current_loop_step_permille(t_2, tgt_2, alpha_cl)
+    x_c, v_c, z_c, zp_c = s.x_c_m, s.v_c_m_s, s.z_c_m, s.zp_c_m
     f_cart = f_ext_n + rp.k_pos * (x_c + rp.start_m)
 
     if rp.rigid > 0.0:
@@ -86,13 +91,26 @@ def rack_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, a
             x_c = x_c + 0.5 * dt_s * (v_c + v_new)  # exact for a force held over the substep
         else:
             x_c, v_new, z_c, zp_c = _body_step(x_c, v_c, z_c, zp_c, f_other, 1.0, rp.sigma1_c, rp.inv_m_tot, rp, dt_s)
-        return (x_c, v_new, x_c, v_new, x_c, v_new, t_1, t_2, z_c, z_1, z_2, zp_c, zp_1, zp_2)
+        return RackState(
+            x_c_m=x_c, v_c_m_s=v_new, x_1_m=x_c, v_1_m_s=v_new, x_2_m=x_c, v_2_m_s=v_new,
+            tau_1_permille=t_1, tau_2_permille=t_2,
+            z_c_m=z_c, z_1_m=s.z_1_m, z_2_m=s.z_2_m, zp_c_m=zp_c, zp_1_m=s.zp_1_m, zp_2_m=s.zp_2_m,
+        )  # fmt: skip
 
+    x_1, x_2 = s.x_1_m, s.x_2_m
     fm_1 = mesh_force_n(x_1 - x_c, v_1 - v_c, rp.half_gap_1, rp.k_mesh, rp.c_mesh_1)
     fm_2 = mesh_force_n(x_2 - x_c, v_2 - v_c, rp.half_gap_2, rp.k_mesh, rp.c_mesh_2)
     x_c, v_c, z_c, zp_c = _body_step(
         x_c, v_c, z_c, zp_c, f_cart + fm_1 + fm_2, rp.share_c, rp.sigma1_c, rp.inv_m_c, rp, dt_s
     )
-    x_1, v_1, z_1, zp_1 = _body_step(x_1, v_1, z_1, zp_1, f_1 - fm_1, rp.share_m, rp.sigma1_1, rp.inv_m_1, rp, dt_s)
-    x_2, v_2, z_2, zp_2 = _body_step(x_2, v_2, z_2, zp_2, f_2 - fm_2, rp.share_m, rp.sigma1_2, rp.inv_m_2, rp, dt_s)
-    return (x_c, v_c, x_1, v_1, x_2, v_2, t_1, t_2, z_c, z_1, z_2, zp_c, zp_1, zp_2)
+    x_1, v_1, z_1, zp_1 = _body_step(
+        x_1, v_1, s.z_1_m, s.zp_1_m, f_1 - fm_1, rp.share_m, rp.sigma1_1, rp.inv_m_1, rp, dt_s
+    )
+    x_2, v_2, z_2, zp_2 = _body_step(
+        x_2, v_2, s.z_2_m, s.zp_2_m, f_2 - fm_2, rp.share_m, rp.sigma1_2, rp.inv_m_2, rp, dt_s
+    )
+    return RackState(
+        x_c_m=x_c, v_c_m_s=v_c, x_1_m=x_1, v_1_m_s=v_1, x_2_m=x_2, v_2_m_s=v_2,
+        tau_1_permille=t_1, tau_2_permille=t_2,
+        z_c_m=z_c, z_1_m=z_1, z_2_m=z_2, zp_c_m=zp_c, zp_1_m=zp_1, zp_2_m=zp_2,
+    )  # fmt: skip

@@ -43,12 +43,13 @@ def available_torque_permille(tau_cmd_permille, v_motor_m_s, tau_lim_permille, v
     return t
 
 
-def current_loop_coefficients(dt_s: float, time_constant_s: float, enabled: bool) -> tuple[float, float]:
+@njit(cache=True, inline="always")
+def current_loop_coefficients(dt_s, time_constant_s, enabled):
     """Exact substep coefficients of the first-order current loop for a target held over the substep.
 
     Returns ``(alpha, avg)``: the torque moves by ``alpha = 1 - exp(-dt/T)`` of the way to its target, and its
     average over the substep is ``target + (tau_start - target) * avg`` with ``avg = (T/dt) alpha``.
-    An ideal loop gives (1, 0).
+    An ideal loop (``enabled`` false) gives (1, 0).  The simulation core computes them once per run.
     """
     if not enabled:
         return 1.0, 0.0

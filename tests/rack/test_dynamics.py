@@ -8,9 +8,15 @@ import numpy as np
 import pytest
 
 from dualmotor_cli.rack import RackParams, rack_numeric
-from dualmotor_cli.rack.dynamics import N_STATE, rack_substep
+from dualmotor_cli.rack.dynamics import rack_substep
 from dualmotor_cli.rack.mesh import mesh_contact_side
 from dualmotor_cli.rack.motor import current_loop_coefficients
+from dualmotor_cli.rack.state import IDX, N_STATE, RackState, initial_state
+
+# columns of an array of states
+XC, VC, X1, V1, X2, V2, T1 = (
+    IDX[k] for k in ("x_c_m", "v_c_m_s", "x_1_m", "v_1_m_s", "x_2_m", "v_2_m_s", "tau_1_permille")
+)
 
 DT = 1e-3 / 20
 IDEAL = (1.0, 0.0)  # current-loop coefficients of an ideal loop
@@ -18,15 +24,14 @@ IDEAL = (1.0, 0.0)  # current-loop coefficients of an ideal loop
 FREE = dict(friction_enabled=False, current_loop_enabled=False, speed_limit_enabled=False)
 
 
-def _start(rp, flank1=None, flank2=None):
-    f1 = rp.flank_1 if flank1 is None else flank1
-    f2 = rp.flank_2 if flank2 is None else flank2
-    return _state(0.0, 0.0, f1 * rp.half_gap_1, 0.0, f2 * rp.half_gap_2, 0.0)
+def _start(rp):
+    """The rack's initial state: at rest, each pinion on its initial flank."""
+    return initial_state(rp)
 
 
 def _state(*head):
-    """A state tuple: the given leading entries (x_c, v_c, x_1, v_1, x_2, v_2, ...), zeros after them."""
-    return tuple(float(h) for h in head) + (0.0,) * (N_STATE - len(head))
+    """A state: the given leading entries (x_c, v_c, x_1, v_1, x_2, v_2, ...), zeros after them."""
+    return RackState(*(float(h) for h in head), *((0.0,) * (N_STATE - len(head))))
 
 
 def _run(s, rp, n, cmd1=0.0, cmd2=0.0, f_ext=0.0, cl=IDEAL):
@@ -38,7 +43,7 @@ def _run(s, rp, n, cmd1=0.0, cmd2=0.0, f_ext=0.0, cl=IDEAL):
 
 
 def _momentum(rp, st):
-    return rp.m_c * st[..., 1] + rp.m_1 * st[..., 3] + rp.m_2 * st[..., 5]
+    return rp.m_c * st[..., VC] + rp.m_1 * st[..., V1] + rp.m_2 * st[..., V2]
 
 
 @pytest.fixture(scope="module")
@@ -54,7 +59,7 @@ def test_motor_crosses_gap_then_pushes(crossing):
     f = rp.kf * 200.0
     a1 = f / rp.m_1
     gap = 2.0 * rp.half_gap_1
-    d1 = st[:, 2] - st[:, 0]
+    d1 = st[:, X1] - st[:, XC]
     side1 = np.array([mesh_contact_side(d, rp.half_gap_1) for d in d1])
     # semi-implicit Euler from rest under a constant force: x_n = a dt^2 n (n+1) / 2; the cart is untouched
     # until the pinion has crossed the whole gap
@@ -62,22 +67,22 @@ def test_motor_crosses_gap_then_pushes(crossing):
     t_cross = math.sqrt(2 * gap / a1)
     assert n_cross * DT == pytest.approx(t_cross, abs=2 * DT)
     before = slice(0, n_cross + 1)
-    assert np.all(st[before, 0] == 0.0) and np.all(st[before, 1] == 0.0)
-    assert np.all(st[before, 5] == 0.0)
+    assert np.all(st[before, XC] == 0.0) and np.all(st[before, VC] == 0.0)
+    assert np.all(st[before, V2] == 0.0)
     n = np.arange(n_cross + 1)
-    assert np.allclose(st[before, 3], a1 * DT * n, rtol=1e-12, atol=0)
+    assert np.allclose(st[before, V1], a1 * DT * n, rtol=1e-12, atol=0)
     assert side1[0] == -1 and np.all(side1[1:n_cross] == 0)
-    assert st[n_cross + 1, 1] > 0.0  # contact: the cart starts to move
+    assert st[n_cross + 1, VC] > 0.0  # contact: the cart starts to move
     assert side1[n_cross + 1] == 1
     # then motor 1 pushes the cart forward, and the cart takes motor 2 along by its rear flank
-    side2 = np.array([mesh_contact_side(d, rp.half_gap_2) for d in st[:, 4] - st[:, 0]])
+    side2 = np.array([mesh_contact_side(d, rp.half_gap_2) for d in st[:, X2] - st[:, XC]])
     assert side2[0] == 1 and np.any(side2 == 0)
     assert side2[-1] == -1 and side1[-1] == 1
-    assert np.all(np.diff(st[n_cross + 1 :, 0]) > 0.0)
+    assert np.all(np.diff(st[n_cross + 1 :, XC]) > 0.0)
     # at the end the three bodies move together, accelerated by the one motor
-    v = st[-1, [1, 3, 5]]
+    v = st[-1, [VC, V1, V2]]
     assert np.ptp(v) < 0.02 * v.mean()
-    acc = (st[-1, 1] - st[-401, 1]) / (400 * DT)
+    acc = (st[-1, VC] - st[-401, VC]) / (400 * DT)
     assert acc == pytest.approx(f / rp.m_tot, rel=0.05)
 
 
@@ -115,7 +120,7 @@ def test_current_loop_impulse_is_the_exact_integral():
         t = n * DT
         impulse = rp.kf * c * (t - T * (1.0 - math.exp(-t / T)))
         assert _momentum(rp, st[-1]) == pytest.approx(impulse, rel=1e-9)
-        assert st[-1, 6] == pytest.approx(c * (1.0 - math.exp(-t / T)), rel=1e-12)
+        assert st[-1, T1] == pytest.approx(c * (1.0 - math.exp(-t / T)), rel=1e-12)
 
 
 @pytest.mark.parametrize("zeta", [0.0, 0.7])
@@ -125,17 +130,17 @@ def test_impact_energy(zeta):
     v0 = 0.01
     s = _state(0.0, 0.0, rp.half_gap_1 - 1e-7, v0, rp.half_gap_2, 0.0)
     st = _run(s, rp, 400)  # 20 ms: contact lasts pi sqrt(mu/k) = 4.2 ms; motor 2 is left behind in its gap
-    side1 = np.array([mesh_contact_side(d, rp.half_gap_1) for d in st[:, 2] - st[:, 0]])
+    side1 = np.array([mesh_contact_side(d, rp.half_gap_1) for d in st[:, X1] - st[:, XC]])
     assert side1[-1] == 0 and np.any(side1 == 1)  # they touched and separated
-    assert np.all(st[:, 5] == 0.0)
+    assert np.all(st[:, V2] == 0.0)
     ke0 = 0.5 * rp.m_1 * v0**2
-    ke = 0.5 * rp.m_1 * st[-1, 3] ** 2 + 0.5 * rp.m_c * st[-1, 1] ** 2
+    ke = 0.5 * rp.m_1 * st[-1, V1] ** 2 + 0.5 * rp.m_c * st[-1, VC] ** 2
     assert _momentum(rp, st[-1]) == pytest.approx(rp.m_1 * v0, rel=1e-12)
     if zeta == 0.0:
         assert ke == pytest.approx(ke0, rel=1e-3)
         m1, mc = rp.m_1, rp.m_c
-        assert st[-1, 3] == pytest.approx((m1 - mc) / (m1 + mc) * v0, rel=1e-3)
-        assert st[-1, 1] == pytest.approx(2 * m1 / (m1 + mc) * v0, rel=1e-3)
+        assert st[-1, V1] == pytest.approx((m1 - mc) / (m1 + mc) * v0, rel=1e-3)
+        assert st[-1, VC] == pytest.approx(2 * m1 / (m1 + mc) * v0, rel=1e-3)
     else:
         assert ke < 0.8 * ke0
 
@@ -147,7 +152,7 @@ def test_rack_at_rest_with_zero_torque_stays_at_rest(model):
     cl = current_loop_coefficients(DT, rp.tau_cl, True)
     st = _run(s0, rp, 2000, cl=cl)
     assert np.all(st[-1] == np.array(s0))
-    assert np.all(st[:, [1, 3, 5]] == 0.0)
+    assert np.all(st[:, [VC, V1, V2]] == 0.0)
 
 
 def test_friction_holds_below_breakaway_and_slides_above():
@@ -155,11 +160,11 @@ def test_friction_holds_below_breakaway_and_slides_above():
     cl = current_loop_coefficients(DT, rp.tau_cl, True)
     hold = rp.share_c * rp.f_break  # the cart moves away from both pinions: only its rail friction resists
     st = _run(_start(rp), rp, 10000, f_ext=0.6 * hold, cl=cl)
-    assert 0.0 < st[-1, 0] < 10e-6  # pre-sliding: a few um, then it holds
-    assert abs(st[-1, 1]) < 1e-6
-    assert np.max(np.abs(st[5000:, 0] - st[-1, 0])) < 0.05e-6
+    assert 0.0 < st[-1, XC] < 10e-6  # pre-sliding: a few um, then it holds
+    assert abs(st[-1, VC]) < 1e-6
+    assert np.max(np.abs(st[5000:, XC] - st[-1, XC])) < 0.05e-6
     st = _run(_start(rp), rp, 10000, f_ext=1.3 * hold, cl=cl)
-    assert st[-1, 0] > 1e-3 and st[-1, 1] > 1e-3  # breaks away and slides
+    assert st[-1, XC] > 1e-3 and st[-1, VC] > 1e-3  # breaks away and slides
 
 
 def test_rigid_frictionless_is_exact_under_constant_force():
@@ -168,7 +173,7 @@ def test_rigid_frictionless_is_exact_under_constant_force():
     st = _run(_start(rp), rp, 2000, cmd1=c1, cmd2=c2, f_ext=fe)
     a = (rp.kf * (c1 + c2) + fe) / rp.m_tot
     t = np.arange(st.shape[0]) * DT
-    assert np.allclose(st[:, 0], 0.5 * a * t**2, rtol=1e-12, atol=1e-18)
-    assert np.allclose(st[:, 1], a * t, rtol=1e-12, atol=1e-18)
+    assert np.allclose(st[:, XC], 0.5 * a * t**2, rtol=1e-12, atol=1e-18)
+    assert np.allclose(st[:, VC], a * t, rtol=1e-12, atol=1e-18)
     # one body: the motors' positions and speeds are the cart's
-    assert np.all(st[1:, 2] == st[1:, 0]) and np.all(st[1:, 5] == st[1:, 1])
+    assert np.all(st[1:, X1] == st[1:, XC]) and np.all(st[1:, V2] == st[1:, VC])

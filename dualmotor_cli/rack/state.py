@@ -1,0 +1,124 @@
+"""The rack's state: named fields, the initial state, what the rack shows at a sample instant, divergence checks.
+
+The state is a :class:`RackState` named tuple of floats (numba compiles it to the same registers as a plain tuple,
+so naming the fields costs nothing).  Positions are rack-equivalent and measured so that ``x_i_m - x_c_m`` is
+pinion i's place in its gap relative to the gap's centre; torques are the drives' applied torques.
+
+Adding a state variable (a new physical effect): add its field to :data:`STATE_FIELDS`, give it a value in
+:func:`initial_state`, and advance it in :func:`dualmotor_cli.rack.dynamics.rack_substep`.  Nothing outside
+``rack/`` depends on the layout: the simulation core starts from :func:`initial_state`, samples with
+:func:`observe` and stops on :func:`check_state`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+
+from numba import njit
+
+from .mesh import mesh_contact_side
+
+#: Field names of :class:`RackState`, in order; units in the names.
+STATE_FIELDS = (
+    "x_c_m", "v_c_m_s",  # cart position and speed
+    "x_1_m", "v_1_m_s",  # motor 1 (rack-equivalent)
+    "x_2_m", "v_2_m_s",  # motor 2
+    "tau_1_permille", "tau_2_permille",  # applied drive torques (current loop output)
+    "z_c_m", "z_1_m", "z_2_m",  # LuGre bristle deflection of rail, motor 1, motor 2
+    "zp_c_m", "zp_1_m", "zp_2_m",  # each one's last turning-point deflection (Masing memory)
+)  # fmt: skip
+
+RackState = namedtuple("RackState", STATE_FIELDS)
+N_STATE = len(STATE_FIELDS)
+#: Position of each field in the tuple (for arrays of states, e.g. ``states[:, IDX["v_c_m_s"]]``).
+IDX = {name: i for i, name in enumerate(STATE_FIELDS)}
+
+#: What the rack looks like at a sample instant t_k (see :func:`observe`).
+RackObservation = namedtuple(
+    "RackObservation",
+    ["x_c_m", "x_1_m", "x_2_m", "v_1_m_s", "v_2_m_s", "tau_1_permille", "tau_2_permille", "side_1", "side_2"],
+)
+
+STATUS_OK = 0
+STATUS_NAN = 1
+STATUS_RUNAWAY = 2
+RUNAWAY_SPEED_M_S = 5.0  # 17x the top speed: only a numerical blow-up gets there
+RUNAWAY_PENETRATION_M = 1e-3  # 1 mm into a steel flank means ~30 kN: not physical
+
+
+@njit(cache=True, inline="always")
+def initial_state(rp):
+    """The rack at t = 0: at rest, both pinions touching their initial flank with zero force (thesis section 1.2).
+
+    Parameters
+    ----------
+    rp : RackNumeric
+
+    Returns
+    -------
+    RackState
+    """
+    return RackState(
+        x_c_m=0.0,
+        v_c_m_s=0.0,
+        x_1_m=rp.flank_1 * rp.half_gap_1 if rp.rigid == 0.0 else 0.0,
+        v_1_m_s=0.0,
+        x_2_m=rp.flank_2 * rp.half_gap_2 if rp.rigid == 0.0 else 0.0,
+        v_2_m_s=0.0,
+        tau_1_permille=0.0,
+        tau_2_permille=0.0,
+        z_c_m=0.0,
+        z_1_m=0.0,
+        z_2_m=0.0,
+        zp_c_m=0.0,
+        zp_1_m=0.0,
+        zp_2_m=0.0,
+    )
+
+
+@njit(cache=True, inline="always")
+def observe(s, rp, lead_s):
+    """The rack at the sample instant: positions, speeds, applied torques and which flank each pinion touches.
+
+    Parameters
+    ----------
+    s : RackState
+    rp : RackNumeric
+    lead_s : float
+        How far the integrator's positions lead the sample instant [s]
+        (:func:`dualmotor_cli.rack.dynamics.position_lead_s`); positions are taken back by ``lead_s * speed``.
+
+    Returns
+    -------
+    RackObservation
+        Positions [m], motor speeds [m/s], applied torques [permille], contact sides (+1 forward flank, -1
+        backward, 0 free in the gap; rigid meshes always touch, +1).
+    """
+    x_c = s.x_c_m - lead_s * s.v_c_m_s
+    x_1 = s.x_1_m - lead_s * s.v_1_m_s
+    x_2 = s.x_2_m - lead_s * s.v_2_m_s
+    side_1 = mesh_contact_side(x_1 - x_c, rp.half_gap_1) if rp.rigid == 0.0 else 1
+    side_2 = mesh_contact_side(x_2 - x_c, rp.half_gap_2) if rp.rigid == 0.0 else 1
+    return RackObservation(
+        x_c, x_1, x_2, s.v_1_m_s, s.v_2_m_s, s.tau_1_permille, s.tau_2_permille, float(side_1), float(side_2)
+    )
+
+
+@njit(cache=True, inline="always")
+def check_state(s, rp):
+    """:data:`STATUS_OK`, or why the integration must stop: :data:`STATUS_NAN` or :data:`STATUS_RUNAWAY`.
+
+    A runaway is a body faster than :data:`RUNAWAY_SPEED_M_S` or a pinion more than
+    :data:`RUNAWAY_PENETRATION_M` into its flank: states no physical rack reaches, only a numerical blow-up.
+    """
+    if not (math.isfinite(s.x_c_m) and math.isfinite(s.x_1_m) and math.isfinite(s.x_2_m)):
+        return STATUS_NAN
+    if abs(s.v_c_m_s) > RUNAWAY_SPEED_M_S or abs(s.v_1_m_s) > RUNAWAY_SPEED_M_S or abs(s.v_2_m_s) > RUNAWAY_SPEED_M_S:
+        return STATUS_RUNAWAY
+    if rp.rigid == 0.0 and (
+        abs(s.x_1_m - s.x_c_m) > rp.half_gap_1 + RUNAWAY_PENETRATION_M
+        or abs(s.x_2_m - s.x_c_m) > rp.half_gap_2 + RUNAWAY_PENETRATION_M
+    ):
+        return STATUS_RUNAWAY
+    return STATUS_OK
