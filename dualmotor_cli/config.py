@@ -57,6 +57,7 @@ __all__ = [
     "apply_preset",
     "apply_sets",
     "compose",
+    "coerce",
     "config_hash",
     "deep_merge",
     "dump_yaml",
@@ -606,6 +607,17 @@ def _coerce(value: Any, tp: Any, key: str, meta: Mapping, provenance: Provenance
     if isinstance(tp, type) and isinstance(value, tp):
         return value
     _fail(key, f"expected {_type_name(tp)}, got {_describe(value)}", provenance)
+
+
+def coerce(value: Any, tp: Any, key: str, meta: Mapping | None = None, provenance: Provenance | None = None) -> Any:
+    """Check and convert one value against a type annotation and field metadata, as :func:`validate_section` does.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``key`` (and its source from ``provenance``).
+    """
+    return _coerce(value, tp, key, meta or {}, provenance)
 
 
 def _type_hints(cls: type) -> dict[str, Any]:

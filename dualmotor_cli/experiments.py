@@ -81,15 +81,15 @@ BUILTIN: tuple[Experiment, ...] = (
 
 
 def experiments_dir(path: str | os.PathLike | None = None) -> Path:
-    """Where the experiment YAML files are: ``path``, ``$DUALMOTOR_EXPERIMENTS``, ``./experiments`` or the repo's."""
+    """Where the experiment YAML files are: ``path``, ``$DUALMOTOR_EXPERIMENTS``, ``./experiments`` or the package's."""
     from .config import ConfigError
 
     for cand in (path, os.environ.get("DUALMOTOR_EXPERIMENTS"), "experiments"):
         if cand and Path(cand).is_dir():
             return Path(cand)
-    repo = Path(__file__).resolve().parent.parent / "experiments"
-    if repo.is_dir():
-        return repo
+    packaged = Path(__file__).resolve().parent / "_experiments"  # installed with the package (pyproject.toml)
+    if packaged.is_dir():
+        return packaged
     raise ConfigError(f"no experiments directory found (looked for {path or './experiments'})")
 
 

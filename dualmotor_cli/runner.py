@@ -27,6 +27,7 @@ from . import metrics as metmod
 from .config import ConfigError
 from .constants import LIN_ENCODER_MM_PER_TICK
 from .control.params import PRESETS, ControllerParams, controller_numeric
+from .defaults import from_yaml, param
 from .fileio import atomic_dir, float_frame_csv_text, json_safe
 from .metrics import compute_metrics
 from .rack.params import RackParams, rack_numeric
@@ -48,11 +49,12 @@ def _f(default, unit, doc, **bounds):
 
 
 @dataclass(frozen=True)
+@from_yaml("simulation")
 class SimulationParams:
-    """How the rack is integrated and for how long."""
+    """How the rack is integrated and for how long (defaults: ``experiments/simulation.yaml``)."""
 
-    duration_s: float = _f(10.0, "s", "simulated time", gt=0, max=3600)
-    substeps: int = _f(20, "", "rack integration substeps per 1 ms sample", min=1, max=1000)
+    duration_s: float = param("s", "simulated time", gt=0, max=3600)
+    substeps: int = param("", "rack integration substeps per 1 ms sample", min=1, max=1000)
 
 
 @dataclass(frozen=True)

@@ -29,44 +29,41 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-
-def _f(default, unit, doc, **bounds):
-    return field(default=default, metadata={"unit": unit, "doc": doc, **bounds})
-
+from .defaults import from_yaml, param
 
 PROFILES = ("trapezoid", "half_sine")
 RELATIVE = ("auto", "none", "same", "opposite")
 
 
 @dataclass(frozen=True)
+@from_yaml("scenario")
 class ScenarioParams:
     """External force profile on the cart."""
 
-    force_n: float = _f(0.0, "N", "force while applied (signed; 0: no disturbance)")
-    t_on_s: float = _f(1.0, "s", "time the force starts to come on", min=0)
-    t_off_s: float | None = _f(None, "s", "time the force starts to go off (null: held to the end)", min=0)
-    rise_s: float = _f(0.0, "s", "edge time when applied (0: a true step)", min=0)
-    fall_s: float = _f(0.0, "s", "edge time when removed (0: a true step)", min=0)
-    edge: str = _f("cosine", "", "edge shape: linear ramp or raised cosine", choices=("linear", "cosine"))
-    profile: str = _f(
-        "trapezoid", "", "trapezoid (edges rise_s/fall_s, held between) or half_sine (t_on..t_off)", choices=PROFILES
+    force_n: float = param("N", "force while applied (signed; 0: no disturbance)")
+    t_on_s: float = param("s", "time the force starts to come on", min=0)
+    t_off_s: float | None = param("s", "time the force starts to go off (null: held to the end)", min=0)
+    rise_s: float = param("s", "edge time when applied (0: a true step)", min=0)
+    fall_s: float = param("s", "edge time when removed (0: a true step)", min=0)
+    edge: str = param("", "edge shape: linear ramp or raised cosine", choices=("linear", "cosine"))
+    profile: str = param(
+        "", "trapezoid (edges rise_s/fall_s, held between) or half_sine (t_on..t_off)", choices=PROFILES
     )
-    force_sign_relative_to_motor2: str = _f(
-        "auto",
+    force_sign_relative_to_motor2: str = param(
         "",
         "same/opposite: the force gets the sign (or the opposite sign) of motor 2's torque at t_on (thesis 6.2: "
         "sign(τ_m2(0)) = ±sign(F_D)); none: the sign of force_n; auto: the active strategy's initial_sign if "
         "same/opposite, else none",
         choices=RELATIVE,
     )
-    seed: int | None = _f(None, "", "repetition seed of the timing and rise-time jitter (null: no jitter)", min=0)
-    timing_jitter_s: float = _f(0.0, "s", "t_on_s and t_off_s each shifted by a uniform draw in ±this", min=0)
-    rise_jitter_fraction: float = _f(
-        0.0, "", "rise_s and fall_s each scaled by 1 + a uniform draw in ±this (a true step stays one)", min=0, lt=1
+    seed: int | None = param("", "repetition seed of the timing and rise-time jitter (null: no jitter)", min=0)
+    timing_jitter_s: float = param("s", "t_on_s and t_off_s each shifted by a uniform draw in ±this", min=0)
+    rise_jitter_fraction: float = param(
+        "", "rise_s and fall_s each scaled by 1 + a uniform draw in ±this (a true step stays one)", min=0, lt=1
     )
 
     def __post_init__(self):

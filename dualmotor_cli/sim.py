@@ -28,6 +28,7 @@ import numpy as np
 import pandas as pd
 from numba import njit, typeof, types
 
+from . import defaults
 from .control.feedforward import friction_magnitude_permille, sign_fric_s, sign_fric_v, tau_dyn_permille
 from .control.params import ControllerNumeric
 from .control.pi import integral_gain_permille_per_mm, integral_update_permille, proportional_part_permille
@@ -293,7 +294,7 @@ def prepare(
     *,
     f_ext_n: np.ndarray | None = None,
     tau_override_permille: np.ndarray | None = None,
-    substeps: int = 20,
+    substeps: int | None = None,
     f_sign: float = 0.0,
 ) -> PreparedRun:
     """Pack the arguments of the core and allocate its record (run it with :func:`run_prepared`).
@@ -312,8 +313,8 @@ def prepare(
         External force per sample [N] (default none).
     tau_override_permille : array (N, 2), optional
         Open-loop torque commands; NaN entries leave the controller in charge.
-    substeps : int
-        Rack substeps per 1 ms sample.
+    substeps : int, optional
+        Rack substeps per 1 ms sample (default ``simulation.substeps`` of ``experiments/simulation.yaml``).
     f_sign : float
         Sign of the scenario's disturbance, for strategies that set their initial sign from it.
     """
@@ -328,6 +329,8 @@ def prepare(
         over = np.ascontiguousarray(tau_override_permille, dtype=np.float64)
     if f_ext.shape != (n,) or over.shape != (n, 2):
         raise ValueError("f_ext_n must have shape (N,) and tau_override_permille (N, 2), N = len(traj)")
+    if substeps is None:
+        substeps = defaults.value("simulation.substeps")
     if int(substeps) < 1:
         raise ValueError("substeps must be >= 1")
     step = strategy.step

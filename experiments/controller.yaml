@@ -1,11 +1,14 @@
 # The controller of thesis chapter 4. The gains come from the named preset (tables 4.1-4.5); table_4_5, the
 # cascade with friction feed-forward, is the one the thesis used in chapters 5-6. Any key set explicitly here,
-# in a later --config file or with --set overrides the preset's value.
+# in a later --config file or with --set overrides the preset's value, so the keys a preset sets (the loops,
+# pi_variant and the gains K_v, K_i/v, K_p; the schedule of table 4.2, β_v of table 4.3) are not set here.
+# This file and the preset are the controller's defaults (dualmotor_cli/control/params.py reads them).
 controller:
   preset: table_4_5
   velocity_filter_omega_rad_s: 2000     # eq. 4.2
   velocity_feedforward_enabled: true    # v_totref = v_ref + v_traj (section 4.3)
-  anti_windup_enabled: true
+  anti_windup_enabled: true             # eq. 4.3: the integral holds while τ_totref is saturated
+  torque_limit_permille: 1000           # table 2.1: the drives' saturation, seen by the anti-windup
   friction_sign: v                      # sign_fric/v (eq. 4.9), the thesis's final choice (section 4.3, ch. 7)
   friction_delta1_mm: 0.01              # δ_1, δ_2 of sign_fric/s (eq. 4.8): not reported in the thesis
   friction_delta2_mm: 0.1
@@ -18,3 +21,7 @@ controller:
   # The thesis fed forward the models it identified on its rack; we do the same on ours.
   # Compare with the thesis's own numbers: --set controller.feedforward=thesis
   feedforward: identified
+  friction_poly1_permille: null         # null: from `feedforward`
+  friction_poly2_permille: null
+  friction_breakpoint_mm_s: null
+  dynamic_b: null

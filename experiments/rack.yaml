@@ -66,7 +66,8 @@ rack:
   command_delay_samples: 1      # EtherCAT: a command reaches the drive one cycle later
 
   # --- sensors (thesis table 2.1) ------------------------------------------------------------------
-  quantization_enabled: true
+  quantization_enabled: true          # encoders read in whole ticks (table 2.1)
+  torque_quantization_enabled: true   # torque commands and measurements are INT permille (table 2.1)
   start_position_mm: 0.0
 
   # --- optional effects ------------------------------------------------------------------------------------

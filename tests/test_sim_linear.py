@@ -64,6 +64,8 @@ def _controller(dyn: bool, variant: str = "plain", beta_v: float = 1.0) -> Contr
         k_p_per_s=60.0,
         k_v_permille_per_mm_s=37.5,
         k_iv_permille_per_mm=275.0,
+        k_iv_slope_permille_s_per_mm2=0.575,  # table 4.2's schedule (used by gain_scheduled only)
+        k_iv_offset_permille_per_mm=38.5,
     )
 
 

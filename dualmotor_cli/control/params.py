@@ -1,20 +1,17 @@
 """Controller parameters (thesis chapter 4) as a frozen dataclass, with the tunings of tables 4.1-4.5.
 
-The presets are the named tunings of the thesis; explicit keys in a configuration override the preset's.
+The presets are the named tunings of the thesis; explicit keys in a configuration override the preset's.  The
+defaults are ``experiments/controller.yaml`` with the preset it names (read at import, :mod:`dualmotor_cli.defaults`).
 """
 
 from __future__ import annotations
 
 import math
 from collections import namedtuple
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from ..constants import SAMPLE_TIME_S
-
-
-def _f(default, unit, doc, **bounds):
-    return field(default=default, metadata={"unit": unit, "doc": doc, **bounds})
-
+from ..defaults import from_yaml, param
 
 PI_VARIANTS = ("plain", "gain_scheduled", "reference_weight")
 FRICTION_SIGNS = ("v", "s")
@@ -62,51 +59,59 @@ FEEDFORWARD_SETS: dict[str, dict] = {
 
 
 @dataclass(frozen=True)
+@from_yaml("controller", presets=PRESETS)
 class ControllerParams:
     """Cascade position/velocity controller with torque feed-forward (fig. 4.1)."""
 
-    preset: str = _f("table_4_5", "", "named tuning of tables 4.1-4.5", choices=tuple(PRESETS))
+    preset: str = param("", "named tuning of tables 4.1-4.5", choices=tuple(PRESETS))
     # --- loops --------------------------------------------------------------------------------------------
-    position_loop_enabled: bool = _f(True, "", "position P loop in cascade (eq. 4.5); false: velocity control")
-    velocity_feedforward_enabled: bool = _f(True, "", "feed v_traj forward: v_totref = v_ref + v_traj")
-    k_p_per_s: float = _f(60.0, "1/s", "position gain K_p (eq. 4.5, table 4.4)", min=0)
-    velocity_filter_omega_rad_s: float = _f(2000.0, "rad/s", "velocity low-pass cut-off ω_v (eq. 4.2)", gt=0)
-    pi_variant: str = _f("plain", "", "velocity PI: eq. 4.3, table 4.2 schedule, eq. 4.4 weight", choices=PI_VARIANTS)
-    k_v_permille_per_mm_s: float = _f(37.5, "permille/(mm/s)", "velocity gain K_v (table 4.1)", min=0)
-    k_iv_permille_per_mm: float = _f(275.0, "permille/mm", "velocity integral gain K_i/v (table 4.5)", min=0)
-    k_iv_slope_permille_s_per_mm2: float = _f(0.575, "permille s/mm^2", "K_i/v schedule slope (table 4.2)")
-    k_iv_offset_permille_per_mm: float = _f(38.5, "permille/mm", "K_i/v schedule offset (table 4.2)")
-    beta_v: float = _f(1.0, "", "reference weight β_v (eq. 4.4, table 4.3: 0.65)", min=0, max=1)
-    anti_windup_enabled: bool = _f(True, "", "stop integrating while τ_totref is saturated (eq. 4.3)")
-    torque_limit_permille: float = _f(1000.0, "permille", "saturation seen by the anti-windup", gt=0)
-    # --- friction feed-forward (eqs. 4.6-4.9) --------------------------------------------------------
-    friction_ff_enabled: bool = _f(True, "", "friction model feed-forward τ_fric (eq. 4.6)")
-    friction_sign: str = _f(
-        "v", "", "sign_fric/v (eq. 4.9, the thesis's choice) or sign_fric/s (eq. 4.8)", choices=FRICTION_SIGNS
+    position_loop_enabled: bool = param("", "position P loop in cascade (eq. 4.5); false: velocity control")
+    velocity_feedforward_enabled: bool = param("", "feed v_traj forward: v_totref = v_ref + v_traj")
+    k_p_per_s: float = param("1/s", "position gain K_p (eq. 4.5, table 4.4)", min=0)
+    velocity_filter_omega_rad_s: float = param("rad/s", "velocity low-pass cut-off ω_v (eq. 4.2)", gt=0)
+    pi_variant: str = param("", "velocity PI: eq. 4.3, table 4.2 schedule, eq. 4.4 weight", choices=PI_VARIANTS)
+    k_v_permille_per_mm_s: float = param("permille/(mm/s)", "velocity gain K_v (table 4.1)", min=0)
+    k_iv_permille_per_mm: float = param("permille/mm", "velocity integral gain K_i/v (table 4.5)", min=0)
+    # set by the preset table_4_2 (the only tuning that schedules K_i/v); required by pi_variant gain_scheduled
+    k_iv_slope_permille_s_per_mm2: float | None = param(
+        "permille s/mm^2", "K_i/v schedule slope (table 4.2; null: no schedule)", default=None
     )
-    friction_delta1_mm: float = _f(0.01, "mm", "δ_1 of sign_fric/s (not reported; our choice)", min=0)
-    friction_delta2_mm: float = _f(0.1, "mm", "δ_2 of sign_fric/s (not reported; our choice)", gt=0)
-    feedforward: str = _f(
-        "thesis",
+    k_iv_offset_permille_per_mm: float | None = param(
+        "permille/mm", "K_i/v schedule offset (table 4.2; null: no schedule)", default=None
+    )
+    # set by the preset table_4_3; used by pi_variant reference_weight only
+    beta_v: float | None = param(
+        "", "reference weight β_v (eq. 4.4, table 4.3: 0.65; null: 1, no weighting)", min=0, max=1, default=None
+    )
+    anti_windup_enabled: bool = param("", "stop integrating while τ_totref is saturated (eq. 4.3)")
+    torque_limit_permille: float = param("permille", "saturation seen by the anti-windup", gt=0)
+    # --- friction feed-forward (eqs. 4.6-4.9) --------------------------------------------------------
+    friction_ff_enabled: bool = param("", "friction model feed-forward τ_fric (eq. 4.6)")
+    friction_sign: str = param(
+        "", "sign_fric/v (eq. 4.9, the thesis's choice) or sign_fric/s (eq. 4.8)", choices=FRICTION_SIGNS
+    )
+    friction_delta1_mm: float = param("mm", "δ_1 of sign_fric/s (not reported; our choice)", min=0)
+    friction_delta2_mm: float = param("mm", "δ_2 of sign_fric/s (not reported; our choice)", gt=0)
+    feedforward: str = param(
         "",
         "coefficient set for the friction model (eq. 4.7) and b (eq. 4.12) left unset (null) below: thesis (as "
         "printed) or identified (by `dualmotor identify all` on the default simulated rack)",
-        choices=("thesis", "identified"),
+        choices=tuple(FEEDFORWARD_SETS),
     )
-    friction_poly1_permille: tuple[float, float] | None = _f(
-        None, "permille, v in mm/s", "polynomial 1 of eq. 4.7, highest power first (null: from `feedforward`)"
+    friction_poly1_permille: tuple[float, float] | None = param(
+        "permille, v in mm/s", "polynomial 1 of eq. 4.7, highest power first (null: from `feedforward`)"
     )
-    friction_poly2_permille: tuple[float, float, float] | None = _f(
-        None, "permille, v in mm/s", "polynomial 2 of eq. 4.7, highest power first (null: from `feedforward`)"
+    friction_poly2_permille: tuple[float, float, float] | None = param(
+        "permille, v in mm/s", "polynomial 2 of eq. 4.7, highest power first (null: from `feedforward`)"
     )
-    friction_breakpoint_mm_s: float | None = _f(
-        None, "mm/s", "speed where eq. 4.7 switches polynomials (null: from `feedforward`)", min=0
+    friction_breakpoint_mm_s: float | None = param(
+        "mm/s", "speed where eq. 4.7 switches polynomials (null: from `feedforward`)", min=0
     )
-    delta_v_mm_s: float = _f(1e-10, "mm/s", "δ_v of eq. 4.9 and section 3.3", gt=0)
+    delta_v_mm_s: float = param("mm/s", "δ_v of eq. 4.9 and section 3.3", gt=0)
     # --- dynamic-model feed-forward (eq. 4.10) ------------------------------------------------------
-    dynamic_ff_enabled: bool = _f(True, "", "dynamic model feed-forward τ_dyn (eq. 4.10)")
-    dynamic_b: tuple[float, float, float] | None = _f(
-        None, "permille per mm, mm/s, mm/s^2", "b = [b1, b2, b3] of eq. 4.12 (null: from `feedforward`)"
+    dynamic_ff_enabled: bool = param("", "dynamic model feed-forward τ_dyn (eq. 4.10)")
+    dynamic_b: tuple[float, float, float] | None = param(
+        "permille per mm, mm/s, mm/s^2", "b = [b1, b2, b3] of eq. 4.12 (null: from `feedforward`)"
     )
 
     def __post_init__(self):
@@ -117,6 +122,14 @@ class ControllerParams:
                 object.__setattr__(self, name, value)
         if self.friction_delta2_mm <= self.friction_delta1_mm:
             raise ValueError("friction_delta2_mm must be > friction_delta1_mm (eq. 4.8 needs δ_1 < δ_2)")
+        if self.pi_variant == "gain_scheduled" and None in (
+            self.k_iv_slope_permille_s_per_mm2,
+            self.k_iv_offset_permille_per_mm,
+        ):
+            raise ValueError(
+                "pi_variant gain_scheduled needs k_iv_slope_permille_s_per_mm2 and k_iv_offset_permille_per_mm "
+                "(preset table_4_2 sets them)"
+            )
 
 
 def with_feedforward(c: ControllerParams, name: str) -> ControllerParams:
@@ -154,9 +167,9 @@ def controller_numeric(c: ControllerParams) -> ControllerNumeric:
             pi_variant=float(PI_VARIANTS.index(c.pi_variant)),
             k_v=c.k_v_permille_per_mm_s,
             k_iv=c.k_iv_permille_per_mm,
-            k_iv_slope=c.k_iv_slope_permille_s_per_mm2,
-            k_iv_offset=c.k_iv_offset_permille_per_mm,
-            beta_v=c.beta_v if c.pi_variant == "reference_weight" else 1.0,
+            k_iv_slope=c.k_iv_slope_permille_s_per_mm2 if c.pi_variant == "gain_scheduled" else 0.0,
+            k_iv_offset=c.k_iv_offset_permille_per_mm if c.pi_variant == "gain_scheduled" else 0.0,
+            beta_v=c.beta_v if c.pi_variant == "reference_weight" and c.beta_v is not None else 1.0,
             aw_on=float(c.anti_windup_enabled),
             tau_lim=c.torque_limit_permille,
             fric_on=float(c.friction_ff_enabled),

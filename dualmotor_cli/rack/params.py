@@ -3,81 +3,79 @@
 User-facing values are in the units their names carry; :func:`rack_numeric` converts them once into the SI
 quantities the numba core integrates (metres, newtons, kilograms).  Every physical effect has a switch so
 the simulator can be reduced to closed-form cases (a rigid mass under linear feedback, for instance).
-Where each default comes from is documented in ``experiments/rack.yaml``.
+The defaults are ``experiments/rack.yaml`` (read at import, :mod:`dualmotor_cli.defaults`), which also says
+where each value comes from.
 """
 
 from __future__ import annotations
 
 import math
 from collections import namedtuple
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from ..constants import LIN_ENCODER_MM_PER_TICK, MOTOR_ENCODER_MM_PER_TICK, N_PER_PERMILLE
-
-
-def _f(default, unit, doc, **bounds):
-    return field(default=default, metadata={"unit": unit, "doc": doc, **bounds})
+from ..defaults import from_yaml, param
 
 
 @dataclass(frozen=True)
+@from_yaml("rack")
 class RackParams:
     """Physical parameters of the two-motor rack-and-pinion test rack."""
 
     # --- bodies ------------------------------------------------------------------------------------------
-    cart_mass_kg: float = _f(243.0, "kg", "cart mass on the rail", gt=0)
-    motor1_mass_kg: float = _f(
-        70.0, "kg", "motor 1 rotor+gear inertia as rack-equivalent mass m = J / (0.81655 mm)^2", gt=0
+    cart_mass_kg: float = param("kg", "cart mass on the rail", gt=0)
+    motor1_mass_kg: float = param(
+        "kg", "motor 1 rotor+gear inertia as rack-equivalent mass m = J / (0.81655 mm)^2", gt=0
     )
-    motor2_mass_kg: float = _f(70.0, "kg", "motor 2 rotor+gear inertia as rack-equivalent mass", gt=0)
+    motor2_mass_kg: float = param("kg", "motor 2 rotor+gear inertia as rack-equivalent mass", gt=0)
 
     # --- backlash contact (section 2.3) -----------------------------------------------------------------
-    backlash_enabled: bool = _f(True, "", "false: rigid meshes, the rack is one body")
-    gap_motor1_um: float = _f(256.9, "um", "full gap width of mesh 1 (Δp_1, fig. 2.4)", min=0)
-    gap_motor2_um: float = _f(163.4, "um", "full gap width of mesh 2 (Δp_2, fig. 2.4)", min=0)
-    mesh_stiffness_n_per_um: float = _f(30.0, "N/um", "contact stiffness of each tooth flank", gt=0)
-    mesh_damping_ratio: float = _f(0.7, "", "contact damping as a ratio of critical (motor vs cart)", min=0)
-    initial_flank_m1: int = _f(1, "", "flank motor 1 touches at t=0 (+1 pushes the cart forward)", choices=(-1, 1))
-    initial_flank_m2: int = _f(1, "", "flank motor 2 touches at t=0", choices=(-1, 1))
+    backlash_enabled: bool = param("", "false: rigid meshes, the rack is one body")
+    gap_motor1_um: float = param("um", "full gap width of mesh 1 (Δp_1, fig. 2.4)", min=0)
+    gap_motor2_um: float = param("um", "full gap width of mesh 2 (Δp_2, fig. 2.4)", min=0)
+    mesh_stiffness_n_per_um: float = param("N/um", "contact stiffness of each tooth flank", gt=0)
+    mesh_damping_ratio: float = param("", "contact damping as a ratio of critical (motor vs cart)", min=0)
+    initial_flank_m1: int = param("", "flank motor 1 touches at t=0 (+1 pushes the cart forward)", choices=(-1, 1))
+    initial_flank_m2: int = param("", "flank motor 2 touches at t=0", choices=(-1, 1))
 
     # --- friction (total over rail and both motors; fig. 4.3, section 4.4) ----------------------------
-    friction_enabled: bool = _f(True, "", "false: no friction anywhere")
-    friction_model: str = _f(
-        "lugre", "", "lugre (pre-sliding, stick-slip) or karnopp (stick band)", choices=("lugre", "karnopp")
+    friction_enabled: bool = param("", "false: no friction anywhere")
+    friction_model: str = param(
+        "", "lugre (pre-sliding, stick-slip) or karnopp (stick band)", choices=("lugre", "karnopp")
     )
-    friction_breakaway_n: float = _f(55.5, "N", "total static (breakaway) friction F_S", min=0)
-    friction_coulomb_n: float = _f(37.0, "N", "total Coulomb friction level F_C", min=0)
-    friction_stribeck_velocity_mm_s: float = _f(2.0, "mm/s", "Stribeck decay velocity v_S", gt=0)
-    friction_viscous_n_per_mm_s: float = _f(0.2678, "N/(mm/s)", "total viscous coefficient")
-    friction_quadratic_n_per_mm2_s2: float = _f(-1.808e-4, "N/(mm/s)^2", "total quadratic coefficient")
-    friction_rail_fraction: float = _f(
-        0.9, "", "share of friction on the cart's rail (rest split on motors)", min=0, max=1
+    friction_breakaway_n: float = param("N", "total static (breakaway) friction F_S", min=0)
+    friction_coulomb_n: float = param("N", "total Coulomb friction level F_C", min=0)
+    friction_stribeck_velocity_mm_s: float = param("mm/s", "Stribeck decay velocity v_S", gt=0)
+    friction_viscous_n_per_mm_s: float = param("N/(mm/s)", "total viscous coefficient")
+    friction_quadratic_n_per_mm2_s2: float = param("N/(mm/s)^2", "total quadratic coefficient")
+    friction_rail_fraction: float = param(
+        "", "share of friction on the cart's rail (rest split on motors)", min=0, max=1
     )
-    friction_presliding_stiffness_n_per_um: float = _f(10.0, "N/um", "LuGre bristle stiffness σ0 (total)", gt=0)
-    friction_presliding_damping_ratio: float = _f(1.0, "", "LuGre bristle damping σ1 as a ratio of critical", min=0)
-    friction_presliding_elastic_fraction: float = _f(
-        0.9,
+    friction_presliding_stiffness_n_per_um: float = param("N/um", "LuGre bristle stiffness σ0 (total)", gt=0)
+    friction_presliding_damping_ratio: float = param("", "LuGre bristle damping σ1 as a ratio of critical", min=0)
+    friction_presliding_elastic_fraction: float = param(
         "",
         "elastic limit z_ba of the bristles as a fraction of the Coulomb deflection F_C/σ0",
         min=0,
         lt=1,
     )
-    friction_stick_velocity_mm_s: float = _f(1e-3, "mm/s", "Karnopp stick band half-width", gt=0)
+    friction_stick_velocity_mm_s: float = param("mm/s", "Karnopp stick band half-width", gt=0)
 
     # --- drives -------------------------------------------------------------------------------------------
-    current_loop_enabled: bool = _f(True, "", "false: ideal current loop (torque = command at once)")
-    current_loop_time_constant_ms: float = _f(0.3, "ms", "first-order current/torque loop", gt=0)
-    torque_limit_permille: float = _f(1000.0, "permille", "drive torque saturation", gt=0)
-    speed_limit_enabled: bool = _f(True, "", "false: no back-EMF torque-speed limit")
-    no_load_speed_mm_s: float = _f(330.0, "mm/s", "speed where driving torque falls to zero", gt=0)
-    command_delay_samples: int = _f(1, "samples", "samples from torque command to drive (EtherCAT)", min=0, max=5)
+    current_loop_enabled: bool = param("", "false: ideal current loop (torque = command at once)")
+    current_loop_time_constant_ms: float = param("ms", "first-order current/torque loop", gt=0)
+    torque_limit_permille: float = param("permille", "drive torque saturation", gt=0)
+    speed_limit_enabled: bool = param("", "false: no back-EMF torque-speed limit")
+    no_load_speed_mm_s: float = param("mm/s", "speed where driving torque falls to zero", gt=0)
+    command_delay_samples: int = param("samples", "samples from torque command to drive (EtherCAT)", min=0, max=5)
 
     # --- sensors (table 2.1) --------------------------------------------------------------------------
-    quantization_enabled: bool = _f(True, "", "false: exact encoder positions (no ticks)")
-    torque_quantization_enabled: bool = _f(True, "", "false: torque commands and measurements not rounded to INT")
-    start_position_mm: float = _f(0.0, "mm", "global cart position on the rail at t=0")
+    quantization_enabled: bool = param("", "false: exact encoder positions (no ticks)")
+    torque_quantization_enabled: bool = param("", "false: torque commands and measurements not rounded to INT")
+    start_position_mm: float = param("mm", "global cart position on the rail at t=0")
 
     # --- optional effects -------------------------------------------------------------------------------
-    position_force_n_per_mm: float = _f(0.0, "N/mm", "weak position-dependent force on the cart")
+    position_force_n_per_mm: float = param("N/mm", "weak position-dependent force on the cart")
 
 
 #: SI quantities the numba core uses; built by :func:`rack_numeric`.

@@ -22,26 +22,21 @@ strategies and the thesis's hold the gap with the same torque and their energy c
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from numba import njit
 
+from ..defaults import from_yaml, param
 from ._common import bias_within_limit, opposing_sign
 from .base import MEM_LAMBDA, MEM_SIGN, SIG_TAU_LIM, SIG_TAU_TOTREF, Strategy
-from .thesis import TAU_TRQCTRL_PERMILLE
-
-
-def _f(default, unit, doc, **bounds):
-    return field(default=default, metadata={"unit": unit, "doc": doc, **bounds})
 
 
 @dataclass(frozen=True)
+@from_yaml("strategy.constant-preload")
 class ConstantPreloadParams:
     """τ_m1 = τ_totref + P, τ_m2 = τ_totref - P."""
 
-    preload_permille: float = _f(
-        TAU_TRQCTRL_PERMILLE, "permille", "bias P added to motor 1, taken from motor 2 (2P at standstill)", min=0
-    )
+    preload_permille: float = param("permille", "bias P added to motor 1, taken from motor 2 (2P at standstill)", min=0)
 
 
 P_BIAS = 0

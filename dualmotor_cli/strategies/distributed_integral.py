@@ -23,34 +23,28 @@ motors' limit.  λ is then the fraction of
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from numba import njit
 
+from ..defaults import from_yaml, param
 from ._common import INITIAL_SIGNS, apply_initial_sign
 from .base import MEM_LAMBDA, MEM_SIGN, SIG_TAU_LIM, SIG_TAU_TOTREF, Strategy
-from .thesis import TAU_TRQCTRL_PERMILLE
-
-
-def _f(default, unit, doc, **bounds):
-    return field(default=default, metadata={"unit": unit, "doc": doc, **bounds})
 
 
 @dataclass(frozen=True)
+@from_yaml("strategy.distributed-integral")
 class DistributedIntegralParams:
     """Motor 2 holds ±τ_trqctrl against the demand's direction; motor 1 takes the rest of the demand."""
 
-    tau_trqctrl_permille: float = _f(
-        TAU_TRQCTRL_PERMILLE, "permille", "motor 2's constant opposing torque", min=0, max=1000
-    )
-    switch_band_permille: float = _f(
-        TAU_TRQCTRL_PERMILLE,
+    tau_trqctrl_permille: float = param("permille", "motor 2's constant opposing torque", min=0, max=1000)
+    switch_band_permille: float = param(
         "permille",
         "hysteresis on the demand 2 τ_totref before motor 2 flips (= τ_trqctrl: when motor 1 would reverse)",
         min=0,
     )
-    initial_sign: str = _f(
-        "none", "", "motor 2's sign at t=0 relative to the disturbance: none, same, opposite", choices=INITIAL_SIGNS
+    initial_sign: str = param(
+        "", "motor 2's sign at t=0 relative to the disturbance: none, same, opposite", choices=INITIAL_SIGNS
     )
 
 

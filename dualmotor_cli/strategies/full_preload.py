@@ -19,24 +19,21 @@ Default P = 143 permille, the thesis's τ_trqctrl.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from numba import njit
 
+from ..defaults import from_yaml, param
 from ._common import bias_within_limit, opposing_sign
 from .base import MEM_LAMBDA, MEM_SIGN, SIG_TAU_LIM, SIG_TAU_TOTREF, Strategy
-from .thesis import TAU_TRQCTRL_PERMILLE
-
-
-def _f(default, unit, doc, **bounds):
-    return field(default=default, metadata={"unit": unit, "doc": doc, **bounds})
 
 
 @dataclass(frozen=True)
+@from_yaml("strategy.full-preload")
 class FullPreloadParams:
     """Motor 1 forward only (≥ P'), motor 2 backward only (≤ -P'); the loaded motor takes the demand."""
 
-    preload_permille: float = _f(TAU_TRQCTRL_PERMILLE, "permille", "bias P each motor holds at rest", min=0)
+    preload_permille: float = param("permille", "bias P each motor holds at rest", min=0)
 
 
 P_BIAS = 0

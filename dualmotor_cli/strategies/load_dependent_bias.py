@@ -20,27 +20,22 @@ Defaults: P_0 = 143 permille (the thesis's τ_trqctrl, for comparison with the o
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from numba import njit
 
+from ..defaults import from_yaml, param
 from ._common import bias_within_limit, opposing_sign
 from .base import MEM_LAMBDA, MEM_SIGN, SIG_TAU_LIM, SIG_TAU_TOTREF, Strategy
-from .thesis import TAU_TRQCTRL_PERMILLE
-
-
-def _f(default, unit, doc, **bounds):
-    return field(default=default, metadata={"unit": unit, "doc": doc, **bounds})
 
 
 @dataclass(frozen=True)
+@from_yaml("strategy.load-dependent-bias")
 class LoadDependentBiasParams:
     """τ_totref ± P(τ) with the bias P fading linearly to 0 at |τ_totref| = τ_end."""
 
-    bias_permille: float = _f(TAU_TRQCTRL_PERMILLE, "permille", "bias P_0 at zero demand", min=0)
-    bias_end_permille: float = _f(
-        2.0 * TAU_TRQCTRL_PERMILLE, "permille", "|τ_totref| at which the bias has faded to 0", gt=0
-    )
+    bias_permille: float = param("permille", "bias P_0 at zero demand", min=0)
+    bias_end_permille: float = param("permille", "|τ_totref| at which the bias has faded to 0", gt=0)
 
 
 P_BIAS, P_END = range(2)

@@ -28,10 +28,11 @@ Saturation: τ_m1 may exceed what τ_totref would ask when the integral is large
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from numba import njit
 
+from ..defaults import from_yaml, param
 from ._common import INITIAL_SIGNS, apply_initial_sign, or_default
 from .base import (
     MEM_LAMBDA,
@@ -45,30 +46,25 @@ from .base import (
     SIG_TAU_P,
     Strategy,
 )
-from .thesis import TAU_TRQCTRL_PERMILLE, lambda_s, sign_trqctrl_s, tau_m2_eq51
+from .thesis import lambda_s, sign_trqctrl_s, tau_m2_eq51
 
 ERRORS = ("s", "p")
 
 
-def _f(default, unit, doc, **bounds):
-    return field(default=default, metadata={"unit": unit, "doc": doc, **bounds})
-
-
 @dataclass(frozen=True)
+@from_yaml("strategy.position-error")
 class PositionErrorParams:
     """Motor 2 opposes when the position error is small; motor 1 alone has integral action."""
 
-    error: str = _f("s", "", "switch on e_s = s_traj - p (s, the step's error) or p_traj - p (p)", choices=ERRORS)
-    tau_trqctrl_permille: float = _f(
-        TAU_TRQCTRL_PERMILLE, "permille", "motor 2's opposing torque at small error", min=0, max=1000
+    error: str = param("", "switch on e_s = s_traj - p (s, the step's error) or p_traj - p (p)", choices=ERRORS)
+    tau_trqctrl_permille: float = param("permille", "motor 2's opposing torque at small error", min=0, max=1000)
+    e_min_mm: float | None = param("mm", "|e| below which motor 2 fully opposes (null: the controller's δ_1)", min=0)
+    e_max_mm: float | None = param("mm", "|e| from which motor 2 is in regular control (null: δ_2)", gt=0)
+    integral_factor_m1: float = param(
+        "", "motor 1 gets this times τ_I (2: all the integral action of both motors)", min=0
     )
-    e_min_mm: float | None = _f(None, "mm", "|e| below which motor 2 fully opposes (null: the controller's δ_1)", min=0)
-    e_max_mm: float | None = _f(None, "mm", "|e| from which motor 2 is in regular control (null: δ_2)", gt=0)
-    integral_factor_m1: float = _f(
-        2.0, "", "motor 1 gets this times τ_I (2: all the integral action of both motors)", min=0
-    )
-    initial_sign: str = _f(
-        "none", "", "opposing sign at t=0 relative to the disturbance: none, same, opposite", choices=INITIAL_SIGNS
+    initial_sign: str = param(
+        "", "opposing sign at t=0 relative to the disturbance: none, same, opposite", choices=INITIAL_SIGNS
     )
 
     def __post_init__(self):

@@ -39,10 +39,11 @@ already would.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from numba import njit
 
+from ..defaults import from_yaml, param
 from ._common import INITIAL_SIGNS, apply_initial_sign, or_default, ramp01
 from .base import (
     MEM_LAMBDA,
@@ -59,38 +60,31 @@ from .base import (
 SWITCHINGS = ("none", "v", "s")
 SIGNS = ("av", "s")
 
-#: The thesis's τ_trqctrl: the single-motor static friction τ_m1/fric (section 4.4) [permille].
-TAU_TRQCTRL_PERMILLE = 143.0
-
-
-def _f(default, unit, doc, **bounds):
-    return field(default=default, metadata={"unit": unit, "doc": doc, **bounds})
-
 
 @dataclass(frozen=True)
+@from_yaml("strategy.thesis")
 class ThesisParams:
     """Eq. 5.1 with the switching variables of section 5.1 and the sign functions of section 5.2."""
 
-    switching: str = _f(
-        "s", "", "λ: none (no compensation), v (λ_v, eq. 5.3) or s (λ_s, eq. 5.4); CLI --lambda", choices=SWITCHINGS
+    switching: str = param(
+        "", "λ: none (no compensation), v (λ_v, eq. 5.3) or s (λ_s, eq. 5.4); CLI --lambda", choices=SWITCHINGS
     )
-    sign: str = _f("av", "", "sign_trqctrl: av (eq. 5.5) or s (eq. 5.6); CLI --sign", choices=SIGNS)
-    tau_trqctrl_permille: float = _f(
-        TAU_TRQCTRL_PERMILLE, "permille", "motor 2's torque in full torque control (section 4.4)", min=0, max=1000
+    sign: str = param("", "sign_trqctrl: av (eq. 5.5) or s (eq. 5.6); CLI --sign", choices=SIGNS)
+    tau_trqctrl_permille: float = param(
+        "permille", "motor 2's torque in full torque control (section 4.4)", min=0, max=1000
     )
-    delta_vmin_mm_s: float = _f(0.0, "mm/s", "δ_vmin of λ_v (eq. 5.3)", min=0)
-    delta_vmax_mm_s: float = _f(1.0, "mm/s", "δ_vmax of λ_v (eq. 5.3)", gt=0)
-    delta_pmin_mm: float | None = _f(None, "mm", "δ_pmin of λ_s and eq. 5.6 (null: the controller's δ_1)", min=0)
-    delta_pmax_mm: float | None = _f(None, "mm", "δ_pmax of λ_s (null: the controller's δ_2)", gt=0)
-    delta_v_mm_s: float = _f(1e-10, "mm/s", "δ_v of sign_trqctrl/av (eq. 5.5)", min=0)
-    delta_a_mm_s2: float = _f(1e-10, "mm/s^2", "δ_a of sign_trqctrl/av (eq. 5.5)", min=0)
-    initial_sign: str = _f(
-        "none",
+    delta_vmin_mm_s: float = param("mm/s", "δ_vmin of λ_v (eq. 5.3)", min=0)
+    delta_vmax_mm_s: float = param("mm/s", "δ_vmax of λ_v (eq. 5.3)", gt=0)
+    delta_pmin_mm: float | None = param("mm", "δ_pmin of λ_s and eq. 5.6 (null: the controller's δ_1)", min=0)
+    delta_pmax_mm: float | None = param("mm", "δ_pmax of λ_s (null: the controller's δ_2)", gt=0)
+    delta_v_mm_s: float = param("mm/s", "δ_v of sign_trqctrl/av (eq. 5.5)", min=0)
+    delta_a_mm_s2: float = param("mm/s^2", "δ_a of sign_trqctrl/av (eq. 5.5)", min=0)
+    initial_sign: str = param(
         "",
         "sign_trqctrl at t=0 relative to the disturbance: none (0), same or opposite; CLI --initial-sign",
         choices=INITIAL_SIGNS,
     )
-    lambda_as_printed: bool = _f(False, "", "true: eqs. 5.3/5.4 as printed (λ = 0 at rest); see docs")
+    lambda_as_printed: bool = param("", "true: eqs. 5.3/5.4 as printed (λ = 0 at rest); see docs")
 
     def __post_init__(self):
         if self.delta_vmax_mm_s <= self.delta_vmin_mm_s:

@@ -7,7 +7,7 @@ import pytest
 from dualmotor_cli.control import ControllerParams, controller_numeric
 from dualmotor_cli.control.feedforward import friction_magnitude_permille, sign_fric_s, sign_fric_v, tau_dyn_permille
 
-CN = controller_numeric(ControllerParams())
+CN = controller_numeric(ControllerParams(feedforward="thesis"))  # eq. 4.7 as printed
 
 
 @pytest.mark.parametrize("v", [0.0, 1.0, 4.0, 4.64])

@@ -11,6 +11,8 @@ from dualmotor_cli.strategies.base import param_index
 from dualmotor_cli.trajectories import trajectory_end_s
 
 S = get_strategy("distributed-integral")
+#: The hand computations use the thesis's τ_trqctrl (143 permille, section 4.4) as torque and band.
+HAND = dict(tau_trqctrl_permille=143.0, switch_band_permille=143.0)
 
 
 def test_parameter_positions_match_the_step_function():
@@ -23,7 +25,7 @@ def test_parameter_positions_match_the_step_function():
 
 
 def test_hand_computed_sequence_through_a_reversal(stepper):
-    st = stepper(S)
+    st = stepper(S, **HAND)
     rows = [
         # τ_totref -> (τ_m1, τ_m2, λ, sign); u = 2 τ_totref, band 143
         (0.0, (0.0, 0.0, 0.0, 0.0)),  # no sign yet
@@ -40,14 +42,14 @@ def test_hand_computed_sequence_through_a_reversal(stepper):
 
 
 def test_standstill_motors_oppose(stepper):
-    st = stepper(S)
+    st = stepper(S, **HAND)
     st(tau_totref=150.0)
     t1, t2, lam, sgn = st(tau_totref=5.0)
     assert t1 * t2 < 0 and t2 == -143.0 and (lam, sgn) == (1.0, -1.0)
 
 
 def test_high_load_motor1_saturates_and_motor2_takes_the_rest(stepper):
-    st = stepper(S)
+    st = stepper(S, **HAND)
     t1, t2, lam, sgn = st(tau_totref=450.0)  # u = 900, motor 1 would need 1043
     assert (t1, t2, sgn) == (1000.0, -100.0, -1.0)
     assert lam == pytest.approx(100.0 / 143.0)
@@ -56,7 +58,7 @@ def test_high_load_motor1_saturates_and_motor2_takes_the_rest(stepper):
 
 
 def test_initial_sign(stepper):
-    st = stepper(S, initial_sign="opposite")
+    st = stepper(S, **HAND, initial_sign="opposite")
     assert st(tau_totref=0.0, f_sign=-1.0) == (-143.0, 143.0, 1.0, 1.0)
 
 

@@ -9,6 +9,7 @@ from dualmotor_cli.strategies.base import param_index
 from dualmotor_cli.trajectories import trajectory_end_s
 
 S = get_strategy("position-error")
+HAND = dict(tau_trqctrl_permille=143.0)  # the thesis's τ_trqctrl (section 4.4) in the hand computations
 PARTS = dict(tau_p=30.0, tau_i=20.0, tau_ff=50.0, tau_totref=100.0)  # τ_totref = τ_P + τ_I + τ_FF
 
 
@@ -34,7 +35,7 @@ def test_integral_factor_one_keeps_only_motor1s_share(stepper):
 
 
 def test_at_standstill_motor2_opposes_the_approach(stepper):
-    st = stepper(S)
+    st = stepper(S, **HAND)
     st(e_s=300.0, **PARTS)  # approaching forward: sign -1
     t1, t2, lam, sgn = st(e_s=0.001, **PARTS)
     assert (t1, t2, lam, sgn) == (120.0, -143.0, 1.0, -1.0)
@@ -46,7 +47,7 @@ def test_high_load_is_regular_control(stepper):
 
 
 def test_through_a_reversal_of_the_error(stepper):
-    st = stepper(S)
+    st = stepper(S, **HAND)
     rows = [(0.5, 0.0, -1.0), (0.055, 0.5, -1.0), (0.005, 1.0, -1.0), (-0.005, 1.0, -1.0), (-0.055, 0.5, 1.0)]
     rows += [(-0.5, 0.0, 1.0)]
     for e, lam, sgn in rows:

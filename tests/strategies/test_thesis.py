@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+from importlib import resources
+
 import numpy as np
 import pytest
+import yaml
 
 from dualmotor_cli import runner
 from dualmotor_cli.config import ConfigError
@@ -20,7 +23,7 @@ from dualmotor_cli.strategies.thesis import (
 from dualmotor_cli.trajectories import trajectory_end_s
 
 S = get_strategy("thesis")
-TAU = 143.0
+TAU = 143.0  # the thesis's τ_trqctrl (section 4.4): the hand computations below use it
 #: τ_trqctrl of experiments/strategy.yaml (the identified single-motor static friction) for the closed-loop runs
 YAML_TAU = runner.resolve("step", sets=["strategy.name=thesis"]).strategy.params.tau_trqctrl_permille
 
@@ -44,12 +47,24 @@ def test_parameter_positions_match_the_step_function():
     assert len(idx) == 11
 
 
-def test_defaults_are_the_thesis_values():
+def test_defaults_are_the_thesis_values_with_tau_trqctrl_identified():
+    """The composed defaults (experiments/strategy.yaml) against the thesis's values (reference/thesis_values.yaml)."""
+    text = resources.files("dualmotor_cli").joinpath("reference/thesis_values.yaml").read_text(encoding="utf-8")
+    ref = yaml.safe_load(text)
+    comp = ref["compensation"]
     p = ThesisParams()
-    assert p.tau_trqctrl_permille == 143.0  # section 4.4 / 5.1
-    assert (p.delta_vmin_mm_s, p.delta_vmax_mm_s) == (0.0, 1.0)  # section 5.1
-    assert (p.delta_v_mm_s, p.delta_a_mm_s2) == (1e-10, 1e-10)  # section 5.2
-    assert (p.delta_pmin_mm, p.delta_pmax_mm) == (None, None)  # δ_1, δ_2 of the controller
+    assert (p.delta_vmin_mm_s, p.delta_vmax_mm_s) == (
+        comp["lambda_v"]["delta_vmin_mm_s"],
+        comp["lambda_v"]["delta_vmax_mm_s"],
+    )
+    assert (p.delta_v_mm_s, p.delta_a_mm_s2) == (comp["sign_av"]["delta_v_mm_s"], comp["sign_av"]["delta_a_mm_s2"])
+    assert (p.delta_pmin_mm, p.delta_pmax_mm) == (None, None)  # section 5.1: δ_1, δ_2 of the friction sign
+    # τ_trqctrl is the single-motor static friction (section 5.1), as identified on the simulated rack: within the
+    # identification's tolerance of the thesis's 143, and whole permille (an INT torque)
+    target = ref["calibration_targets"]["static_friction_single_motor_permille"]
+    assert comp["tau_trqctrl_permille"] == target["value"]
+    assert abs(p.tau_trqctrl_permille - target["value"]) <= 0.01 * target["value"]
+    assert p.tau_trqctrl_permille == round(p.tau_trqctrl_permille)
     assert (p.switching, p.sign) == ("s", "av")  # the combination chapter 8 calls most promising
 
 
@@ -138,7 +153,7 @@ def test_sign_trqctrl_s_hand_computed():
 
 
 def test_step_lambda_s_sign_av_through_the_end_of_a_forward_step(stepper):
-    st = stepper(S, switching="s", sign="av")
+    st = stepper(S, switching="s", sign="av", tau_trqctrl_permille=TAU)
     rows = [
         # (v, a, e_s, τ_totref) -> (τ_m2, λ, sign)
         (dict(v_traj=0.0, a_traj=0.0, e_s=0.0, tau_totref=0.0), (0.0, 1.0, 0.0)),  # k=0: sign still 0
@@ -155,7 +170,7 @@ def test_step_lambda_s_sign_av_through_the_end_of_a_forward_step(stepper):
 
 
 def test_step_lambda_v_and_sign_s(stepper):
-    st = stepper(S, switching="v", sign="s")
+    st = stepper(S, switching="v", sign="s", tau_trqctrl_permille=TAU)
     # moving at 0.25 mm/s, 0.5 mm before the point: λ_v = 0.75, sign_s = -1
     t1, t2, lam, sgn = st(v_traj=0.25, a_traj=-1.0, e_s=0.5, tau_totref=40.0)
     assert (lam, sgn) == (0.75, -1.0)
@@ -180,7 +195,7 @@ def test_delta_p_defaults_to_the_controllers_delta1_delta2_and_can_be_set(steppe
 
 
 def test_lambda_as_printed_puts_torque_control_on_the_move(stepper):
-    st = stepper(S, switching="v", lambda_as_printed=True)
+    st = stepper(S, switching="v", lambda_as_printed=True, tau_trqctrl_permille=TAU)
     assert st(v_traj=0.0, tau_totref=20.0)[:3] == (20.0, 20.0, 0.0)
     st(v_traj=100.0, a_traj=-5.0, tau_totref=20.0)
     assert st(v_traj=100.0, a_traj=-5.0, tau_totref=20.0)[1:] == (-143.0, 1.0, -1.0)
@@ -190,7 +205,7 @@ def test_lambda_as_printed_puts_torque_control_on_the_move(stepper):
     ("mode", "f_sign", "sign"), [("same", 1.0, 1.0), ("opposite", 1.0, -1.0), ("same", -1.0, -1.0)]
 )
 def test_initial_sign_relative_to_the_disturbance(stepper, mode, f_sign, sign):
-    st = stepper(S, initial_sign=mode)
+    st = stepper(S, initial_sign=mode, tau_trqctrl_permille=TAU)
     for _ in range(3):  # at rest: set at k = 0, then held by eq. 5.5
         t1, t2, lam, sgn = st(f_sign=f_sign, tau_totref=10.0)
         assert (t2, lam, sgn) == (sign * 143.0, 1.0, sign)
