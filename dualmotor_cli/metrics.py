@@ -31,6 +31,7 @@ from dualmotor_cli.constants import N_PER_PERMILLE
 
 __all__ = [
     "COMPUTE_METRICS_COLUMNS",
+    "THESIS_SETTLING_BAND_MM",
     "compute_metrics",
     "copper_loss_proxy",
     "copper_loss_proxy_permille2_s",
@@ -67,6 +68,9 @@ COMPUTE_METRICS_COLUMNS: tuple[str, ...] = (
 )
 
 _MOTORS = (1, 2)
+
+#: The thesis's settling band on |p_error| (section 6.2) [mm]; runs take theirs from ``analysis.settling_band_mm``.
+THESIS_SETTLING_BAND_MM = 1e-4
 
 
 # ----------------------------------------------------------------------------------------------- helpers
@@ -272,7 +276,7 @@ def overshoot_mm(ts: pd.DataFrame, *, delta_v_mm_s: float = 1e-10) -> float:
 
 
 def settling_time_s(
-    ts: pd.DataFrame, t_from_s: float, *, band_mm: float = 1e-4, t_to_s: float | None = None
+    ts: pd.DataFrame, t_from_s: float, *, band_mm: float = THESIS_SETTLING_BAND_MM, t_to_s: float | None = None
 ) -> float | None:
     """Settling time of ``p_error_mm`` into ``|p_error_mm| <= band_mm`` measured from ``t_from_s`` [s].
 
@@ -292,7 +296,7 @@ def compute_metrics(
     ts: pd.DataFrame,
     *,
     trajectory_end_s: float | None,
-    settling_band_mm: float = 1e-4,
+    settling_band_mm: float = THESIS_SETTLING_BAND_MM,
     delta_v_mm_s: float = 1e-10,
 ) -> dict:
     """All scalar metrics of one run.
@@ -418,7 +422,9 @@ def limit_cycle_metrics(ts: pd.DataFrame, t_from_s: float | None = None) -> dict
     return out
 
 
-def disturbance_metrics(ts: pd.DataFrame, t_on_s: float, t_off_s: float, band_mm: float = 1e-4) -> dict:
+def disturbance_metrics(
+    ts: pd.DataFrame, t_on_s: float, t_off_s: float, band_mm: float = THESIS_SETTLING_BAND_MM
+) -> dict:
     """Response to an external force applied at ``t_on_s`` and removed at ``t_off_s`` (thesis 6.2).
 
     Two windows: *applied* = ``t_on_s <= t_s < t_off_s`` and *removed* = ``t_s >= t_off_s``.

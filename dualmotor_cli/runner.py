@@ -66,7 +66,12 @@ class AnalysisParams:
     metrics when switched on here (``experiments/limit-cycle.yaml``, ``experiments/stiffness.yaml``).
     """
 
-    settling_band_mm: float = _f(1e-4, "mm", "settling band of the disturbance metrics (thesis 6.2: 1e-4 mm)", gt=0)
+    settling_band_mm: float = _f(
+        metmod.THESIS_SETTLING_BAND_MM,
+        "mm",
+        "settling band of settling_time_s and the disturbance metrics (thesis 6.2)",
+        gt=0,
+    )
     region_delta_v_mm_s: float = _f(1.0, "mm/s", "switching region: |v_traj| below this (λ_v's δ_vmax)", gt=0)
     region_delta_p_mm: float | None = _f(
         None, "mm", "switching region: |s_traj - p_traj| below this (λ_s's δ_pmax; null: controller δ_2)", gt=0
@@ -346,7 +351,10 @@ def simulate_run(cfg: RunConfig) -> tuple[pd.DataFrame, dict]:
     prepared, info = _prepare(cfg)
     ts = pd.DataFrame(run_prepared(prepared), columns=list(COLUMNS))
     metrics = compute_metrics(
-        ts, trajectory_end_s=trajectory_end_s(cfg.trajectory), delta_v_mm_s=cfg.trajectory.delta_v_mm_s
+        ts,
+        trajectory_end_s=trajectory_end_s(cfg.trajectory),
+        settling_band_mm=cfg.analysis.settling_band_mm,
+        delta_v_mm_s=cfg.trajectory.delta_v_mm_s,
     )
     metrics.update(analysis_metrics(ts, cfg, info))
     return ts, metrics

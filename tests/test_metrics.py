@@ -1,4 +1,4 @@
-"""Metrics on synthetic time series whose answers are known in closed form."""
+"""metrics.py: metrics on synthetic time series whose answers are known in closed form, and on simulated runs."""
 
 from __future__ import annotations
 
@@ -11,8 +11,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from dualmotor_cli import metrics, runner
 from dualmotor_cli.constants import N_PER_PERMILLE
 from dualmotor_cli.metrics import (
+    THESIS_SETTLING_BAND_MM,
     compute_metrics,
     copper_loss_proxy,
     disturbance_metrics,
@@ -23,6 +25,7 @@ from dualmotor_cli.metrics import (
     overshoot_mm,
     settling_time_s,
 )
+from dualmotor_cli.trajectories import trajectory_end_s
 
 #: The time-series columns of docs/ARCHITECTURE.md.
 COLUMNS = (
@@ -439,3 +442,122 @@ def test_disturbance_not_settled_within_window():
 def test_disturbance_bad_window():
     with pytest.raises(ValueError):
         disturbance_metrics(frame(1.0), 0.5, 0.5)
+
+
+# ------------------------------------------------------------------------------- the switching region
+
+
+def _simulate(experiment, *sets):
+    return runner.simulate_run(runner.resolve(experiment, sets=list(sets)))
+
+
+def synthetic_frame():
+    """A reference that launches, moves, decelerates onto s_traj = 10 mm and rests there (1 ms samples)."""
+    v = [0.0, 0.5, 5.0, 4.0, 3.0, 2.0, 0.8, 0.3, 0.0, 0.0, 0.0]
+    a = [1.0, 1.0, -1.0, -1.0, -1.0, -1.0, -1.0, -1.0, 0.0, 0.0, 0.0]
+    p = [0.0, 0.0, 9.5, 9.7, 9.85, 9.95, 9.98, 9.99, 10.0, 10.0, 10.0]
+    e = [0.0, 1.0, -2.0, 3.0, -4.0, 5.0, -6.0, 7.0, -8.0, 9.0, -10.0]
+    return pd.DataFrame(
+        {
+            "t_s": np.arange(11) * 1e-3,
+            "v_traj_mm_s": v,
+            "a_traj_mm_s2": a,
+            "p_traj_mm": p,
+            "s_traj_mm": [10.0] * 11,
+            "p_error_mm": e,
+        }
+    )
+
+
+def test_switching_region_is_where_lambda_and_sign_av_of_the_reference_are_nonzero():
+    ts = synthetic_frame()
+    mask = metrics.switching_region_mask(ts, delta_v_mm_s=1.0, delta_p_mm=0.1)
+    # sample 0-1: |v| < 1 but launching (sign/av 0); 2: decelerating but 0.5 mm away and at 5 mm/s;
+    # 3: |s - p| = 0.3; 4: 0.15; 5: 0.05 -> in; 6-7: |v| < 1 too; 8-10: at rest, sign/av held -> in
+    assert mask.tolist() == [False] * 5 + [True] * 6
+
+
+def test_region_iae_matches_a_hand_computation():
+    ts = synthetic_frame()
+    mask = metrics.switching_region_mask(ts)
+    e = np.abs(ts["p_error_mm"].to_numpy())
+    hand = sum(0.5 * (e[k] + e[k + 1]) * 1e-3 for k in range(5, 10))
+    assert metrics.iae_mm_s(ts, mask) == pytest.approx(hand, rel=1e-12)
+    # widening by 2 ms on both sides takes samples 3 and 4 in (and nothing beyond the run's end)
+    wide = metrics.switching_region_mask(ts, margin_s=2e-3)
+    assert wide.tolist() == [False] * 3 + [True] * 8
+
+
+def test_region_of_the_figure_6_2_step_starts_where_p_traj_is_within_delta2_of_p_f():
+    ts, m = _simulate("step", "simulation.duration_s=4")
+    end = 3.2052577  # the step's duration (trajectories: case 3)
+    assert end - 0.13 < m["region_start_s"] < end - 0.12
+    assert m["region_duration_s"] == pytest.approx(4.0 - m["region_start_s"], abs=1e-9)
+    mask = metrics.switching_region_mask(ts)
+    assert m["region_iae_mm_s"] == pytest.approx(metrics.iae_mm_s(ts, mask))
+
+
+def test_region_of_the_cosine_is_the_approach_to_each_turning_point():
+    ts, m = _simulate("cosine", "simulation.duration_s=3.2")
+    mask = metrics.switching_region_mask(ts)
+    t = ts["t_s"].to_numpy()
+    starts, ends = t[1:][np.diff(mask.astype(int)) == 1], t[:-1][np.diff(mask.astype(int)) == -1]
+    assert starts.tolist() == pytest.approx([1.478, 2.978])
+    assert ends.tolist() == pytest.approx([1.500, 3.000])  # the turning point is the last sample of each stretch
+
+
+# ---------------------------------------------------------------------------- stiffness, backlash traversal
+
+
+def test_stiffness_metrics_on_a_linear_spring():
+    t = np.arange(0, 2.001, 1e-3)
+    f = np.clip(t - 1.0, 0, None) * 100.0
+    ts = pd.DataFrame(
+        {"t_s": t, "f_ext_n": f, "p_traj_mm": 0.0, "p_mm": f / 20.0 * 1e-3, "contact_m1": 1, "contact_m2": -1}
+    )
+    m = metrics.stiffness_metrics(ts, 1.0, 2.0)
+    assert m["stiffness_n_per_um"] == pytest.approx(20.0)
+    assert m["stiffness_secant_n_per_um"] == pytest.approx(20.0)
+    assert m["stiffness_max_deflection_um"] == pytest.approx(5.0)
+    assert m["stiffness_gap_crossings_m1"] == 0
+
+
+def test_backlash_traversal_metrics_reset_at_t_on():
+    t = np.arange(0, 3.0, 1e-3)
+    e1 = np.where(t < 1.0, 7.0, np.where(t < 2.0, 7.0 + 250.0, 7.0 + 1.0))
+    ts = pd.DataFrame({"t_s": t, "enc_diff_m1_um": e1, "enc_diff_m2_um": 3.0, "lambda": 1.0, "sign_trqctrl": -1.0})
+    m = metrics.backlash_traversal_metrics(ts, 1.0, 2.0, (256.9, 163.4))
+    assert m["applied_enc_diff_m1_excursion_um"] == pytest.approx(250.0)
+    assert m["applied_traversed_m1"] and not m["applied_traversed_m2"]
+    assert m["removed_enc_diff_m1_end_um"] == pytest.approx(1.0) and m["sign_trqctrl_changes"] == 0
+
+
+# ------------------------------------------------------------------------------- the configured band
+
+
+def _settling_by_hand(t, err, t_from, band):
+    """First sample from t_from on after which |err| stays within band, minus t_from (None if the last is out)."""
+    after = t >= t_from
+    outside = np.flatnonzero(after & (np.abs(err) > band))
+    if outside.size == 0:
+        return 0.0
+    if outside[-1] == t.size - 1:
+        return None
+    return float(t[outside[-1] + 1] - t_from)
+
+
+def test_the_configured_settling_band_reaches_the_step_settling_time():
+    """analysis.settling_band_mm sets settling_time_s (it used to be 1e-4 mm whatever the configuration said)."""
+    ts, m_thesis = runner.simulate_run(runner.resolve("step", sets=["simulation.duration_s=5"]))
+    t, err = ts["t_s"].to_numpy(), ts["p_error_mm"].to_numpy()
+    t_end = trajectory_end_s(runner.resolve("step").trajectory)
+    assert m_thesis["settling_time_s"] == _settling_by_hand(t, err, t_end, THESIS_SETTLING_BAND_MM)
+    seen = {THESIS_SETTLING_BAND_MM: m_thesis["settling_time_s"]}
+    for band in (2e-5, 4e-4):
+        cfg = runner.resolve("step", sets=[f"analysis.settling_band_mm={band}", "simulation.duration_s=5"])
+        ts_b, m = runner.simulate_run(cfg)
+        assert ts_b.equals(ts)  # the band is analysis only: the run is the same
+        assert m["settled"] and m["settling_time_s"] == _settling_by_hand(t, err, t_end, band)
+        seen[band] = m["settling_time_s"]
+    # a narrower band is reached later: 2e-5 mm (about one encoder tick) > 1e-4 mm > 4e-4 mm, all after the step's end
+    assert seen[2e-5] > seen[1e-4] > seen[4e-4] > 0.0
