@@ -12,7 +12,11 @@ from dualmotor_cli.scenarios import (
     ScenarioParams,
     effective_scenario,
     force_profile_n,
+    force_sign,
+    relative_case,
+    with_force_sign,
 )
+from dualmotor_cli.strategies import REGISTRY
 
 THESIS = {
     "none": ["strategy.name=none"],
@@ -27,6 +31,46 @@ def simulate(experiment, *sets):
 
 
 # --------------------------------------------------------------------------------------------- profiles
+
+
+def test_default_is_no_force():
+    sc = ScenarioParams()
+    assert force_sign(sc) == 0.0 and not force_profile_n(np.linspace(0, 10, 101), sc).any()
+
+
+@pytest.mark.parametrize("edge", ["linear", "cosine"])
+def test_trapezoid_edges_in_closed_form(edge):
+    sc = ScenarioParams(force_n=-80.0, t_on_s=1.0, rise_s=0.5, t_off_s=3.0, fall_s=1.0, edge=edge)
+    t = np.array([0.999, 1.0, 1.125, 1.25, 1.5, 2.0, 3.0, 3.25, 3.5, 4.0, 5.0])
+    u_on, u_off = np.clip((t - 1.0) / 0.5, 0, 1), np.clip((t - 3.0) / 1.0, 0, 1)
+    shape = (lambda u: u) if edge == "linear" else (lambda u: 0.5 - 0.5 * np.cos(math.pi * u))
+    expected = -80.0 * shape(u_on) * (1.0 - shape(u_off))
+    assert force_profile_n(t, sc) == pytest.approx(expected, abs=1e-12)
+    assert force_profile_n(t, sc)[[0, 1]].tolist() == [0.0, 0.0]  # nothing before or at the start of the edge
+    assert force_sign(sc) == -1.0
+
+
+def test_true_steps_and_a_held_force():
+    sc = ScenarioParams(force_n=140.0, t_on_s=3.0, t_off_s=10.0)
+    assert force_profile_n(np.array([2.999, 3.0, 9.999, 10.0]), sc).tolist() == [0.0, 140.0, 140.0, 0.0]
+    held = ScenarioParams(force_n=140.0, t_on_s=3.0, t_off_s=None, rise_s=1.0, edge="linear")
+    assert force_profile_n(np.array([3.5, 4.0, 1e4]), held).tolist() == [70.0, 140.0, 140.0]
+
+
+def test_the_force_must_finish_coming_on_before_it_goes_off():
+    with pytest.raises(ValueError, match="t_off_s"):
+        ScenarioParams(force_n=1.0, t_on_s=1.0, rise_s=1.0, t_off_s=1.5)
+
+
+def test_relative_case_follows_the_strategys_initial_sign_only_in_auto():
+    thesis = REGISTRY["thesis"].params_cls
+    assert relative_case(ScenarioParams(), thesis(initial_sign="opposite")) == "opposite"
+    assert relative_case(ScenarioParams(), thesis(initial_sign="none")) == "none"
+    assert relative_case(ScenarioParams(), REGISTRY["none"].params_cls()) == "none"  # no initial_sign at all
+    explicit = ScenarioParams(force_sign_relative_to_motor2="same")
+    assert relative_case(explicit, thesis(initial_sign="opposite")) == "same"
+    flipped = with_force_sign(ScenarioParams(force_n=140.0), -1.0)
+    assert flipped.force_n == -140.0 and with_force_sign(flipped, 1.0).force_n == 140.0
 
 
 def test_half_sine_profile():
