@@ -247,8 +247,8 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
         row[C_T2M] = meas.tau2_meas_permille
         row[C_ED1] = (meas.m1_mm - p) * 1e3
         row[C_ED2] = (meas.m2_mm - p) * 1e3
-        row[C_G1] = (obs.x_1_m - obs.x_c_m) * 1e6
-        row[C_G2] = (obs.x_2_m - obs.x_c_m) * 1e6
+        row[C_G1] = obs.gap_1_m * 1e6
+        row[C_G2] = obs.gap_2_m * 1e6
         row[C_K1] = obs.side_1
         row[C_K2] = obs.side_2
         row[C_INC] = (1.0 if obs.side_1 != 0.0 else 0.0) + (2.0 if obs.side_2 != 0.0 else 0.0)

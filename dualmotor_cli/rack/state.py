@@ -37,8 +37,13 @@ IDX = {name: i for i, name in enumerate(STATE_FIELDS)}
 #: What the rack looks like at a sample instant t_k (see :func:`observe`).
 RackObservation = namedtuple(
     "RackObservation",
-    ["x_c_m", "x_1_m", "x_2_m", "v_1_m_s", "v_2_m_s", "tau_1_permille", "tau_2_permille", "side_1", "side_2"],
-)
+    [
+        "x_c_m", "x_1_m", "x_2_m",  # cart and motor positions (what the encoders measure)
+        "gap_1_m", "gap_2_m",  # each pinion's place in its gap relative to the gap's centre
+        "v_1_m_s", "v_2_m_s", "tau_1_permille", "tau_2_permille",
+        "side_1", "side_2",  # flank touched: +1 forward, -1 backward, 0 free in the gap
+    ],
+)  # fmt: skip
 
 STATUS_OK = 0
 STATUS_NAN = 1
@@ -92,16 +97,28 @@ def observe(s, rp, lead_s):
     Returns
     -------
     RackObservation
-        Positions [m], motor speeds [m/s], applied torques [permille], contact sides (+1 forward flank, -1
-        backward, 0 free in the gap; rigid meshes always touch, +1).
+        Positions [m], gap positions [m], motor speeds [m/s], applied torques [permille], contact sides (+1
+        forward flank, -1 backward, 0 free in the gap; rigid meshes always touch, +1).
     """
     x_c = s.x_c_m - lead_s * s.v_c_m_s
     x_1 = s.x_1_m - lead_s * s.v_1_m_s
     x_2 = s.x_2_m - lead_s * s.v_2_m_s
-    side_1 = mesh_contact_side(x_1 - x_c, rp.half_gap_1) if rp.rigid == 0.0 else 1
-    side_2 = mesh_contact_side(x_2 - x_c, rp.half_gap_2) if rp.rigid == 0.0 else 1
+    gap_1 = x_1 - x_c
+    gap_2 = x_2 - x_c
+    side_1 = mesh_contact_side(gap_1, rp.half_gap_1) if rp.rigid == 0.0 else 1
+    side_2 = mesh_contact_side(gap_2, rp.half_gap_2) if rp.rigid == 0.0 else 1
     return RackObservation(
-        x_c, x_1, x_2, s.v_1_m_s, s.v_2_m_s, s.tau_1_permille, s.tau_2_permille, float(side_1), float(side_2)
+        x_c,
+        x_1,
+        x_2,
+        gap_1,
+        gap_2,
+        s.v_1_m_s,
+        s.v_2_m_s,
+        s.tau_1_permille,
+        s.tau_2_permille,
+        float(side_1),
+        float(side_2),
     )
 
 

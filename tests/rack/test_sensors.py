@@ -105,7 +105,7 @@ def test_quantisation_step_sizes():
 
 
 def _obs(x_c=0.0, x_1=0.0, x_2=0.0, tau_1=0.0, tau_2=0.0):
-    return RackObservation(x_c, x_1, x_2, 0.0, 0.0, tau_1, tau_2, 0.0, 0.0)
+    return RackObservation(x_c, x_1, x_2, x_1 - x_c, x_2 - x_c, 0.0, 0.0, tau_1, tau_2, 0.0, 0.0)
 
 
 @pytest.mark.parametrize("start_mm", [0.0, 123.456, -7.0, (U32 - 3) * LIN_ENCODER_MM_PER_TICK])

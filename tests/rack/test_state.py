@@ -51,6 +51,7 @@ def test_initial_state_rests_on_the_initial_flanks_with_zero_force(flank1, flank
     # on the flank, not into it: no mesh force, and the observation reports the flank touched
     assert mesh_force_n(s.x_1_m - s.x_c_m, 0.0, rp.half_gap_1, rp.k_mesh, rp.c_mesh_1) == 0.0
     obs = observe(s, rp, 0.0)
+    assert (obs.gap_1_m, obs.gap_2_m) == (flank1 * rp.half_gap_1, flank2 * rp.half_gap_2)
     assert (obs.side_1, obs.side_2) == (flank1, flank2)
     assert check_state(s, rp) == STATUS_OK
 
