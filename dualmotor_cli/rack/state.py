@@ -4,10 +4,10 @@ The state is a :class:`RackState` named tuple of floats (numba compiles it to th
 so naming the fields costs nothing).  Positions are rack-equivalent and measured so that ``x_i_m - x_c_m`` is
 pinion i's place in its gap relative to the gap's centre; torques are the drives' applied torques.
 
-Adding a state variable (a new physical effect): add its field to :data:`STATE_FIELDS`, give it a value in
-:func:`initial_state`, and advance it in :func:`dualmotor_cli.rack.dynamics.rack_substep`.  Nothing outside
-``rack/`` depends on the layout: the simulation core starts from :func:`initial_state`, samples with
-:func:`observe` and stops on :func:`check_state`.
+Adding a state variable (a new physical effect, recipe in ``docs/rack-model.md``): add its field to
+:data:`STATE_FIELDS`, give it a value in :func:`initial_state`, and advance it in
+:func:`dualmotor_cli.rack.dynamics.rack_substep`.  Nothing outside ``rack/`` depends on the layout: the
+simulation core starts from :func:`initial_state`, samples with :func:`observe` and stops on :func:`check_state`.
 """
 
 from __future__ import annotations
@@ -64,22 +64,14 @@ def initial_state(rp):
     -------
     RackState
     """
+    # values first: numba cannot compile a call with many keyword arguments and conditional expressions in them
+    x_1 = rp.flank_1 * rp.half_gap_1 if rp.rigid == 0.0 else 0.0
+    x_2 = rp.flank_2 * rp.half_gap_2 if rp.rigid == 0.0 else 0.0
     return RackState(
-        x_c_m=0.0,
-        v_c_m_s=0.0,
-        x_1_m=rp.flank_1 * rp.half_gap_1 if rp.rigid == 0.0 else 0.0,
-        v_1_m_s=0.0,
-        x_2_m=rp.flank_2 * rp.half_gap_2 if rp.rigid == 0.0 else 0.0,
-        v_2_m_s=0.0,
-        tau_1_permille=0.0,
-        tau_2_permille=0.0,
-        z_c_m=0.0,
-        z_1_m=0.0,
-        z_2_m=0.0,
-        zp_c_m=0.0,
-        zp_1_m=0.0,
-        zp_2_m=0.0,
-    )
+        x_c_m=0.0, v_c_m_s=0.0, x_1_m=x_1, v_1_m_s=0.0, x_2_m=x_2, v_2_m_s=0.0,
+        tau_1_permille=0.0, tau_2_permille=0.0,
+        z_c_m=0.0, z_1_m=0.0, z_2_m=0.0, zp_c_m=0.0, zp_1_m=0.0, zp_2_m=0.0,
+    )  # fmt: skip
 
 
 @njit(cache=True, inline="always")
