@@ -467,6 +467,7 @@ racks = st.builds(
 )
 
 
+@pytest.mark.slow
 @settings(max_examples=150)
 @given(r=racks, s=st.builds(Sim, duration_s=st.floats(min_value=1e-9, max_value=1e9), seed=st.integers(0, 2**63)))
 def test_round_trip_dump_load_validate(r, s, tmp_path_factory):

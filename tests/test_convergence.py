@@ -13,6 +13,9 @@ import pytest
 from dualmotor_cli import runner
 from dualmotor_cli.constants import LIN_ENCODER_MM_PER_TICK
 
+#: Whole closed-loop runs: in the slow suite (the quick loop is pytest -m "not slow").
+pytestmark = pytest.mark.slow
+
 METRICS = ("iae_mm_s", "max_abs_error_mm", "overshoot_mm", "settling_time_s")
 
 

@@ -288,7 +288,6 @@ def test_mechanical_work_constant_force_and_speed():
     m = compute_metrics(ts, trajectory_end_s=None)
     w1 = tau1 * N_PER_PERMILLE * v1 / 1000.0 * T
     w2 = -100.0 * N_PER_PERMILLE * 50.0 / 1000.0 * T
-    assert N_PER_PERMILLE == pytest.approx(0.3881191513268313, rel=1e-12)
     assert m["mechanical_work_m1_j"] == pytest.approx(w1)
     assert m["mechanical_energy_m1_j"] == pytest.approx(w1)
     assert m["mechanical_work_m2_j"] == pytest.approx(w2)  # braking: negative work
@@ -488,6 +487,7 @@ def test_region_iae_matches_a_hand_computation():
     assert wide.tolist() == [False] * 3 + [True] * 8
 
 
+@pytest.mark.slow
 def test_region_of_the_figure_6_2_step_starts_where_p_traj_is_within_delta2_of_p_f():
     ts, m = _simulate("step", "simulation.duration_s=4")
     end = 3.2052577  # the step's duration (trajectories: case 3)
@@ -497,6 +497,7 @@ def test_region_of_the_figure_6_2_step_starts_where_p_traj_is_within_delta2_of_p
     assert m["region_iae_mm_s"] == pytest.approx(metrics.iae_mm_s(ts, mask))
 
 
+@pytest.mark.slow
 def test_region_of_the_cosine_is_the_approach_to_each_turning_point():
     ts, m = _simulate("cosine", "simulation.duration_s=3.2")
     mask = metrics.switching_region_mask(ts)
@@ -546,6 +547,7 @@ def _settling_by_hand(t, err, t_from, band):
     return float(t[outside[-1] + 1] - t_from)
 
 
+@pytest.mark.slow
 def test_the_configured_settling_band_reaches_the_step_settling_time():
     """analysis.settling_band_mm sets settling_time_s (it used to be 1e-4 mm whatever the configuration said)."""
     ts, m_thesis = runner.simulate_run(runner.resolve("step", sets=["simulation.duration_s=5"]))

@@ -96,6 +96,7 @@ def test_repetition_jitter_is_seeded_bounded_and_keeps_a_true_step():
     assert step.rise_s == 0.0 and step.fall_s == 0.0 and step.t_on_s != 3.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("key", list(THESIS))
 @pytest.mark.parametrize("case", ["same", "opposite"])
 def test_force_sign_relative_to_motor2_realises_the_thesis_cases(key, case):
@@ -114,6 +115,7 @@ def test_force_sign_relative_to_motor2_realises_the_thesis_cases(key, case):
     assert np.sign(tau2) == (1 if key == "none" else -1)
 
 
+@pytest.mark.slow
 def test_weight_auto_case_follows_the_thesis_strategys_initial_sign():
     _, m = simulate("weight", *THESIS["ls_av"], "strategy.thesis.initial_sign=opposite", "simulation.duration_s=4")
     assert m["disturbance_case"] == "opposite" and m["motor2_relative_sign"] == -1.0

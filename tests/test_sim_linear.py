@@ -33,6 +33,9 @@ from dualmotor_cli.rack import RackParams, rack_numeric
 from dualmotor_cli.sim import simulate
 from dualmotor_cli.strategies import get_strategy
 
+#: Whole closed-loop runs: in the slow suite (the quick loop is pytest -m "not slow").
+pytestmark = pytest.mark.slow
+
 H = SAMPLE_TIME_S
 N_U = 5  # p_traj, v_traj, a_traj, f_ext, 1
 COMPARED = ("p_mm", "tau_totref_permille", "v_flt_mm_s")

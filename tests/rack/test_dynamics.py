@@ -155,6 +155,7 @@ def test_rack_at_rest_with_zero_torque_stays_at_rest(model):
     assert np.all(st[:, [VC, V1, V2]] == 0.0)
 
 
+@pytest.mark.slow
 def test_friction_holds_below_breakaway_and_slides_above():
     rp = rack_numeric(RackParams())
     cl = current_loop_coefficients(DT, rp.tau_cl, True)

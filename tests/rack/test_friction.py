@@ -77,7 +77,13 @@ def _slide(v, share, sigma1, n, z0=0.0, zp0=0.0, with_peak=False):
     return np.array(forces), z
 
 
-@pytest.mark.parametrize("v", [1e-4, 1e-3, 5e-3, 0.05, 0.2, -0.002, -0.1])
+# creeping speeds need long slides to reach steady state (seconds of substeps): in the slow suite
+_SLOW = pytest.mark.slow
+
+
+@pytest.mark.parametrize(
+    "v", [pytest.param(1e-4, marks=_SLOW), pytest.param(1e-3, marks=_SLOW), 5e-3, 0.05, 0.2, -0.002, -0.1]
+)
 @pytest.mark.parametrize("body", ["cart", "motor"])
 def test_lugre_steady_sliding_gives_share_of_curve(v, body):
     share, sigma1 = (RP.share_c, RP.sigma1_c) if body == "cart" else (RP.share_m, RP.sigma1_1)

@@ -23,6 +23,7 @@ def _single_run_dir(out):
     return dirs[0]
 
 
+@pytest.mark.slow
 def test_run_step_lambda_s_sign_av_writes_signals_and_energy(cli, tmp_path):
     res = cli.invoke(app, ["run", "step", "--lambda", "s", "--sign", "av", "--duration", "5", "--out", str(tmp_path)])
     assert res.exit_code == 0, res.output
@@ -38,6 +39,7 @@ def test_run_step_lambda_s_sign_av_writes_signals_and_energy(cli, tmp_path):
     assert ts["contact_m2"].iloc[-1] == -1.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "args",
     [
@@ -77,6 +79,7 @@ def test_option_mapping(strategy, lambda_, sign, expected):
     assert _strategy_sets(strategy, lambda_, sign) == expected
 
 
+@pytest.mark.slow
 def test_initial_sign_with_a_disturbance(cli, tmp_path):
     args = ["run", "step", "--lambda", "s", "--initial-sign", "opposite", "--duration", "1", "--out", str(tmp_path)]
     args += ["--set", "trajectory.kind=hold", "--set", "scenario.force_n=140", "--set", "scenario.t_on_s=0.5"]
@@ -89,6 +92,7 @@ def test_initial_sign_with_a_disturbance(cli, tmp_path):
     assert ts["sign_trqctrl"].iloc[0] == -1.0 and ts["tau_m2_cmd_permille"].iloc[0] == -thesis["tau_trqctrl_permille"]
 
 
+@pytest.mark.slow
 def test_every_run_command_has_the_options(cli):
     for cmd in ("step", "step-infinite-jerk", "cosine"):
         res = cli.invoke(app, ["run", cmd, "--help"])
@@ -97,6 +101,7 @@ def test_every_run_command_has_the_options(cli):
             assert opt in res.output
 
 
+@pytest.mark.slow
 def test_list_strategies_prints_each_with_its_parameters(cli):
     res = cli.invoke(app, ["list", "strategies"], terminal_width=200)
     assert res.exit_code == 0

@@ -48,6 +48,7 @@ def test_zero_preload_is_no_compensation(stepper):
     assert stepper(S, preload_permille=0.0)(tau_totref=77.0) == (77.0, 77.0, 0.0, 0.0)
 
 
+@pytest.mark.slow
 def test_closed_loop_holds_both_gaps_and_costs_energy(run):
     ts, m = run("step", "strategy.name=constant-preload")
     _, none = run("step", "strategy.name=none")

@@ -62,6 +62,7 @@ def test_initial_sign(stepper):
     assert st(tau_totref=0.0, f_sign=-1.0) == (-143.0, 143.0, 1.0, 1.0)
 
 
+@pytest.mark.slow
 def test_closed_loop(run):
     ts, m = run("step", "strategy.name=distributed-integral")
     total = 2 * ts["tau_totref_permille"]
@@ -75,6 +76,7 @@ def test_closed_loop(run):
     assert m["settled"]
 
 
+@pytest.mark.slow
 def test_reversals_cross_each_gap_about_once(run):
     _, none = run("cosine", "strategy.name=none")
     _, di = run("cosine", "strategy.name=distributed-integral")

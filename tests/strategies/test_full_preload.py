@@ -41,6 +41,7 @@ def test_each_motor_keeps_its_direction_through_a_reversal(stepper):
             assert t1 + t2 == pytest.approx(2 * tau)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("experiment", ["step", "cosine"])
 def test_closed_loop_never_crosses_a_gap(run, experiment):
     ts, m = run(experiment, "strategy.name=full-preload")

@@ -55,6 +55,7 @@ def test_through_a_reversal(stepper):
     assert signs == [0.0, -1.0, -1.0, -1.0, 0.0]
 
 
+@pytest.mark.slow
 def test_closed_loop_costs_less_than_the_constant_preload(run):
     ts, m = run("step", "strategy.name=load-dependent-bias")
     _, cp = run("step", "strategy.name=constant-preload")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from dualmotor_cli.strategies import get_strategy
 
 
@@ -13,6 +15,7 @@ def test_single_motor_leaves_motor2_at_zero(stepper):
     assert stepper(get_strategy("single-motor"))(tau_totref=42.0) == (42.0, 0.0, 0.0, 0.0)
 
 
+@pytest.mark.slow
 def test_none_is_the_default_and_equals_thesis_without_switching(run):
     ts_none, _ = run("step")
     ts_th, _ = run("step", "strategy.name=thesis", "strategy.thesis.switching=none")

@@ -63,6 +63,7 @@ def test_error_p_switches_on_the_tracking_error(stepper):
     assert stepper(S, error="s")(e_s=200.0, p_error=0.002, **PARTS)[2] == 0.0
 
 
+@pytest.mark.slow
 def test_closed_loop_step_holds_motor2_on_its_flank(run):
     ts, m = run("step", "strategy.name=position-error")
     from dualmotor_cli import runner

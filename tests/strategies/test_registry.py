@@ -66,6 +66,7 @@ def test_step_has_the_cores_signature_and_keeps_lambda_and_sign_meaningful(name)
         assert mem[MEM_SIGN] in (-1.0, 0.0, 1.0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("experiment", ["step", "cosine"])
 @pytest.mark.parametrize("name", NAMES)
 def test_every_strategy_runs_and_reports_its_energy(run, name, experiment):
@@ -79,6 +80,7 @@ def test_every_strategy_runs_and_reports_its_energy(run, name, experiment):
     assert m["max_abs_error_mm"] < 1.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", OPPOSING)
 def test_motor2_opposes_motor1_at_standstill_and_pays_for_it(run, name):
     ts, m = run("step", f"strategy.name={name}")
@@ -115,6 +117,7 @@ def _outputs(step_of):
     return json.loads(step_of(_REFERENCE))
 
 
+@pytest.mark.slow
 def test_compiled_steps_agree_with_the_python_source():
     """Catches a stale numba cache: a cached step does not notice an edited helper it inlined (docs).
 

@@ -231,6 +231,7 @@ def _end(experiment="step"):
     return trajectory_end_s(runner.resolve(experiment).trajectory)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("switching", "sign"), [("s", "av"), ("s", "s"), ("v", "av")])
 def test_motor2_opposes_at_standstill_and_stays_on_its_flank(run, switching, sign):
     ts, m = run(
@@ -247,6 +248,7 @@ def test_motor2_opposes_at_standstill_and_stays_on_its_flank(run, switching, sig
     assert m["settled"]
 
 
+@pytest.mark.slow
 def test_regular_control_along_the_trajectory(run):
     ts, _ = run("step", "strategy.name=thesis", "strategy.thesis.switching=v")
     moving = ts[ts["v_traj_mm_s"].abs() >= 1.0]
@@ -254,6 +256,7 @@ def test_regular_control_along_the_trajectory(run):
     assert (moving["tau_m1_cmd_permille"] == moving["tau_m2_cmd_permille"]).all()
 
 
+@pytest.mark.slow
 def test_lambda_s_switches_by_distance_to_the_end_point(run):
     ts, _ = run("step", "strategy.name=thesis")
     e_s = (ts["s_traj_mm"] - ts["p_mm"]).abs()
@@ -264,6 +267,7 @@ def test_lambda_s_switches_by_distance_to_the_end_point(run):
     assert np.allclose(lam[mid], 1.0 - (e_s[mid] - 0.01) / 0.09, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_full_torque_control_at_rest_with_a_weight_keeps_motor2_on_its_flank(run):
     """Chapter 6 weight test at rest: motor 2's pinion stays on the flank its torque pushes it to."""
     for mode, flank in (("same", 1.0), ("opposite", -1.0)):
@@ -287,6 +291,7 @@ def test_full_torque_control_at_rest_with_a_weight_keeps_motor2_on_its_flank(run
         assert (held["tau_m1_cmd_permille"] * flank < 0).all()
 
 
+@pytest.mark.slow
 def test_energy_price_of_holding_the_gap(run):
     _, none = run("step", "strategy.name=none")
     _, th = run("step", "strategy.name=thesis")
