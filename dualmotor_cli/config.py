@@ -174,8 +174,8 @@ def _record(provenance: Provenance, key: str, value: Any, source: str) -> None:
 # ---------------------------------------------------------------------------------------------------------
 
 
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """SafeLoader that rejects duplicate mapping keys (plain PyYAML silently keeps the last one)."""
+class _UniqueKeys:
+    """Rejects duplicate mapping keys (plain PyYAML silently keeps the last one)."""
 
     def construct_mapping(self, node, deep=False):
         seen: dict[Any, int] = {}
@@ -194,6 +194,14 @@ class _UniqueKeyLoader(yaml.SafeLoader):
                 )
             seen[key] = key_node.start_mark.line
         return super().construct_mapping(node, deep=deep)
+
+
+class _UniqueKeyLoader(_UniqueKeys, yaml.SafeLoader):
+    """The pure-Python SafeLoader: slower, but its syntax errors say more (it names a stray tab)."""
+
+
+# libyaml's parser reads the configuration files 4x faster (every run and import composes them)
+_FastUniqueKeyLoader = type("_FastUniqueKeyLoader", (_UniqueKeys, getattr(yaml, "CSafeLoader", yaml.SafeLoader)), {})
 
 
 def _yaml_error_text(exc: yaml.YAMLError) -> str:
@@ -227,8 +235,13 @@ def load_yaml(path: str | Path) -> dict:
     except OSError as exc:
         raise ConfigError(f"cannot read file: {exc.strerror or exc}", source=src) from None
     try:
-        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.YAMLError as exc:
+        data = yaml.load(text, Loader=_FastUniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.YAMLError as fast_exc:
+        try:  # read it again for the more telling message of the pure-Python parser
+            yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
+            exc = fast_exc
+        except yaml.YAMLError as slow_exc:
+            exc = slow_exc
         raise ConfigError(_yaml_error_text(exc), source=src) from None
     if data is None:
         return {}

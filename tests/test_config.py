@@ -6,6 +6,7 @@ import dataclasses
 import math
 import pickle
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Literal
 
 import pytest
@@ -310,6 +311,22 @@ def test_load_yaml_errors(tmp_path):
         C.load_yaml(dup)
 
     assert C.load_yaml(write(tmp_path, "empty.yaml", "")) == {}
+
+    # a stray tab is named (the message of the pure-Python parser, which reads a file again after an error)
+    tab = write(tmp_path, "tab.yaml", "rack:\n\ta: 1\n")
+    with pytest.raises(ConfigError, match=r"line 2, column 1: found character '\\t'"):
+        C.load_yaml(tab)
+
+
+def test_libyaml_and_the_pure_python_loader_read_every_shipped_file_alike():
+    """The fast (libyaml) loader must not change a value: YAML 1.1 resolution (1e-4 is a string) is the same."""
+    root = Path(__file__).resolve().parent.parent
+    files = [*root.glob("experiments/**/*.yaml"), *root.glob("dualmotor_cli/reference/*.yaml")]
+    assert len(files) > 10
+    for f in files:
+        text = f.read_text(encoding="utf-8")
+        assert yaml.load(text, Loader=C._FastUniqueKeyLoader) == yaml.load(text, Loader=C._UniqueKeyLoader), f
+    assert yaml.load("x: 1e-4", Loader=C._FastUniqueKeyLoader) == {"x": "1e-4"}
 
 
 def test_deep_merge_is_pure():
