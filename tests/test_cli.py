@@ -8,6 +8,7 @@ from dualmotor_cli.cli import app
 cli = CliRunner()
 
 
+@pytest.mark.slow
 def test_run_step_prints_metrics_and_where_the_results_are(tmp_path):
     res = cli.invoke(app, ["run", "step", "--out", str(tmp_path), "--duration", "5"])
     assert res.exit_code == 0, res.output
@@ -16,6 +17,7 @@ def test_run_step_prints_metrics_and_where_the_results_are(tmp_path):
     assert (run_dir / "timeseries.csv").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("args", "needle"),
     [
@@ -34,6 +36,7 @@ def test_bad_input_is_one_line_and_exit_code_2(tmp_path, args, needle):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_diverging_simulation_exits_3_and_writes_nothing(tmp_path):
     res = cli.invoke(
         app,
@@ -43,6 +46,7 @@ def test_diverging_simulation_exits_3_and_writes_nothing(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_list_commands():
     for args in (["list", "strategies"], ["list", "parameters", "rack"], ["list", "experiments"]):
         res = cli.invoke(app, args)
@@ -51,6 +55,7 @@ def test_list_commands():
     assert cli.invoke(app, ["list", "parameters", "nope"]).exit_code == 2
 
 
+@pytest.mark.slow
 def test_raw_log_is_the_rack_io_in_table_2_1_units_and_identify_reads_it(tmp_path):
     import pandas as pd
 

@@ -21,6 +21,7 @@ def _invoke(*args: str):
     return runner.invoke(app, list(args))
 
 
+@pytest.mark.slow
 def test_finite_jerk_csv(tmp_path):
     out = tmp_path / "step.csv"
     res = _invoke(
@@ -43,6 +44,7 @@ def test_finite_jerk_csv(tmp_path):
     np.testing.assert_array_equal(df["p_mm"].to_numpy()[:-1], prof.sample(np.arange(13000) * 1e-3)["p_mm"])
 
 
+@pytest.mark.slow
 def test_infinite_jerk_csv_has_empty_jerk_and_honours_duration(tmp_path):
     out = tmp_path / "sub" / "inf.csv"
     res = _invoke("infinite-jerk", "--distance", "-600", "--v-max", "200", "--a-max", "100", "--out", str(out))
@@ -64,6 +66,7 @@ def test_infinite_jerk_csv_has_empty_jerk_and_honours_duration(tmp_path):
     assert (df["p_mm"][df["t_s"] >= 5.0] == -600.0).all()
 
 
+@pytest.mark.slow
 def test_cosine_csv(tmp_path):
     out = tmp_path / "cos.csv"
     res = _invoke("cosine", "--amplitude", "90", "--period", "3", "--duration", "6", "--out", str(out))
@@ -76,6 +79,7 @@ def test_cosine_csv(tmp_path):
     np.testing.assert_allclose(df["j_mm_s3"], -90 * w**3 * np.sin(w * df["t_s"]), atol=1e-9)
 
 
+@pytest.mark.slow
 def test_default_output_path(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     for args, name in (

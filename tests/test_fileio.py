@@ -119,6 +119,7 @@ def test_json_unserialisable_leaves_target(tmp_path):
     assert listing(tmp_path) == ["m.json"]
 
 
+@pytest.mark.slow
 def test_savefig(tmp_path):
     matplotlib = pytest.importorskip("matplotlib")
     matplotlib.use("Agg")

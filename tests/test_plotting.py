@@ -45,6 +45,7 @@ def test_figure_run_missing_column():
         figure_run(_frame().drop(columns=["enc_diff_m2_um"]), "x")
 
 
+@pytest.mark.slow
 def test_save_figure_writes_png_atomically(tmp_path):
     fig = figure_run(_frame(), "save")
     out = tmp_path / "sub" / "run.png"
@@ -67,6 +68,7 @@ def test_columns_constant():
     assert "p_error_mm" in FIGURE_RUN_COLUMNS
 
 
+@pytest.mark.slow
 def test_save_figure_without_suffix_is_png(tmp_path):
     out = save_figure(figure_run(_frame(), "nosuffix"), tmp_path / "figure")
     assert out.read_bytes()[:4] == b"\x89PNG"

@@ -42,6 +42,7 @@ def _log(n=200, **cols):
     return pd.DataFrame(base)
 
 
+@pytest.mark.slow
 def test_simulated_time_series_round_trips_through_raw_ticks(step_run, tmp_path):
     cfg, ts = step_run
     log = raw_log_from_timeseries(ts, cfg.rack)
@@ -59,6 +60,7 @@ def test_simulated_time_series_round_trips_through_raw_ticks(step_run, tmp_path)
     assert s.t_s[1] - s.t_s[0] == pytest.approx(1e-3)
 
 
+@pytest.mark.slow
 def test_written_csv_has_integer_columns_and_optional_extras(step_run, tmp_path):
     cfg, ts = step_run
     path = write_raw_log(raw_log_from_timeseries(ts, cfg.rack), tmp_path / "raw.csv")
@@ -90,6 +92,7 @@ def _write(tmp_path, df, name="log.csv"):
     return p
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("mutate", "words"),
     [

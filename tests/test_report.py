@@ -44,6 +44,7 @@ def step_dir(tmp_path_factory):
     )
 
 
+@pytest.mark.slow
 def test_report_of_two_runs_has_tables_embedded_figures_and_says_what_is_missing(step_dir):
     md_path, html_path = report.write_report(step_dir)
     md, html = md_path.read_text(), html_path.read_text()
@@ -66,6 +67,7 @@ def test_report_of_two_runs_has_tables_embedded_figures_and_says_what_is_missing
     assert md.count("**Missing:**") >= 5 and html.count('class="missing"') == md.count("**Missing:**")
 
 
+@pytest.mark.slow
 def test_findings_of_the_step_report_compare_our_numbers(step_dir):
     found = {f.key: f for f in suite.findings(suite.load_results(step_dir))}
     assert found["step"].verdict in ("agrees", "partly agrees", "disagrees")
@@ -73,6 +75,7 @@ def test_findings_of_the_step_report_compare_our_numbers(step_dir):
     assert found["limit_cycles"].verdict == "not run" and found["weight"].verdict == "not run"
 
 
+@pytest.mark.slow
 def test_report_with_weight_runs_draws_the_backlash_traversal(tmp_path):
     short = ["scenario.t_off_s=5", "simulation.duration_s=7", "scenario.force_sign_relative_to_motor2=same"]
     make_results(
@@ -93,6 +96,7 @@ def test_report_with_weight_runs_draws_the_backlash_traversal(tmp_path):
     assert html_path.read_text().count("data:image/png;base64,") == 4  # 6.6, 6.7, 6.8, 6.12
 
 
+@pytest.mark.slow
 def test_report_uses_the_summary_row_when_a_run_directory_is_gone(tmp_path):
     make_results(tmp_path, [("step", "none", ["strategy.name=none", "simulation.duration_s=4"])])
     for d in tmp_path.glob("step-*"):
@@ -108,12 +112,14 @@ def test_report_uses_the_summary_row_when_a_run_directory_is_gone(tmp_path):
 cli = CliRunner()
 
 
+@pytest.mark.slow
 def test_cli_report_exit_0(step_dir):
     res = cli.invoke(app, ["report", str(step_dir)])
     assert res.exit_code == 0, res.output
     assert "report.html" in res.output
 
 
+@pytest.mark.slow
 def test_cli_report_without_summary_is_one_line_and_exit_2(tmp_path):
     res = cli.invoke(app, ["report", str(tmp_path)])
     assert res.exit_code == 2

@@ -16,6 +16,7 @@ def step_result(tmp_path_factory):
     return runner.run_experiment("step", out_root=out), out
 
 
+@pytest.mark.slow
 def test_step_writes_the_four_result_files(step_result):
     result, out = step_result
     assert result.path.parent == out and result.path.name.startswith("step-")
@@ -30,6 +31,7 @@ def test_step_writes_the_four_result_files(step_result):
     assert abs(metrics["final_error_mm"]) < 1e-4
 
 
+@pytest.mark.slow
 def test_saved_config_reproduces_the_run_exactly(step_result, tmp_path):
     result, _ = step_result
     again = runner.run_experiment("step", [result.path / "config.yaml"], out_root=tmp_path)
@@ -38,6 +40,7 @@ def test_saved_config_reproduces_the_run_exactly(step_result, tmp_path):
     assert again.metrics == result.metrics
 
 
+@pytest.mark.slow
 def test_set_overrides_change_the_config_and_its_hash():
     base = runner.resolve("step")
     other = runner.resolve("step", sets=["rack.gap_motor1_um=200", "trajectory.distance_mm=1e2"])
@@ -107,6 +110,7 @@ def test_other_experiments_run(experiment):
     assert metrics["max_abs_error_mm"] < 0.1
 
 
+@pytest.mark.slow
 def test_resolved_config_yaml_is_plain_and_complete(step_result):
     result, _ = step_result
     saved = yaml.safe_load((result.path / "config.yaml").read_text())

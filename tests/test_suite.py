@@ -25,6 +25,7 @@ def simulate(experiment, *sets):
 # ------------------------------------------------------------------------------ experiments' analyses
 
 
+@pytest.mark.slow
 def test_limit_cycle_is_removed_in_full_torque_control():
     _, regular = simulate("limit-cycle")
     _, torque = simulate("limit-cycle", *THESIS["lv_av"])
@@ -35,6 +36,7 @@ def test_limit_cycle_is_removed_in_full_torque_control():
     assert regular["lc_samples"] == 5001 and torque["lambda_min_applied"] == 1.0  # λ = 1 throughout
 
 
+@pytest.mark.slow
 def test_weight_with_a_smooth_rise_gives_errors_of_tens_of_um_a_true_step_more():
     smooth = {c: simulate("weight", f"scenario.force_sign_relative_to_motor2={c}")[1] for c in ("same", "opposite")}
     step = {
@@ -57,6 +59,7 @@ def test_weight_with_a_smooth_rise_gives_errors_of_tens_of_um_a_true_step_more()
     assert m["scenario_t_on_s"] == 3.0 and m["scenario_rise_s"] == 1.0
 
 
+@pytest.mark.slow
 def test_stiffness_slope_is_positive_and_finite():
     # the direction that keeps each setting's motors on their flanks (no compensation: against their torque)
     for key, case in (("none", "opposite"), ("ls_av", "same")):

@@ -81,6 +81,7 @@ def test_expansion_is_the_cartesian_product_in_file_order(tmp_path):
     assert all(r.overrides in (("load=light",), ("load=heavy",)) for r in cosine)  # the block's empty grid
 
 
+@pytest.mark.slow
 def test_identifying_columns_come_from_the_resolved_configuration(tmp_path):
     same = {"same": ["strategy.{strategy}.initial_sign=same"]}
     data = {
@@ -120,6 +121,7 @@ def test_runs_with_the_same_resolved_configuration_are_planned_once(tmp_path):
 # --- running ---------------------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_parallel_sweep_writes_run_dirs_and_one_summary_row_per_run(tmp_path):
     data = {
         "name": "par",
@@ -149,6 +151,7 @@ def test_parallel_sweep_writes_run_dirs_and_one_summary_row_per_run(tmp_path):
     assert (out / "sweep.yaml").is_file()
 
 
+@pytest.mark.slow
 def test_failed_and_diverging_runs_are_reported_and_the_others_complete(tmp_path):
     data = {
         "experiments": ["step"],
@@ -170,6 +173,7 @@ def test_failed_and_diverging_runs_are_reported_and_the_others_complete(tmp_path
     assert len([p for p in out.iterdir() if p.is_dir()]) == 1  # a failed run writes nothing
 
 
+@pytest.mark.slow
 def test_only_divergence_exits_3(tmp_path):
     data = {"experiments": ["step"], "grid": {"rack.mesh_stiffness_n_per_um": [30.0, 1e5]}}
     path = write_sweep(tmp_path, {**data, "sets": [*SHORT, "simulation.substeps=1"]})
@@ -177,6 +181,7 @@ def test_only_divergence_exits_3(tmp_path):
     assert res.exit_code == 3, res.output
 
 
+@pytest.mark.slow
 def test_resume_after_a_kill_runs_only_what_is_missing(tmp_path):
     data = {"experiments": ["step"], "grid": {"rack.gap_motor1_um": [150.0, 200.0, 256.9]}, "sets": SHORT}
     path, out = write_sweep(tmp_path, data), tmp_path / "out"
@@ -202,6 +207,7 @@ def test_resume_after_a_kill_runs_only_what_is_missing(tmp_path):
     assert not list(out.glob(".*.tmp-*"))
 
 
+@pytest.mark.slow
 def test_existing_sweep_is_refused_without_resume_or_force(tmp_path):
     path, out = write_sweep(tmp_path, {"experiments": ["step"], "sets": SHORT}), tmp_path / "out"
     assert invoke(path, "--out", out, "--quiet", "--no-report").exit_code == 0
@@ -211,6 +217,7 @@ def test_existing_sweep_is_refused_without_resume_or_force(tmp_path):
     assert invoke(path, "--out", out, "--resume", "--force").exit_code == 2
 
 
+@pytest.mark.slow
 def test_interrupt_keeps_a_consistent_summary(tmp_path):
     data = {"experiments": ["step"], "grid": {"rack.gap_motor1_um": [150.0, 200.0, 256.9]}, "sets": SHORT}
     spec = sw.load_sweep(write_sweep(tmp_path, data))
@@ -225,6 +232,7 @@ def test_interrupt_keeps_a_consistent_summary(tmp_path):
     assert len(read_rows(tmp_path / "out" / "summary.csv")) == 1
 
 
+@pytest.mark.slow
 def test_extra_sets_apply_to_every_run(tmp_path):
     path = write_sweep(tmp_path, {"experiments": ["step", "cosine"]})
     out = tmp_path / "out"
@@ -233,6 +241,7 @@ def test_extra_sets_apply_to_every_run(tmp_path):
     assert {r["duration_s"] for r in read_rows(out / "summary.csv")} == {"1.0"}
 
 
+@pytest.mark.slow
 def test_dry_run_lists_the_runs_and_runs_nothing(tmp_path):
     out = tmp_path / "out"
     res = invoke(write_sweep(tmp_path, GRID_SWEEP), "--out", out, "--dry-run")
@@ -271,6 +280,7 @@ def test_bad_sweep_file_is_one_line_naming_key_and_file_exit_2(tmp_path, data, n
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
 def test_sweep_file_syntax_error_and_missing_file(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("experiments: [step\n")
@@ -298,6 +308,7 @@ def fake_report_module(monkeypatch, write_report):
     monkeypatch.setattr(dualmotor_cli, "report", mod, raising=False)
 
 
+@pytest.mark.slow
 def test_report_is_written_after_the_runs(tmp_path, monkeypatch):
     calls = []
 
@@ -316,6 +327,7 @@ def test_report_is_written_after_the_runs(tmp_path, monkeypatch):
     assert calls == [out] and "report.md" in res.output
 
 
+@pytest.mark.slow
 def test_a_report_that_cannot_be_built_fails_the_sweep(tmp_path, monkeypatch):
     def write_report(results_dir):
         raise ValueError("no figures")
@@ -341,6 +353,7 @@ def test_repository_sweep_files_are_valid(name):
     assert runs and spec.name == name
 
 
+@pytest.mark.slow
 def test_thesis_suite_has_the_chapter_6_combinations_and_every_run_resolves(tmp_path):
     try:
         spec = sw.load_sweep(REPO_SWEEPS / "thesis.yaml")
@@ -363,6 +376,7 @@ def test_thesis_suite_has_the_chapter_6_combinations_and_every_run_resolves(tmp_
     assert edges == {0.0, 0.25, 0.5, 1.0, 2.0}  # the report's argument for the default edge time
 
 
+@pytest.mark.slow
 def test_report_required_but_missing_fails_and_auto_skips(tmp_path, monkeypatch):
     import importlib.util
 

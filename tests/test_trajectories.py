@@ -203,6 +203,7 @@ def _thesis_case_times(case: int, p: float, v: float, a: float, j: float) -> tup
 # ------------------------------------------------------------------------------------ property tests
 
 
+@pytest.mark.slow
 @FAST
 @given(distances, v_limits, a_limits, j_limits)
 def test_finite_jerk_step_properties(distance, v, a, j):
@@ -210,6 +211,7 @@ def test_finite_jerk_step_properties(distance, v, a, j):
     _check_step(prof)
 
 
+@pytest.mark.slow
 @FAST
 @given(distances, v_limits, a_limits)
 def test_infinite_jerk_step_properties(distance, v, a):
@@ -217,6 +219,7 @@ def test_infinite_jerk_step_properties(distance, v, a):
     _check_step(prof)
 
 
+@pytest.mark.slow
 @FAST
 @given(distances.filter(lambda d: d != 0.0), v_limits, a_limits, j_limits)
 def test_finite_jerk_case_reaches_its_active_constraints(distance, v, a, j):
@@ -239,6 +242,7 @@ def test_finite_jerk_case_reaches_its_active_constraints(distance, v, a, j):
     assert {abs(x) for x in prof.sample(np.array([prof.t_j_s / 2]))["j_mm_s3"]} == {j}
 
 
+@pytest.mark.slow
 @FAST
 @given(distances.filter(lambda d: d != 0.0), v_limits, a_limits, j_limits)
 def test_finite_jerk_case_is_the_only_feasible_one(distance, v, a, j):
@@ -265,6 +269,7 @@ def test_finite_jerk_case_is_the_only_feasible_one(distance, v, a, j):
         assert math.isclose(duration, prof.duration_s, rel_tol=1e-5)
 
 
+@pytest.mark.slow
 @FAST
 @given(distances.filter(lambda d: d != 0.0), v_limits, a_limits)
 def test_infinite_jerk_case_reaches_its_active_constraints(distance, v, a):
@@ -280,6 +285,7 @@ def test_infinite_jerk_case_reaches_its_active_constraints(distance, v, a):
         assert math.isclose(prof.t_a_s, math.sqrt(abs(distance) / a), rel_tol=1e-12)
 
 
+@pytest.mark.slow
 @FAST
 @given(distances, v_limits, a_limits, j_limits)
 def test_negative_distance_mirrors_positive(distance, v, a, j):
@@ -602,6 +608,7 @@ def _backward_iteration(p, v, delta, repeating):
     return s
 
 
+@pytest.mark.slow
 @settings(max_examples=200, deadline=None)
 @given(
     st.lists(

@@ -14,6 +14,7 @@ from dualmotor_cli.identify.backlash import identify_backlash, simulate_backlash
 from dualmotor_cli.rawlog import validate_raw_log
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("gaps", [None, (200.0, 120.0), (80.0, 300.0)])
 def test_gives_back_the_rack_gaps_within_3_percent(rack, gaps):
     r = rack if gaps is None else replace(rack, gap_motor1_um=gaps[0], gap_motor2_um=gaps[1])

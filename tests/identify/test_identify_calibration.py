@@ -27,6 +27,7 @@ def quick():
     return identified, report.calibration_checks(identified)
 
 
+@pytest.mark.slow
 def test_identified_values_have_the_required_keys(quick):
     identified, _ = quick
     assert set(REQUIRED) <= set(identified)
@@ -34,6 +35,7 @@ def test_identified_values_have_the_required_keys(quick):
     assert len(identified["b"]) == 3
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "name", ["Δp_1 gap motor 1", "Δp_2 gap motor 2", "single-motor static friction", "top speed, both motors"]
 )
@@ -42,6 +44,7 @@ def test_calibration_targets_unaffected_by_the_friction_experiment(quick, name):
     assert row["pass"], row
 
 
+@pytest.mark.slow
 def test_every_calibration_target_passes(quick):
     failed = [r for r in quick[1] if r["pass"] is False]
     assert not failed, failed
@@ -50,6 +53,7 @@ def test_every_calibration_target_passes(quick):
     assert any(k.startswith("friction curve") and v == 10 for k, v in tolerances.items())
 
 
+@pytest.mark.slow
 def test_the_controller_identified_set_is_what_the_identification_gives(quick):
     """Guards the numbers in control/params.py against drifting from the rack (rerun `identify all` if it fails)."""
     identified, _ = quick
@@ -83,6 +87,7 @@ def test_calibration_checks_flag_a_value_outside_its_tolerance():
     assert any(r["pass"] is False for r in report.calibration_checks(worse, ref) if "friction" in r["quantity"])
 
 
+@pytest.mark.slow
 def test_feedforward_presets():
     c = runner.resolve("step").controller
     assert c.feedforward in FEEDFORWARD_SETS
@@ -101,6 +106,7 @@ def test_feedforward_presets():
     assert with_feedforward(own.controller, "identified").dynamic_b == FEEDFORWARD_SETS["identified"]["dynamic_b"]
 
 
+@pytest.mark.slow
 def test_behaviour_targets_are_measured_and_met():
     behaviour, runs = report.behaviour_targets()
     names = [b.target for b in behaviour]

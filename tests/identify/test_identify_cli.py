@@ -36,6 +36,7 @@ def logs(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("experiment", EXPERIMENTS)
 def test_raw_log_round_trip_gives_the_same_values(experiment, logs, tmp_path):
     """simulate -> raw CSV -> --from-log: the same identified values as the in-memory analysis of that log."""
@@ -51,6 +52,7 @@ def test_raw_log_round_trip_gives_the_same_values(experiment, logs, tmp_path):
     pd.testing.assert_frame_equal(read_raw_log(out / "raw_log.csv"), read_raw_log(logs[experiment]))
 
 
+@pytest.mark.slow
 def test_simulated_experiment_writes_figures(tmp_path):
     r = _run("backlash", "--out", tmp_path / "bl")
     assert r.exit_code == 0, r.output
@@ -58,6 +60,7 @@ def test_simulated_experiment_writes_figures(tmp_path):
     assert "gap_motor1_um" in r.output
 
 
+@pytest.mark.slow
 def test_dynamic_figures_mirror_the_thesis(tmp_path, logs):
     r = _run("dynamic", "--from-log", logs["dynamic"], "--out", tmp_path / "dy")
     assert r.exit_code == 0, r.output
@@ -66,6 +69,7 @@ def test_dynamic_figures_mirror_the_thesis(tmp_path, logs):
                                                         (10, "torque"), (11, "final_data"), (12, "fit"))}  # fmt: skip
 
 
+@pytest.mark.slow
 def test_log_without_the_optional_columns_still_identifies(tmp_path):
     p = tmp_path / "bare.csv"
     assert _run("simulate-log", "dynamic", "--out", p, "--no-extras").exit_code == 0
@@ -85,6 +89,7 @@ def _bad(tmp_path, name, mutate, logs, experiment="backlash"):
     return p
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("mutate", "words"),
     [
@@ -112,6 +117,7 @@ def test_bad_logs_exit_2_name_the_problem_and_leave_output_untouched(tmp_path, l
     assert (out / "identified.json").read_text() == "previous result\n"
 
 
+@pytest.mark.slow
 def test_a_log_of_another_experiment_is_a_clear_error(tmp_path, logs):
     r = _run("top-speed", "--from-log", logs["backlash"], "--out", tmp_path / "x")
     assert r.exit_code == 2
@@ -119,6 +125,7 @@ def test_a_log_of_another_experiment_is_a_clear_error(tmp_path, logs):
     assert not (tmp_path / "x").exists()
 
 
+@pytest.mark.slow
 def test_bad_configuration_and_unknown_experiment_exit_2(tmp_path):
     r = _run("backlash", "--set", "rack.gap_motor1_um=-3", "--out", tmp_path / "x")
     assert r.exit_code == 2 and "rack.gap_motor1_um" in r.output
@@ -127,6 +134,7 @@ def test_bad_configuration_and_unknown_experiment_exit_2(tmp_path):
     assert not (tmp_path / "x").exists() and not (tmp_path / "x.csv").exists()
 
 
+@pytest.mark.slow
 def test_identify_all_writes_the_report(tmp_path):
     out = tmp_path / "identification"
     out.mkdir()
@@ -142,6 +150,7 @@ def test_identify_all_writes_the_report(tmp_path):
     assert {p.name for p in out.iterdir()} >= {*EXPERIMENTS, "report.md", "identified.json"}
 
 
+@pytest.mark.slow
 def test_export_raw_converts_a_run_result(tmp_path):
     from dualmotor_cli.rawlog import raw_log_from_timeseries
 

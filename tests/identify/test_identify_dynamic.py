@@ -21,6 +21,7 @@ def log(rack):
     return simulate_dynamic_log(rack)
 
 
+@pytest.mark.slow
 def test_b3_is_the_rack_total_mass(log, rack):
     res = identify_dynamic(log)
     b1, b2, b3 = res.values["b"]
@@ -31,6 +32,7 @@ def test_b3_is_the_rack_total_mass(log, rack):
         assert col in res.processed.columns
 
 
+@pytest.mark.slow
 def test_b3_follows_a_heavier_cart(rack):
     heavy = replace(rack, cart_mass_kg=320.0)
     res = identify_dynamic(simulate_dynamic_log(heavy))
@@ -42,6 +44,7 @@ def test_b3_formula():
     assert b3_from_mass(383.0) == pytest.approx(0.493, rel=0.002)
 
 
+@pytest.mark.slow
 def test_tau_ref_reconstructed_from_the_motor_references(log):
     full = identify_dynamic(log).values["b"]
     no_tau = identify_dynamic(log.drop(columns=["tau_ref"]), controller=ControllerParams()).values["b"]

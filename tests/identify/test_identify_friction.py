@@ -27,6 +27,7 @@ def result(rack):
     return identify_friction(simulate_friction_log(rack))
 
 
+@pytest.mark.slow
 def test_every_stationary_point_is_the_rack_friction(result, rack):
     pts = result.tables["stationary_points"]
     assert len(pts) == 50  # 25 speeds, both directions
@@ -34,6 +35,7 @@ def test_every_stationary_point_is_the_rack_friction(result, rack):
     np.testing.assert_allclose(pts["tau_permille"].abs(), rack_curve_permille(rack, pts["v_mm_s"]), rtol=0.01)
 
 
+@pytest.mark.slow
 def test_identified_curve_within_10_percent_of_the_rack_curve(result, rack):
     v = np.linspace(0.5, 200.0, 400)  # where the grid measured
     from dualmotor_cli.identify.friction import friction_magnitude

@@ -80,6 +80,7 @@ def test_piecewise_fit_recovers_two_polynomials_switching_at_their_intersection(
     assert np.polyval(fit.poly1, fit.breakpoint) == pytest.approx(np.polyval(fit.poly2, fit.breakpoint))
 
 
+@pytest.mark.slow
 @settings(max_examples=40, deadline=None)
 @given(
     slope=st.floats(-6.0, -1.0),

@@ -10,6 +10,7 @@ from dualmotor_cli.identify import IdentificationError
 from dualmotor_cli.identify.static_friction import identify_static_friction, simulate_static_friction_log
 
 
+@pytest.mark.slow
 def test_breakaway_with_motor2_dragged_is_the_whole_rack_breakaway(rack):
     res = identify_static_friction(simulate_static_friction_log(rack))
     v = res.values
@@ -21,6 +22,7 @@ def test_breakaway_with_motor2_dragged_is_the_whole_rack_breakaway(rack):
     assert v["static_friction_permille"] == pytest.approx(np.mean(v["static_friction_each_permille"]))
 
 
+@pytest.mark.slow
 def test_first_ramp_away_from_motor2_overcomes_the_rail_and_motor1_only(rack):
     res = identify_static_friction(simulate_static_friction_log(rack, drag_motor2=False, repetitions=2))
     tab = res.tables["breakaways"]
