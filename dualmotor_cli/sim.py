@@ -4,17 +4,22 @@ One implementation serves every use (single runs, identification, sweeps, benchm
 compiled by numba (``cache=True`` keeps start-up short; ``nogil=True`` lets threads run batches on all cores).
 :func:`simulate` is the Python entry point: it packs parameters, calls the core and returns a DataFrame.
 
+The rack's side (its state, what it shows at a sample instant, its sensors, its divergence checks, one substep)
+is :mod:`dualmotor_cli.rack`; the core does not know the state's layout.
+
 Order of events in sample k (t_k = k h):
 
 1. read the sensors at t_k in their raw types (table 2.1): linear encoder (UDINT), motor encoders (DINT),
-   measured torques (INT);
+   measured torques (INT) (:func:`.rack.state.observe`, :func:`.rack.sensors.read_sensors`);
 2. p(k) from the linear encoder relative to the start; v_uflt (eq. 4.1, v_uflt(0) = 0), v_flt (eq. 4.2);
 3. position P (eq. 4.5) with v_traj fed forward, velocity PI (eqs. 4.3/4.4; forward-Euler integral updated
    after use and held while |τ_totref| is saturated), feed-forward τ_fric (eqs. 4.6-4.9) + τ_dyn (eq. 4.10);
 4. the strategy turns τ_totref into the two motor torques (the seam of chapter 5); an open-loop override may
    replace them (identification experiments);
-5. INT conversion and saturation; the command reaches the drives ``command_delay_samples`` later;
-6. the rack is integrated over [t_k, t_k+1) in ``substeps`` equal substeps with the external force of sample k.
+5. INT conversion and saturation (:func:`.rack.sensors.drive_command_permille`); the command reaches the drives
+   ``command_delay_samples`` later;
+6. the rack is integrated over [t_k, t_k+1) in ``substeps`` equal substeps with the external force of sample k
+   (:func:`.rack.dynamics.rack_substep`), then checked for NaN and runaways (:func:`.rack.state.check_state`).
 """
 
 from __future__ import annotations
