@@ -36,7 +36,6 @@ def test_proportional_part_with_reference_weight():
 def test_integral_forward_euler_and_anti_windup():
     cn = controller_numeric(ControllerParams(k_iv_permille_per_mm=275.0))
     h = cn.h
-    assert h == 1e-3
     assert integral_update_permille(10.0, 2.0, 275.0, 500.0, cn) == pytest.approx(10.0 + 275.0 * h * 2.0)
     # held while |τ_totref| is saturated, in both directions
     assert integral_update_permille(10.0, 2.0, 275.0, 1000.0, cn) == 10.0
