@@ -138,7 +138,10 @@ def test_the_package_reads_the_repositorys_yaml_through_one_link():
     tracked = subprocess.run(
         ["git", "ls-files", "dualmotor_cli"], cwd=REPO, capture_output=True, text=True, check=True
     ).stdout.split()
-    assert [t for t in tracked if t.endswith(".yaml")] == ["dualmotor_cli/reference/thesis_values.yaml"]
+    shipped = {f.name: f.read_bytes() for f in [*EXPERIMENTS.glob("*.yaml"), *EXPERIMENTS.glob("sweeps/*.yaml")]}
+    for t in (t for t in tracked if t.endswith((".yaml", ".yml"))):
+        assert Path(t).name not in shipped, f"{t}: a second copy of an experiments file"
+        assert (REPO / t).read_bytes() not in shipped.values(), f"{t}: a second copy of an experiments file"
 
 
 @pytest.mark.slow
