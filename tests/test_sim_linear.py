@@ -33,6 +33,9 @@ from dualmotor_cli.rack import RackParams, rack_numeric
 from dualmotor_cli.sim import simulate
 from dualmotor_cli.strategies import get_strategy
 
+#: Whole closed-loop runs: in the slow suite (the quick loop is pytest -m "not slow").
+pytestmark = pytest.mark.slow
+
 H = SAMPLE_TIME_S
 N_U = 5  # p_traj, v_traj, a_traj, f_ext, 1
 COMPARED = ("p_mm", "tau_totref_permille", "v_flt_mm_s")
@@ -64,6 +67,8 @@ def _controller(dyn: bool, variant: str = "plain", beta_v: float = 1.0) -> Contr
         k_p_per_s=60.0,
         k_v_permille_per_mm_s=37.5,
         k_iv_permille_per_mm=275.0,
+        k_iv_slope_permille_s_per_mm2=0.575,  # table 4.2's schedule (used by gain_scheduled only)
+        k_iv_offset_permille_per_mm=38.5,
     )
 
 
