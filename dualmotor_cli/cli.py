@@ -1,87 +1,277 @@
 """Command-line interface: a thin Typer layer over :mod:`dualmotor_cli.runner` and friends.
 
 Exit codes: 0 success, 2 bad input (configuration, files, options), 3 the simulation diverged.
+
+Start-up is kept short (``dualmotor --help`` and ``dualmotor list ...`` in a fraction of a second): this module
+imports only Typer; the runner, numba, pandas and matplotlib are imported inside the commands that need them,
+and the sub-apps of :data:`LAZY_SUBAPPS` only when their command runs.  Help texts are printed literally (no rich
+markup), so units in brackets (``[s]``, ``[um]``) survive.
 """
 
 from __future__ import annotations
 
+import contextlib
+import importlib
+import logging
 import sys
+import time
+from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.table import Table
+from typer.core import TyperCommand, TyperGroup
 
-from . import runner
-from .commands import identify as identify_cmd
-from .commands import logs as logs_cmd
-from .commands import report as report_cmd
-from .commands import rerun as rerun_cmd
-from .commands import sweep
-from .commands import trajectory as trajectory_cmd
 from .commands._common import (
     ConfigOpt,
     ExpDirOpt,
+    RackOpt,
     SetOpt,
+    TimeseriesFormat,
     TimeseriesOpt,
     console,
     err_console,
     fail,
     one_line_errors,
+    usage_errors_one_line,
 )
-from .config import ConfigError
-from .rundir import check_timeseries_format
-from .strategies import REGISTRY
-from .strategies.base import param_index
+
+log = logging.getLogger(__name__)
+
+#: Sub-apps imported only when their command runs (or its help is asked for): name -> (module, the one-line
+#: help ``dualmotor --help`` lists; the sub-app's own help says more).
+LAZY_SUBAPPS: dict[str, tuple[str, str]] = {
+    "trajectory": (
+        "dualmotor_cli.commands.trajectory",
+        "Generate the trajectories of thesis chapter 3 (steps, cosine), sampled at 1 ms, as CSV.",
+    ),
+    "report": (
+        "dualmotor_cli.commands.report",
+        "Write report.md and report.html (figures embedded) of a directory of runs: thesis chapter 6 reproduced.",
+    ),
+    "sweep": (
+        "dualmotor_cli.commands.sweep",
+        "Run a sweep file (experiments x strategies x variants x grids x repetitions) in parallel.",
+    ),
+    "identify": (
+        "dualmotor_cli.commands.identify",
+        "Identify the rack's backlash, friction, static friction, dynamics and top speed (thesis 2.2-4.4), on "
+        "the simulated rack or from a rack's logs.",
+    ),
+    "rerun": (
+        "dualmotor_cli.commands.rerun",
+        "Simulate RUN_DIR's run again from its config.yaml and write its time series into RUN_DIR.",
+    ),
+}
+
+#: Single commands imported only when they run: name -> (module, function, one-line help).
+LAZY_COMMANDS: dict[str, tuple[str, str, str]] = {
+    "export-log": (
+        "dualmotor_cli.commands.logs",
+        "export_log",
+        "Write a run's rack I/O as a raw log or a TwinCAT Scope View export (to test identification on it).",
+    ),
+    "replay": (
+        "dualmotor_cli.commands.logs",
+        "replay",
+        "Replay a recorded log's references on the twin and report how far the twin is from the measurement.",
+    ),
+}
+
+
+class _RootGroup(TyperGroup):
+    """The root command: usage errors on one line (exit 2), sub-apps of :data:`LAZY_SUBAPPS` imported on use."""
+
+    def make_context(self, info_name, args, parent=None, **extra):
+        with usage_errors_one_line():
+            return super().make_context(info_name, args, parent=parent, **extra)
+
+    def invoke(self, ctx):
+        with usage_errors_one_line():
+            return super().invoke(ctx)
+
+    def list_commands(self, ctx) -> list[str]:
+        lazy = [*LAZY_SUBAPPS, *LAZY_COMMANDS]
+        return [*super().list_commands(ctx), *(n for n in lazy if n not in self.commands)]
+
+    def get_command(self, ctx, cmd_name: str):
+        if cmd_name in LAZY_SUBAPPS and cmd_name not in self.commands:
+            sub = importlib.import_module(LAZY_SUBAPPS[cmd_name][0]).app
+            sub.rich_markup_mode = None  # literal help, as everywhere else
+            group = typer.main.get_group(sub)
+            group.name = cmd_name
+            self.commands[cmd_name] = group
+        elif cmd_name in LAZY_COMMANDS and cmd_name not in self.commands:
+            module, attr, _ = LAZY_COMMANDS[cmd_name]
+            single = typer.Typer(rich_markup_mode=None)
+            single.command(cmd_name)(getattr(importlib.import_module(module), attr))
+            self.commands[cmd_name] = typer.main.get_command(single)
+        return super().get_command(ctx, cmd_name)
+
+    def format_commands(self, ctx, formatter) -> None:
+        rows = []
+        for name in self.list_commands(ctx):
+            if name in LAZY_SUBAPPS and name not in self.commands:
+                rows.append((name, LAZY_SUBAPPS[name][1]))
+            elif name in LAZY_COMMANDS and name not in self.commands:
+                rows.append((name, LAZY_COMMANDS[name][2]))
+            else:
+                cmd = self.get_command(ctx, name)
+                if cmd is not None and not cmd.hidden:
+                    rows.append((name, cmd.get_short_help_str(limit=200)))
+        if rows:
+            with formatter.section("Commands"):
+                formatter.write_dl(rows)
+
 
 app = typer.Typer(
+    cls=_RootGroup,
     help="dualmotor: simulate and compare dual-motor backlash compensation on a rack-and-pinion joint.",
     no_args_is_help=True,
-    add_completion=False,
+    add_completion=True,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,
 )
-run_app = typer.Typer(help="Run an experiment on the simulated rack and write its results.", no_args_is_help=True)
-list_app = typer.Typer(help="List what can be configured.", no_args_is_help=True)
-app.add_typer(run_app, name="run")
-app.add_typer(list_app, name="list")
-app.add_typer(trajectory_cmd.app, name="trajectory")
-app.add_typer(report_cmd.app, name="report")
-app.add_typer(sweep.app, name="sweep")
-app.add_typer(identify_cmd.app, name="identify")
-app.add_typer(rerun_cmd.app, name="rerun")
-app.command("export-log")(logs_cmd.export_log)
-app.command("replay")(logs_cmd.replay)
+list_app = typer.Typer(help="List what can be configured: experiments, rack profiles, strategies, parameters.")
+app.add_typer(list_app, name="list", no_args_is_help=True)
 
-OutOpt = Annotated[Path, typer.Option("--out", "-o", help="results root; the run goes to OUT/<experiment>-<hash>")]
-DurationOpt = Annotated[float | None, typer.Option("--duration", help="simulated time [s]")]
-SubstepsOpt = Annotated[int | None, typer.Option("--substeps", help="rack substeps per 1 ms sample")]
-StrategyOpt = Annotated[
-    str | None, typer.Option("--strategy", help="compensation strategy (dualmotor list strategies)")
+
+@app.callback()
+def _root(
+    verbose: Annotated[
+        int,
+        typer.Option(
+            "--verbose",
+            "-v",
+            count=True,
+            show_default=False,
+            help="more on stderr: -v what is done (INFO), -vv details (DEBUG); before the command: dualmotor -v run",
+        ),
+    ] = 0,
+    log_file: Annotated[
+        Path | None,
+        typer.Option(
+            "--log-file", dir_okay=False, metavar="FILE", help="append the log (DEBUG and up, with times) to this file"
+        ),
+    ] = None,
+) -> None:
+    """dualmotor: simulate and compare dual-motor backlash compensation on a rack-and-pinion joint."""
+    from .log import setup_logging
+
+    try:
+        setup_logging(verbose, log_file, console=err_console)
+    except OSError as exc:
+        raise fail(f"--log-file {log_file}: {exc.strerror or exc}") from None
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Options
+# ---------------------------------------------------------------------------------------------------------
+
+
+class Lambda(StrEnum):
+    """``--lambda``: the thesis's switching variable λ (``none``: no compensation)."""
+
+    none = "none"
+    v = "v"
+    s = "s"
+
+
+class Sign(StrEnum):
+    """``--sign``: the thesis's torque-control sign."""
+
+    av = "av"
+    s = "s"
+
+
+class InitialSign(StrEnum):
+    """``--initial-sign``: sign(τ_m2(0)) relative to the disturbance."""
+
+    same = "same"
+    opposite = "opposite"
+
+
+class Section(StrEnum):
+    """The sections of a run's configuration (:data:`dualmotor_cli.runner.SCHEMA`)."""
+
+    rack = "rack"
+    controller = "controller"
+    trajectory = "trajectory"
+    strategy = "strategy"
+    scenario = "scenario"
+    simulation = "simulation"
+    analysis = "analysis"
+
+
+def _complete_experiments(ctx: typer.Context, incomplete: str) -> list[tuple[str, str]]:
+    from .experiments import registry
+
+    try:
+        reg = registry(ctx.params.get("experiments"))
+    except Exception:  # noqa: BLE001 - completion must never fail
+        return []
+    return [(name, rec.doc) for name, rec in reg.items() if name.startswith(incomplete)]
+
+
+def _complete_strategies(incomplete: str) -> list[tuple[str, str]]:
+    from .strategies import REGISTRY
+
+    return [(name, s.doc) for name, s in REGISTRY.items() if name.startswith(incomplete)]
+
+
+ExperimentArg = Annotated[
+    str,
+    typer.Argument(
+        help="the experiment: experiments/NAME.yaml (or in --experiments DIR); listed below",
+        autocompletion=_complete_experiments,
+        show_default=False,
+        metavar="EXPERIMENT",
+    ),
 ]
-LambdaOpt = Annotated[
+OutOpt = Annotated[
+    Path, typer.Option("--out", "-o", metavar="DIR", help="results root; the run goes to DIR/<experiment>-<hash>")
+]
+DurationOpt = Annotated[float | None, typer.Option("--duration", metavar="SECONDS", help="simulated time [s]")]
+SubstepsOpt = Annotated[int | None, typer.Option("--substeps", metavar="N", help="rack substeps per 1 ms sample")]
+StrategyOpt = Annotated[
     str | None,
     typer.Option(
+        "--strategy",
+        metavar="NAME",
+        help="compensation strategy (dualmotor list strategies)",
+        autocompletion=_complete_strategies,
+    ),
+]
+LambdaOpt = Annotated[
+    Lambda | None,
+    typer.Option(
         "--lambda",
-        metavar="none|v|s",
         help="thesis switching variable λ: v (eq. 5.3), s (eq. 5.4); none = no compensation (strategy none)",
     ),
 ]
-SignOpt = Annotated[
-    str | None,
-    typer.Option("--sign", metavar="av|s", help="thesis torque-control sign: av (eq. 5.5) or s (eq. 5.6)"),
-]
+SignOpt = Annotated[Sign | None, typer.Option("--sign", help="thesis torque-control sign: av (eq. 5.5) or s (eq. 5.6)")]
 InitialSignOpt = Annotated[
-    str | None,
+    InitialSign | None,
     typer.Option(
         "--initial-sign",
-        metavar="same|opposite",
-        help="sign(τ_m2(0)) relative to the disturbance (chapter 6 weight tests)",
+        help="sign(τ_m2(0)) relative to the disturbance (chapter 6 weight tests): the strategy's initial_sign, "
+        "or for a strategy without one scenario.force_sign_relative_to_motor2",
     ),
 ]
-
-LAMBDA_CHOICES = ("none", "v", "s")
-SIGN_CHOICES = ("av", "s")
-INITIAL_SIGN_CHOICES = ("same", "opposite")
+RawLogOpt = Annotated[
+    bool,
+    typer.Option("--raw-log", help="also write raw_log.csv: the rack's I/O in table 2.1 units (identify --from-log)"),
+]
+ExperimentOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--experiment",
+        "-e",
+        metavar="NAME",
+        help="compose this experiment's YAML too (default: the base files only)",
+        autocompletion=_complete_experiments,
+    ),
+]
 
 
 #: Metrics the run table shows when a run has them (experiment-specific ones only appear for their experiment).
@@ -108,8 +298,12 @@ TABLE_METRICS = (
 )
 
 
-def metrics_table(metrics: dict, title: str) -> Table:
-    table = Table(title=title, show_header=True, header_style="bold")
+def metrics_table(metrics: dict, title: str):
+    """The run's :data:`TABLE_METRICS` as a rich table."""
+    from rich.table import Table
+    from rich.text import Text
+
+    table = Table(title=Text(title), show_header=True, header_style="bold")  # a title is not markup
     table.add_column("metric")
     table.add_column("value", justify="right")
     for key in TABLE_METRICS:
@@ -123,9 +317,8 @@ def metrics_table(metrics: dict, title: str) -> Table:
     return table
 
 
-def _check_choice(option: str, value: str | None, choices: tuple[str, ...]) -> None:
-    if value is not None and value not in choices:
-        raise fail(f"{option} must be one of {', '.join(choices)}, got {value!r}")
+def _value(v) -> str:
+    return getattr(v, "value", v) if v is not None else None
 
 
 def _strategy_sets(strategy, lambda_, sign) -> list[str]:
@@ -134,8 +327,7 @@ def _strategy_sets(strategy, lambda_, sign) -> list[str]:
     ``--lambda v|s`` and ``--sign`` select the thesis strategy (chapter 5) and configure it; ``--lambda none``
     is no compensation (strategy ``none``) unless ``--strategy`` names another strategy.
     """
-    _check_choice("--lambda", lambda_, LAMBDA_CHOICES)
-    _check_choice("--sign", sign, SIGN_CHOICES)
+    lambda_, sign = _value(lambda_), _value(sign)
     thesis_opts = lambda_ in ("v", "s") or sign is not None
     if strategy is not None and strategy != "thesis" and thesis_opts:
         raise fail(f"--lambda v|s and --sign configure the thesis strategy, not --strategy {strategy}")
@@ -155,148 +347,278 @@ def _strategy_sets(strategy, lambda_, sign) -> list[str]:
     return sets
 
 
-def _initial_sign_set(experiment, config, sets, exp_dir, initial_sign) -> str:
-    """``strategy.<active>.initial_sign=...`` for ``--initial-sign``, after checking it can take effect."""
-    _check_choice("--initial-sign", initial_sign, INITIAL_SIGN_CHOICES)
-    cfg = runner.resolve(experiment, config or [], sets, exp_dir=exp_dir)
-    name = cfg.strategy.name
-    if not hasattr(cfg.strategy.params, "initial_sign"):
-        takes = ", ".join(n for n, s in REGISTRY.items() if "initial_sign" in param_index(s.params_cls))
-        raise fail(
-            f"--initial-sign sets the initial sign of motor 2's torque control ({takes}); strategy {name} has "
-            "none (its pinions start on rack.initial_flank_m1/m2)"
-        )
+def _initial_sign_set(cfg, initial_sign) -> str:
+    """The ``--set`` of ``--initial-sign`` for the resolved run ``cfg`` (without it).
+
+    A strategy with an ``initial_sign`` parameter (the thesis's, position-error, distributed-integral) takes it:
+    its torque control starts with that sign relative to the force.  Any other (no compensation, the preloads)
+    has no sign of its own to set, so the force is given the sign (``same``) or the opposite sign
+    (``opposite``) of motor 2's torque at its start: ``scenario.force_sign_relative_to_motor2``, the thesis's
+    case for the no-compensation baseline.
+    """
+    initial_sign = _value(initial_sign)
     if cfg.scenario.force_n == 0:
-        raise fail("--initial-sign is relative to the disturbance, but scenario.force_n is 0")
-    return f"strategy.{name}.initial_sign={initial_sign}"
+        raise fail(
+            f"--initial-sign is relative to the disturbance, but scenario.force_n is 0 in experiment "
+            f"{cfg.experiment} (give it one: --set scenario.force_n=F)"
+        )
+    if hasattr(cfg.strategy.params, "initial_sign"):
+        return f"strategy.{cfg.strategy.name}.initial_sign={initial_sign}"
+    return f"scenario.force_sign_relative_to_motor2={initial_sign}"
 
 
-RawLogOpt = Annotated[
-    bool,
-    typer.Option("--raw-log", help="also write raw_log.csv: the rack's I/O in table 2.1 units (identify --from-log)"),
-]
+class _RunCommand(TyperCommand):
+    """``dualmotor run``: its help ends with the experiments of the registry and their one-line docs."""
+
+    def format_epilog(self, ctx, formatter) -> None:
+        from .experiments import registry
+
+        try:
+            reg = registry()
+        except Exception:  # noqa: BLE001 - no experiments directory: the help lists none
+            reg = {}
+        if reg:
+            with formatter.section("Experiments (dualmotor list experiments)"):
+                formatter.write_dl([(name, rec.doc) for name, rec in reg.items()])
+        super().format_epilog(ctx, formatter)
 
 
-def _run(
+@app.command("run", cls=_RunCommand, no_args_is_help=True)
+def run(
+    experiment: ExperimentArg,
+    config: ConfigOpt = None,
+    set_: SetOpt = None,
+    out: OutOpt = Path("results"),
+    duration: DurationOpt = None,
+    substeps: SubstepsOpt = None,
+    strategy: StrategyOpt = None,
+    lambda_: LambdaOpt = None,
+    sign: SignOpt = None,
+    initial_sign: InitialSignOpt = None,
+    rack: RackOpt = None,
+    experiments: ExpDirOpt = None,
+    raw_log: RawLogOpt = False,
+    timeseries: TimeseriesOpt = TimeseriesFormat.csv,
+) -> None:
+    """Run an experiment on the simulated rack and write its results to OUT/<experiment>-<hash>/.
+
+    The configuration is composed from experiments/: the base files (rack, controller, strategy, scenario,
+    simulation), the rack profile of --rack, the experiment's file, every --config, then every --set.
+    """
+    from .figure_worker import FigureWorker
+    from .log import core_compile_status
+
+    t0 = time.perf_counter()
+    # The figure is drawn in a second process, which imports matplotlib while this one resolves and simulates.
+    with FigureWorker.start() or contextlib.nullcontext() as worker, one_line_errors():
+        cfg = resolve_run(
+            experiment, config, set_, duration, substeps, strategy, lambda_, sign, initial_sign, rack, experiments
+        )
+        from . import runner
+        from .strategies import REGISTRY
+
+        log.debug("resolved in %.3f s: strategy %s, hash %s", time.perf_counter() - t0, cfg.strategy.name, cfg.hash())
+        with core_compile_status(err_console, [REGISTRY[cfg.strategy.name].step]):
+            result = runner.run_config(
+                cfg, out_root=out, raw_log=raw_log, figure_worker=worker, timeseries=str(timeseries)
+            )
+    log.debug("run finished %.3f s after the command started", time.perf_counter() - t0)
+    console.print(metrics_table(result.metrics, f"{experiment} ({result.config.strategy.name})"))
+    console.print(f"results: {result.path}", markup=False, highlight=False, soft_wrap=True)
+
+
+def resolve_run(
     experiment: str,
-    config,
-    sets,
-    out,
-    duration,
-    substeps,
-    strategy,
-    exp_dir,
+    config=None,
+    set_=None,
+    duration=None,
+    substeps=None,
+    strategy=None,
     lambda_=None,
     sign=None,
     initial_sign=None,
-    raw_log=False,
-    timeseries="csv",
-) -> None:
-    sets = list(sets or [])
+    rack=None,
+    experiments=None,
+):
+    """The resolved configuration (:class:`runner.RunConfig`) that ``dualmotor run`` with these options runs.
+
+    The options become ``--set`` overrides after the user's own (``--duration``, ``--substeps``, the strategy
+    options of :func:`_strategy_sets`, ``--initial-sign`` by :func:`_initial_sign_set`).  Raises ConfigError for
+    bad input and ``typer.Exit`` (after one line on stderr) for contradicting options.
+    """
+    from . import runner
+
+    sets = list(set_ or [])
     if duration is not None:
         sets.append(f"simulation.duration_s={duration}")
     if substeps is not None:
         sets.append(f"simulation.substeps={substeps}")
     sets.extend(_strategy_sets(strategy, lambda_, sign))
-    with one_line_errors():
-        check_timeseries_format(timeseries)
-        if initial_sign is not None:
-            sets.append(_initial_sign_set(experiment, config, sets, exp_dir, initial_sign))
-        result = runner.run_experiment(
-            experiment, config or [], sets, out_root=out, exp_dir=exp_dir, raw_log=raw_log, timeseries=timeseries
-        )
-    console.print(metrics_table(result.metrics, f"{experiment} ({result.config.strategy.name})"))
-    console.print(f"results: [bold]{result.path}[/bold]")
+    files = runner.run_files(experiment, config or [], rack=rack, exp_dir=experiments)
+    cfg = runner.resolve(experiment, config or [], sets, exp_dir=experiments, rack=rack)
+    if initial_sign is not None:
+        sets.append(_initial_sign_set(cfg, initial_sign))
+        cfg = runner.resolve(experiment, config or [], sets, exp_dir=experiments, rack=rack)
+    log.info("experiment %s: %s; --set %s", experiment, ", ".join(map(str, files)), " ".join(sets) or "-")
+    return cfg
 
 
-def _make_run_command(experiment: str, doc: str):
-    def command(
-        config: ConfigOpt = None,
-        set_: SetOpt = None,
-        out: OutOpt = Path("results"),
-        duration: DurationOpt = None,
-        substeps: SubstepsOpt = None,
-        strategy: StrategyOpt = None,
-        lambda_: LambdaOpt = None,
-        sign: SignOpt = None,
-        initial_sign: InitialSignOpt = None,
-        experiments: ExpDirOpt = None,
-        raw_log: RawLogOpt = False,
-        timeseries: TimeseriesOpt = "csv",
-    ) -> None:
-        _run(
-            experiment, config, set_, out, duration, substeps, strategy, experiments, lambda_, sign, initial_sign,
-            raw_log, timeseries,
-        )  # fmt: skip
-
-    command.__doc__ = doc
-    return command
+# ---------------------------------------------------------------------------------------------------------
+# dualmotor list ...
+# ---------------------------------------------------------------------------------------------------------
 
 
-for _name, _doc in (
-    ("step", "Finite-jerk step of figure 6.2 (j 300, a 200, v 200 mm/s, 300 mm)."),
-    ("step-infinite-jerk", "Infinite-jerk step (eqs. 3.1-3.9) with the figure 6.2 limits."),
-    ("cosine", "Cosine trajectory of figure 6.4 (A = 90 mm, T = 3 s)."),
-    ("limit-cycle", "p_ref = 0 held after a short push (figure 6.1); --lambda v --sign av: full torque control."),
-    (
-        "weight",
-        "140 N weight applied and removed after a step (figures 6.6-6.15); cases: --initial-sign or "
-        "--set scenario.force_sign_relative_to_motor2=same|opposite; repetition k: --set scenario.seed=k.",
-    ),
-    (
-        "weight-sweep",
-        "Smooth force pulse (half-sine; --set scenario.profile=trapezoid: ramps) of any magnitude "
-        "(--set scenario.force_n=F), section 8.1.",
-    ),
-    ("stiffness", "Slow force ramp at standstill: deflection against force, stiffness in N/um (section 8.1)."),
-):
-    run_app.command(_name)(_make_run_command(_name, _doc))
+def _yaml(value) -> str:
+    """``value`` as YAML, as ``--set key=VALUE`` reads it back: null, false, 1.0e-10, [1.0, 2.0]."""
+    from .config import dump_yaml
+
+    text = dump_yaml({"v": value})
+    return text[len("v: ") :].rstrip("\n") if text.startswith("v: ") else text.strip()
 
 
-@list_app.command("strategies")
-def list_strategies() -> None:
-    """Print the registered compensation strategies and their parameters."""
+def _print_fields(prefix: str, params, cls=None) -> None:
+    """One line per field: ``prefix.key = value [unit]  doc``, value in effect as YAML, printed literally."""
     from .config import field_docs
+
+    for fd in field_docs(cls or type(params)):
+        value = params
+        for part in fd.key.split("."):
+            value = getattr(value, part)
+        unit = f" [{fd.unit}]" if fd.unit else ""
+        doc = f"  {fd.doc}" if fd.doc else ""
+        console.print(f"{prefix}.{fd.key} = {_yaml(value)}{unit}{doc}", markup=False, highlight=False, soft_wrap=True)
+
+
+def _print_strategies(active: str, params: dict) -> None:
     from .strategies import REGISTRY
 
-    for s in REGISTRY.values():
-        console.print(f"[bold]{s.name}[/bold]: {s.doc}" + (f"  [dim]({s.source})[/dim]" if s.source else ""))
-        for fd in field_docs(s.params_cls):
-            unit = f" [{fd.unit}]" if fd.unit else ""
-            console.print(f"    strategy.{s.name}.{fd.key} = {fd.default!r}{unit}  {fd.doc}")
-
-
-@list_app.command("parameters")
-def list_parameters(section: Annotated[str, typer.Argument(help="rack, controller, trajectory, scenario, simulation")]):
-    """Print the keys of one configuration section with units, defaults and meaning."""
-    from .config import field_docs
-
-    classes = {k: v for k, v in runner.SCHEMA.items() if isinstance(v, type)}
-    classes["controller"] = runner.ControllerParams
-    if section not in classes:
-        raise fail(f"unknown section {section!r}; known: {', '.join(classes)}")
-    for fd in field_docs(classes[section]):
-        unit = f" [{fd.unit}]" if fd.unit else ""
-        console.print(f"{section}.{fd.key} = {fd.default!r}{unit}  {fd.doc}")
+    for name, s in REGISTRY.items():
+        mark = "  (active)" if name == active else ""
+        source = f"  ({s.source})" if s.source else ""
+        console.print(f"{name}: {s.doc}{source}{mark}", markup=False, highlight=False, soft_wrap=True, style="bold")
+        _print_fields(f"strategy.{name}", params[name])
 
 
 @list_app.command("experiments")
 def list_experiments(experiments: ExpDirOpt = None) -> None:
-    """Print the experiments that `dualmotor run` knows."""
-    try:
-        for name in runner.experiment_names(experiments):
-            console.print(name)
-    except ConfigError as exc:
-        raise fail(str(exc)) from None
+    """The experiments `dualmotor run` knows, with their docs.
+
+    Every experiments/NAME.yaml other than the base files is one (or in --experiments DIR); its doc is the
+    first comment line of its file.
+    """
+    from .experiments import registry
+
+    with one_line_errors():
+        reg = registry(experiments)
+    width = max((len(n) for n in reg), default=0)
+    for name, rec in reg.items():
+        console.print(f"{name:<{width}}  {rec.doc}", markup=False, highlight=False, soft_wrap=True)
+
+
+@list_app.command("racks")
+def list_racks(experiments: ExpDirOpt = None) -> None:
+    """The rack profiles that --rack NAME selects.
+
+    A profile is experiments/racks/NAME.yaml, composed right after the base files; its doc is the first comment
+    line of its file.
+    """
+    from .experiments import RACKS_SUBDIR, experiments_dir, racks
+
+    with one_line_errors():
+        profiles = racks(experiments)
+        where = experiments_dir(experiments) / RACKS_SUBDIR
+    if not profiles:
+        err_console.print(f"no rack profiles in {where}", markup=False)
+        return
+    width = max(len(n) for n in profiles)
+    for name, prof in profiles.items():
+        console.print(f"{name:<{width}}  {prof.doc}", markup=False, highlight=False, soft_wrap=True)
+
+
+@list_app.command("strategies")
+def list_strategies(
+    experiment: ExperimentOpt = None,
+    config: ConfigOpt = None,
+    set_: SetOpt = None,
+    rack: RackOpt = None,
+    experiments: ExpDirOpt = None,
+) -> None:
+    """The strategies and their parameters in effect.
+
+    Values are those of the composed YAML (the base files, --rack, --experiment, --config, --set), as YAML.
+    """
+    with one_line_errors():
+        from . import runner
+
+        active, params = runner.strategies_in_effect(
+            experiment, config or [], list(set_ or []), rack=rack, exp_dir=experiments
+        )
+    _print_strategies(active, params)
+
+
+@list_app.command("parameters")
+def list_parameters(
+    section: Annotated[
+        Section, typer.Argument(help="the configuration section", show_default=False, metavar="SECTION")
+    ],
+    experiment: ExperimentOpt = None,
+    config: ConfigOpt = None,
+    set_: SetOpt = None,
+    rack: RackOpt = None,
+    experiments: ExpDirOpt = None,
+) -> None:
+    """One section's parameters: value in effect, unit, meaning.
+
+    The value is the one the composed YAML gives (the base files, --rack, --experiment, --config, --set), not a
+    built-in default, written as YAML so that a line pastes into --set KEY=VALUE.
+    """
+    with one_line_errors():
+        from . import runner
+
+        args = (experiment, config or [], list(set_ or []))
+        if section is Section.strategy:
+            active, params = runner.strategies_in_effect(*args, rack=rack, exp_dir=experiments)
+        else:
+            values = runner.resolve_section(section.value, *args, rack=rack, exp_dir=experiments)
+    if section is Section.strategy:
+        console.print(f"strategy.name = {_yaml(active)}", markup=False, highlight=False, soft_wrap=True)
+        _print_strategies(active, params)
+    else:
+        _print_fields(section.value, values)
 
 
 def main() -> None:
-    """Console-script entry point."""
+    """Console-script entry point: run the command, then leave at once (:func:`_exit_now`)."""
     try:
         app()
     except KeyboardInterrupt:
         err_console.print("interrupted")
-        sys.exit(130)
+        _exit_now(130)
+    except SystemExit as exc:
+        if isinstance(exc.code, str):  # sys.exit("message"): the message goes to stderr, status 1
+            print(exc.code, file=sys.stderr)
+            _exit_now(1)
+        _exit_now(exc.code or 0)
+    _exit_now(0)
+
+
+def _exit_now(code: int) -> None:
+    """Flush the log and the streams and exit without the interpreter's teardown.
+
+    Tearing down numba's LLVM, pandas and matplotlib takes 0.6-1 s after ``dualmotor run`` (measured:
+    ``python -c 'import dualmotor_cli.sim'`` exits 0.55 s later than the same with ``os._exit``), and none of it
+    is needed once a command has finished: results are written atomically and fsynced, the log is flushed here,
+    and no command leaves a child process behind.
+    """
+    import os
+
+    logging.shutdown()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe (dualmotor list experiments | head -1)
+            pass  # the reader is gone; the command itself ran
+    os._exit(code)
 
 
 if __name__ == "__main__":

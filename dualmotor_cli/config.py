@@ -109,13 +109,25 @@ def _one_line(text: str) -> str:
     return " ".join(text.split())
 
 
+def _python_value(value: Any) -> Any:
+    """numpy scalars and arrays as Python numbers and lists (``np.float64(2.5)`` -> ``2.5``), for messages."""
+    if hasattr(value, "dtype") and callable(getattr(value, "tolist", None)):
+        return value.tolist()
+    if isinstance(value, list):
+        return [_python_value(v) for v in value]
+    if isinstance(value, tuple):
+        return tuple(_python_value(v) for v in value)
+    return value
+
+
 def _short_repr(value: Any, limit: int = 60) -> str:
-    text = _one_line(repr(value))
+    text = _one_line(repr(_python_value(value)))
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _describe(value: Any) -> str:
     """``"str 'abc'"``, ``"bool True"``, ``"null"``: the YAML-ish type and the value, for messages."""
+    value = _python_value(value)
     if value is None:
         return "null"
     if isinstance(value, Mapping):

@@ -56,3 +56,8 @@ def backlash_angle_deg(gap_um: float) -> float:
         α [deg] = 360° · Δp·1e-3 / (s_mm/mot · N_motor · N_gear).
     """
     return 360.0 * gap_um * 1e-3 / (MOTOR_ENCODER_MM_PER_TICK * MOTOR_ENCODER_TICKS_PER_REV * GEAR_RATIO)
+
+
+#: The thesis's settling band on |p_error| (section 6.2: "settled within 1e-4 mm") [mm]; a run takes its band from
+#: ``analysis.settling_band_mm``, whose default this is.
+THESIS_SETTLING_BAND_MM = 1e-4

@@ -1,30 +1,73 @@
 """The experiment registry: one record per experiment, read by the CLI, sweeps, the suite and the report.
 
 An experiment is a YAML file ``experiments/<name>.yaml`` composed on top of the base files (:data:`BASE_FILES`).
-Any such file is an experiment; no code names it.  The records below add what a YAML file cannot say by itself:
-which section of the chapter-6 report analyses it, which thesis figures it mirrors, and the commands that add its
+Any such file is an experiment; no code names it: ``dualmotor run NAME`` runs ``NAME.yaml`` of the experiments
+directory (or of ``--experiments DIR``).  The records below add what a YAML file cannot say by itself: which
+section of the chapter-6 report analyses it, which thesis figures it mirrors, and the commands that add its
 runs to a results directory.  An experiment found only as a file gets a plain record whose one-line doc is the
 first comment line of its YAML.
 
-Report sections are named as ``"module:function"`` strings and imported only when a report is built, so listing
-or running experiments never imports matplotlib.
+Its analysis: every run's experiment-specific metrics come from one function, named in the record
+(:data:`DEFAULT_ANALYSIS`, :func:`dualmotor_cli.runner.analysis_metrics`) and switched by the YAML's
+``analysis:`` section (settling band, switching region, limit-cycle window, stiffness).  An experiment that needs
+metrics those switches cannot express names its own function in its record; a YAML-only experiment uses the
+default.
+
+Rack profiles (``experiments/racks/NAME.yaml``, ``--rack NAME``) are listed here too: a profile is composed right
+after the base files, before the experiment's own file, so it replaces the default rack for any experiment.
+
+Report sections and analyses are named as ``"module:function"`` strings and imported only when used, so
+listing or running experiments never imports matplotlib.
 """
 
 from __future__ import annotations
 
+import importlib
 import os
+import shlex
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
 
-__all__ = ["BASE_FILES", "BUILTIN", "Experiment", "experiments_dir", "get", "names", "registry"]
+__all__ = [
+    "BASE_FILES",
+    "BUILTIN",
+    "DEFAULT_ANALYSIS",
+    "RACKS_SUBDIR",
+    "Experiment",
+    "RackProfile",
+    "analysis_for",
+    "experiments_dir",
+    "get",
+    "get_rack",
+    "load_callable",
+    "names",
+    "racks",
+    "registry",
+]
 
 #: Files under ``experiments/`` every run starts from, in this order; the experiment's own file comes after.
 BASE_FILES = ("rack.yaml", "controller.yaml", "strategy.yaml", "scenario.yaml", "simulation.yaml")
 
+#: Rack profiles live in this subdirectory of the experiments directory (``--rack NAME``).
+RACKS_SUBDIR = "racks"
+
+#: The analysis every built-in experiment uses: ``(timeseries, RunConfig, ForceInfo) -> dict of metrics``.
+DEFAULT_ANALYSIS = "dualmotor_cli.runner:analysis_metrics"
+
+
+def load_callable(spec: str) -> Callable[..., Any]:
+    """Import ``"package.module:function"`` and return the function."""
+    module, sep, attr = spec.partition(":")
+    if not sep or not module or not attr:
+        raise ValueError(f"expected 'module:function', got {spec!r}")
+    return getattr(importlib.import_module(module), attr)
+
 
 @dataclass(frozen=True)
 class Experiment:
-    """One experiment: its YAML, its one-line doc, its report section and how to add its runs.
+    """One experiment: its YAML, its one-line doc, its analysis, its report section and how to add its runs.
 
     Attributes
     ----------
@@ -39,9 +82,12 @@ class Experiment:
         "other experiments").
     thesis_figures : tuple of str
         Thesis figures the experiment mirrors (e.g. ``("6.2", "6.3")``).
-    hint : str
-        Commands that add the runs its report section needs to a results directory: one shell command per
-        line, ``DIR`` standing for that directory (the report substitutes it).
+    hint : tuple of str
+        Commands that add the runs its report section needs to a results directory, one command each, with
+        ``{out}`` where the results directory goes (:meth:`hint_commands` fills it in).
+    analysis : str
+        ``"module:function"`` computing the experiment-specific metrics of a run, configured by the YAML's
+        ``analysis:`` section (:data:`DEFAULT_ANALYSIS`).
     """
 
     name: str
@@ -49,7 +95,36 @@ class Experiment:
     path: Path | None = None
     report_section: str | None = None
     thesis_figures: tuple[str, ...] = ()
-    hint: str = ""
+    hint: tuple[str, ...] = ()
+    analysis: str = DEFAULT_ANALYSIS
+
+    def hint_commands(self, out: str | os.PathLike = "DIR") -> list[str]:
+        """The :attr:`hint` commands with ``out`` (shell-quoted) as the results directory."""
+        quoted = shlex.quote(str(out))
+        return [cmd.format(out=quoted) for cmd in self.hint]
+
+    def analysis_function(self) -> Callable[..., Any]:
+        """The imported :attr:`analysis` function."""
+        return load_callable(self.analysis)
+
+    def report_function(self) -> Callable[..., Any] | None:
+        """The imported :attr:`report_section` function (None if the record names none)."""
+        return None if self.report_section is None else load_callable(self.report_section)
+
+
+#: The thesis's four control settings of figures 6.2-6.15: no compensation, λ_v with sign_trqctrl/av, λ_s with
+#: sign_trqctrl/av (its pick, chapter 8), λ_s with sign_trqctrl/s (as run options of ``dualmotor run``).
+THESIS_SETTINGS = ("--lambda none", "--lambda v --sign av", "--lambda s --sign av", "--lambda s --sign s")
+
+
+def _runs(experiment: str, settings: tuple[str, ...], *extra: str) -> tuple[str, ...]:
+    """``dualmotor run EXPERIMENT SETTING EXTRA --out {out}`` for every setting and every extra option set."""
+    tails = extra or ("",)
+    return tuple(
+        " ".join(part for part in ("dualmotor run", experiment, setting, tail, "--out {out}") if part)
+        for setting in settings
+        for tail in tails
+    )
 
 
 #: What the built-in experiments add to their YAML, in the report's order (thesis chapter 6, then section 8.1).
@@ -59,95 +134,78 @@ BUILTIN: tuple[Experiment, ...] = (
         "p_ref = 0 held after a short push (figure 6.1); --lambda v --sign av: full torque control.",
         thesis_figures=("6.1",),
         report_section="dualmotor_cli.chapter6.sections:limit_cycle",
-        hint=("dualmotor run limit-cycle --out DIR\ndualmotor run limit-cycle --lambda v --sign av --out DIR"),
+        hint=_runs("limit-cycle", ("--lambda none", "--lambda v --sign av")),
     ),
     Experiment(
         "step",
         "Finite-jerk step of figure 6.2 (j 300, a 200, v 200 mm/s, 300 mm).",
         thesis_figures=("6.2", "6.3"),
         report_section="dualmotor_cli.chapter6.sections:step",
-        hint=(
-            "dualmotor run step --lambda none --out DIR\n"
-            "dualmotor run step --lambda v --sign av --out DIR\n"
-            "dualmotor run step --lambda s --sign av --out DIR\n"
-            "dualmotor run step --lambda s --sign s --out DIR"
-        ),
+        hint=_runs("step", THESIS_SETTINGS),
     ),
-    Experiment("step-infinite-jerk", "Infinite-jerk step (eqs. 3.1-3.9) with the figure 6.2 limits."),
+    Experiment(
+        "step-infinite-jerk",
+        "Infinite-jerk step (eqs. 3.1-3.9) with the figure 6.2 limits.",
+        hint=_runs("step-infinite-jerk", THESIS_SETTINGS),
+    ),
     Experiment(
         "cosine",
         "Cosine trajectory of figure 6.4 (A = 90 mm, T = 3 s).",
         thesis_figures=("6.4", "6.5"),
         report_section="dualmotor_cli.chapter6.sections:cosine",
-        hint=(
-            "dualmotor run cosine --lambda none --out DIR\n"
-            "dualmotor run cosine --lambda v --sign av --out DIR\n"
-            "dualmotor run cosine --lambda s --sign av --out DIR\n"
-            "dualmotor run cosine --lambda s --sign s --out DIR"
-        ),
+        hint=_runs("cosine", THESIS_SETTINGS),
     ),
     Experiment(
         "weight",
-        "140 N weight applied and removed after a step (figures 6.6-6.15); cases: --initial-sign same|opposite; "
-        "repetition k: --set scenario.seed=k.",
+        "140 N weight applied and removed after a step (figures 6.6-6.15); cases: --initial-sign same or "
+        "opposite; repetition k: --set scenario.seed=k.",
         thesis_figures=("6.6", "6.7", "6.8", "6.9", "6.10", "6.11", "6.12", "6.13", "6.14", "6.15"),
         report_section="dualmotor_cli.chapter6.sections_disturbance:weight",
-        hint=(
-            "dualmotor run weight --lambda none "
-            "--set scenario.force_sign_relative_to_motor2=same --out DIR\n"
-            "dualmotor run weight --lambda none "
-            "--set scenario.force_sign_relative_to_motor2=opposite --out DIR\n"
-            "dualmotor run weight --lambda v --sign av "
-            "--set scenario.force_sign_relative_to_motor2=same --out DIR\n"
-            "dualmotor run weight --lambda v --sign av "
-            "--set scenario.force_sign_relative_to_motor2=opposite --out DIR\n"
-            "dualmotor run weight --lambda s --sign av "
-            "--set scenario.force_sign_relative_to_motor2=same --out DIR\n"
-            "dualmotor run weight --lambda s --sign av "
-            "--set scenario.force_sign_relative_to_motor2=opposite --out DIR\n"
-            "dualmotor run weight --lambda s --sign s "
-            "--set scenario.force_sign_relative_to_motor2=same --out DIR\n"
-            "dualmotor run weight --lambda s --sign s "
-            "--set scenario.force_sign_relative_to_motor2=opposite --out DIR"
-        ),
+        hint=_runs("weight", THESIS_SETTINGS, "--initial-sign same", "--initial-sign opposite"),
     ),
     Experiment(
         "weight-sweep",
         "Smooth force pulse (half-sine; --set scenario.profile=trapezoid: ramps) of any magnitude "
         "(--set scenario.force_n=F), section 8.1.",
         report_section="dualmotor_cli.chapter6.sections_disturbance:weight_sweep",
-        hint=(
-            "dualmotor run weight-sweep --lambda none --set scenario.force_n=50 --out DIR\n"
-            "dualmotor run weight-sweep --lambda none --set scenario.force_n=140 --out DIR\n"
-            "dualmotor run weight-sweep --lambda v --sign av --set scenario.force_n=50 --out DIR\n"
-            "dualmotor run weight-sweep --lambda v --sign av --set scenario.force_n=140 --out DIR\n"
-            "dualmotor run weight-sweep --lambda s --sign av --set scenario.force_n=50 --out DIR\n"
-            "dualmotor run weight-sweep --lambda s --sign av --set scenario.force_n=140 --out DIR"
+        hint=_runs(
+            "weight-sweep",
+            THESIS_SETTINGS[:3],
+            *(f"--set scenario.force_n={f:g}" for f in (20.0, 50.0, 140.0, 300.0)),
         ),
     ),
     Experiment(
         "stiffness",
         "Slow force ramp at standstill: deflection against force, stiffness in N/um (section 8.1).",
         report_section="dualmotor_cli.chapter6.sections_disturbance:stiffness",
-        hint=(
-            "dualmotor run stiffness --lambda none --set scenario.force_sign_relative_to_motor2=opposite --out DIR\n"
-            "dualmotor run stiffness --lambda s --sign av --set scenario.force_sign_relative_to_motor2=same --out DIR"
-        ),
+        hint=_runs("stiffness", THESIS_SETTINGS[:3]),
     ),
 )
 
+_BUILTIN_BY_NAME = {rec.name: rec for rec in BUILTIN}
+
 
 def experiments_dir(path: str | os.PathLike | None = None) -> Path:
-    """Where the experiment YAML files are: ``path``, ``$DUALMOTOR_EXPERIMENTS``, ``./experiments`` or the package's."""
-    from .config import ConfigError
+    """Where the experiment YAML files are: ``path``, ``$DUALMOTOR_EXPERIMENTS``, ``./experiments`` or the package's.
 
-    for cand in (path, os.environ.get("DUALMOTOR_EXPERIMENTS"), "experiments"):
+    A ``path`` given explicitly must be a directory (a ConfigError otherwise): a typo must not silently fall
+    back to the default experiments.
+    """
+    if path is not None:
+        if not Path(path).is_dir():
+            from .config import ConfigError  # here, not at the top: listing experiments needs no YAML parser
+
+            raise ConfigError(f"experiments directory {str(path)!r} does not exist", source="--experiments")
+        return Path(path)
+    for cand in (os.environ.get("DUALMOTOR_EXPERIMENTS"), "experiments"):
         if cand and Path(cand).is_dir():
             return Path(cand)
     packaged = Path(__file__).resolve().parent / "_experiments"  # installed with the package (pyproject.toml)
     if packaged.is_dir():
         return packaged
-    raise ConfigError(f"no experiments directory found (looked for {path or './experiments'})")
+    from .config import ConfigError
+
+    raise ConfigError("no experiments directory found (looked for ./experiments)")
 
 
 def _first_comment(path: Path) -> str:
@@ -184,9 +242,43 @@ def names(exp_dir: str | os.PathLike | None = None) -> list[str]:
 
 def get(name: str, exp_dir: str | os.PathLike | None = None) -> Experiment:
     """The record of ``name``; a ConfigError naming the known experiments otherwise."""
-    from .config import ConfigError
-
     reg = registry(exp_dir)
     if name not in reg:
-        raise ConfigError(f"unknown experiment {name!r}; known: {', '.join(reg)}")
+        from .config import ConfigError
+
+        raise ConfigError(f"unknown experiment {name!r}; known: {', '.join(reg) or 'none'}")
     return reg[name]
+
+
+def analysis_for(name: str) -> Callable[..., Any]:
+    """The analysis function of experiment ``name`` (:data:`DEFAULT_ANALYSIS` unless its record names another)."""
+    rec = _BUILTIN_BY_NAME.get(name)
+    return load_callable(rec.analysis if rec is not None else DEFAULT_ANALYSIS)
+
+
+@dataclass(frozen=True)
+class RackProfile:
+    """A rack profile ``experiments/racks/NAME.yaml`` (``--rack NAME``): its name, one-line doc and file."""
+
+    name: str
+    doc: str
+    path: Path
+
+
+def racks(exp_dir: str | os.PathLike | None = None) -> dict[str, RackProfile]:
+    """The rack profiles of the experiments directory's ``racks/`` subdirectory, sorted by name."""
+    d = experiments_dir(exp_dir) / RACKS_SUBDIR
+    paths = sorted(d.glob("*.yaml")) if d.is_dir() else []
+    return {p.stem: RackProfile(p.stem, _first_comment(p) or f"rack profile {p.name}", p) for p in paths}
+
+
+def get_rack(name: str, exp_dir: str | os.PathLike | None = None) -> RackProfile:
+    """The profile ``name``; a ConfigError naming the known profiles otherwise."""
+    profiles = racks(exp_dir)
+    if name not in profiles:
+        from .config import ConfigError
+
+        where = experiments_dir(exp_dir) / RACKS_SUBDIR
+        known = ", ".join(profiles) if profiles else f"none in {where}"
+        raise ConfigError(f"unknown rack {name!r}; known: {known}", source="--rack")
+    return profiles[name]

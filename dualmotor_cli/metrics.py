@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from dualmotor_cli import constants as _constants
 from dualmotor_cli.constants import N_PER_PERMILLE
 
 __all__ = [
@@ -69,8 +70,8 @@ COMPUTE_METRICS_COLUMNS: tuple[str, ...] = (
 
 _MOTORS = (1, 2)
 
-#: The thesis's settling band on |p_error| (section 6.2) [mm]; runs take theirs from ``analysis.settling_band_mm``.
-THESIS_SETTLING_BAND_MM = 1e-4
+# The thesis's settling band (section 6.2) lives in constants; runs take theirs from analysis.settling_band_mm.
+THESIS_SETTLING_BAND_MM = _constants.THESIS_SETTLING_BAND_MM
 
 
 # ----------------------------------------------------------------------------------------------- helpers

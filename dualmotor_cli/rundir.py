@@ -221,9 +221,14 @@ def run_files(
     if data is not None:
         files[TIMESERIES_FILES[timeseries]] = data
     if figure:
-        from .plotting import figure_run  # matplotlib only when figures are written
+        from .plotting import figure_run, run_figure_title  # matplotlib only when figures are written
 
-        fig = figure_run(result.timeseries, f"{result.config.experiment} ({result.config.strategy.name})")
+        cfg = result.config
+        fig = figure_run(
+            result.timeseries,
+            run_figure_title(cfg.experiment, cfg.strategy.name),
+            settling_band_mm=cfg.analysis.settling_band_mm,
+        )
         buf = io.BytesIO()
         fig.savefig(buf, format="png")
         files[FIGURE_FILE] = buf.getvalue()

@@ -10,36 +10,35 @@ Library use (the CLI calls exactly this)::
 
 from __future__ import annotations
 
+import logging
 import os
 import sys
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
-
-import numpy as np
-import pandas as pd
+from typing import TYPE_CHECKING, Any
 
 from . import config as cfgmod
 from . import experiments as expmod
-from . import metrics as metmod
 from .config import ConfigError
-from .constants import LIN_ENCODER_MM_PER_TICK
+from .constants import LIN_ENCODER_MM_PER_TICK, THESIS_SETTLING_BAND_MM
 from .control.params import PRESETS, ControllerParams, controller_numeric
 from .defaults import from_yaml, param
-from .metrics import compute_metrics
 from .rack.params import RackParams, rack_numeric
-from .scenarios import (
-    ScenarioParams,
-    effective_scenario,
-    force_profile_n,
-    force_sign,
-    relative_case,
-    with_force_sign,
-)
-from .sim import COLUMNS, PreparedRun, prepare, run_prepared
-from .strategies import REGISTRY, get_strategy
-from .trajectories import TrajectorySpec, sample_trajectory, trajectory_end_s
+
+# numpy, pandas, the trajectories, scenarios, metrics, strategies and the numba core (sim) are imported where a
+# run needs them: resolving a configuration (``dualmotor list parameters rack``, the CLI's option checks) must
+# not pay for them (numpy alone takes 0.2 s to import, numba with scipy a second).
+if TYPE_CHECKING:
+    import numpy as np
+    import pandas as pd
+
+    from .figure_worker import FigureWorker
+    from .scenarios import ScenarioParams
+    from .sim import PreparedRun
+    from .trajectories import TrajectorySpec
+
+log = logging.getLogger(__name__)
 
 
 def _f(default, unit, doc, **bounds):
@@ -65,7 +64,7 @@ class AnalysisParams:
     """
 
     settling_band_mm: float = _f(
-        metmod.THESIS_SETTLING_BAND_MM,
+        THESIS_SETTLING_BAND_MM,
         "mm",
         "settling band of settling_time_s and the disturbance metrics (thesis 6.2)",
         gt=0,
@@ -94,6 +93,8 @@ class StrategyConfig:
 
 def _validate_strategy(data: Mapping, prefix: str, provenance) -> StrategyConfig:
     """``strategy: {name: NAME, NAME: {params}, OTHER: {...}}``: params of inactive strategies are checked too."""
+    from .strategies import REGISTRY
+
     name = data.get("name", "none")
     if name not in REGISTRY:
         raise ConfigError(
@@ -126,12 +127,26 @@ def _validate_controller(data: Mapping, prefix: str, provenance) -> ControllerPa
     return cfgmod.validate_section(data, ControllerParams, prefix=prefix, provenance=provenance)
 
 
+def _validate_trajectory(data: Mapping, prefix: str, provenance):
+    from .trajectories import TrajectorySpec
+
+    return cfgmod.validate_section(data, TrajectorySpec, prefix=prefix, provenance=provenance)
+
+
+def _validate_scenario(data: Mapping, prefix: str, provenance):
+    from .scenarios import ScenarioParams
+
+    return cfgmod.validate_section(data, ScenarioParams, prefix=prefix, provenance=provenance)
+
+
+#: Section -> its frozen dataclass, or a validator ``(data, prefix, provenance) -> instance`` (strategy: by its
+#: name; controller: preset applied; trajectory, scenario: their modules, which need numpy, imported on use).
 SCHEMA = {
     "rack": RackParams,
     "controller": _validate_controller,
-    "trajectory": TrajectorySpec,
+    "trajectory": _validate_trajectory,
     "strategy": _validate_strategy,
-    "scenario": ScenarioParams,
+    "scenario": _validate_scenario,
     "simulation": SimulationParams,
     "analysis": AnalysisParams,
 }
@@ -182,39 +197,130 @@ def experiment_names(exp_dir: str | os.PathLike | None = None) -> list[str]:
     return expmod.names(exp_dir)
 
 
+def run_files(
+    experiment: str | None,
+    config_files: Sequence[str | os.PathLike] = (),
+    *,
+    rack: str | None = None,
+    exp_dir: str | os.PathLike | None = None,
+) -> list[Path]:
+    """The YAML files of a run in the order they are merged.
+
+    The base files (:data:`BASE_FILES`), the rack profile ``experiments/racks/<rack>.yaml`` (``--rack``), the
+    experiment's file ``experiments/<experiment>.yaml`` (none if ``experiment`` is None), then ``config_files``.
+    """
+    d = expmod.experiments_dir(exp_dir)
+    files = [d / f for f in expmod.BASE_FILES if (d / f).is_file()]
+    if rack is not None:
+        files.append(expmod.get_rack(rack, d).path)
+    if experiment is not None:
+        files.append(expmod.get(experiment, d).path)
+    return files + [Path(f) for f in config_files]
+
+
+def compose_config(
+    experiment: str | None,
+    config_files: Sequence[str | os.PathLike] = (),
+    sets: Sequence[str] = (),
+    *,
+    rack: str | None = None,
+    exp_dir: str | os.PathLike | None = None,
+) -> tuple[dict, cfgmod.Provenance]:
+    """The composed, not yet validated configuration (:func:`run_files` merged, ``sets`` last) and its
+    provenance (which file or ``--set`` gave each key)."""
+    return cfgmod.compose(run_files(experiment, config_files, rack=rack, exp_dir=exp_dir), sets)
+
+
 def resolve(
     experiment: str,
     config_files: Sequence[str | os.PathLike] = (),
     sets: Sequence[str] = (),
     *,
     exp_dir: str | os.PathLike | None = None,
+    rack: str | None = None,
 ) -> RunConfig:
     """Compose and validate the configuration of one run.
 
-    Files are merged in order: the base files, ``experiments/<experiment>.yaml``, then ``config_files``;
-    ``sets`` (``key.path=value``) override last.
+    Files are merged in order: the base files, the rack profile ``experiments/racks/<rack>.yaml`` if ``rack``
+    is given, ``experiments/<experiment>.yaml``, then ``config_files``; ``sets`` (``key.path=value``) override
+    last.
 
     Raises
     ------
     ConfigError
-        One line naming the key and the file for an unknown key, a wrong type or an impossible value.
+        One line naming the key and the file for an unknown key, a wrong type or an impossible value (or an
+        unknown experiment or rack profile).
     """
-    merged, prov = cfgmod.compose(config_files_of(experiment, config_files, exp_dir=exp_dir), sets)
+    merged, prov = compose_config(experiment, config_files, sets, rack=rack, exp_dir=exp_dir)
     sections = cfgmod.validate(merged, SCHEMA, prov)
     return RunConfig(experiment=experiment, **sections)
 
 
-def config_files_of(
-    experiment: str, config_files: Sequence[str | os.PathLike] = (), *, exp_dir: str | os.PathLike | None = None
-) -> list[Path]:
-    """The YAML files :func:`resolve` composes for ``experiment``, in order (a sweep composes them once)."""
-    d = expmod.experiments_dir(exp_dir)
-    exp_file = expmod.get(experiment, d).path
-    return [d / f for f in expmod.BASE_FILES if (d / f).is_file()] + [exp_file, *map(Path, config_files)]
+def _unchecked(data: Mapping, prefix: str, provenance) -> None:
+    return None
+
+
+def resolve_section(
+    section: str,
+    experiment: str | None = None,
+    config_files: Sequence[str | os.PathLike] = (),
+    sets: Sequence[str] = (),
+    *,
+    rack: str | None = None,
+    exp_dir: str | os.PathLike | None = None,
+) -> Any:
+    """One section of the configuration in effect, validated: what ``dualmotor list parameters`` shows.
+
+    Composed like :func:`resolve` (``experiment`` None: the base files only); only ``section`` is validated,
+    so listing the rack needs neither the strategies nor the simulation core.  ``strategy`` gives a
+    :class:`StrategyConfig`, ``controller`` its :class:`ControllerParams` with the preset applied.
+    """
+    if section not in SCHEMA:
+        raise ConfigError(f"unknown section {section!r}; known: {', '.join(SCHEMA)}")
+    merged, prov = compose_config(experiment, config_files, sets, rack=rack, exp_dir=exp_dir)
+    schema = {name: (entry if name == section else _unchecked) for name, entry in SCHEMA.items()}
+    return cfgmod.validate(merged, schema, prov)[section]
+
+
+def strategies_in_effect(
+    experiment: str | None = None,
+    config_files: Sequence[str | os.PathLike] = (),
+    sets: Sequence[str] = (),
+    *,
+    rack: str | None = None,
+    exp_dir: str | os.PathLike | None = None,
+) -> tuple[str, dict[str, Any]]:
+    """The active strategy's name and every registered strategy's parameters as composed (base files, ...)."""
+    from .strategies import REGISTRY
+
+    active = resolve_section("strategy", experiment, config_files, sets, rack=rack, exp_dir=exp_dir)
+    merged, prov = compose_config(experiment, config_files, sets, rack=rack, exp_dir=exp_dir)
+    data = merged.get("strategy") or {}
+    params = {
+        name: cfgmod.validate_section(data.get(name), s.params_cls, prefix=f"strategy.{name}", provenance=prov)
+        for name, s in REGISTRY.items()
+    }
+    return active.name, params
+
+
+def end_of_motion_warning(cfg: RunConfig) -> str | None:
+    """A one-line warning if the run ends before its trajectory does (the metrics then describe a motion cut
+    short: no settling, a large final error), else None."""
+    from .trajectories import trajectory_end_s
+
+    end_s = trajectory_end_s(cfg.trajectory)
+    if end_s is not None and cfg.simulation.duration_s < end_s:
+        return (
+            f"the run ends mid-motion: simulation.duration_s = {cfg.simulation.duration_s:g} s, but the "
+            f"{cfg.trajectory.kind} trajectory ends at {end_s:.6g} s"
+        )
+    return None
 
 
 def trajectory_array(samples) -> np.ndarray:
     """(N, 5) array p, v, a, j, s_traj for the core; undefined jerk (NaN) becomes 0 (unused by the loop)."""
+    import numpy as np
+
     j = np.nan_to_num(samples.j_mm_s3, nan=0.0)
     return np.column_stack([samples.p_mm, samples.v_mm_s, samples.a_mm_s2, j, samples.s_mm])
 
@@ -230,6 +336,10 @@ class ForceInfo:
 
 
 def _prepare_core(cfg: RunConfig, traj: np.ndarray, f_ext: np.ndarray) -> PreparedRun:
+    from .scenarios import force_sign
+    from .sim import prepare
+    from .strategies import get_strategy
+
     return prepare(
         rack_numeric(cfg.rack),
         controller_numeric(cfg.controller),
@@ -243,6 +353,12 @@ def _prepare_core(cfg: RunConfig, traj: np.ndarray, f_ext: np.ndarray) -> Prepar
 
 
 def _prepare(cfg: RunConfig) -> tuple[PreparedRun, ForceInfo]:
+    import numpy as np
+
+    from .scenarios import effective_scenario, force_profile_n, relative_case, with_force_sign
+    from .sim import COLUMNS, run_prepared
+    from .trajectories import sample_trajectory
+
     samples = sample_trajectory(cfg.trajectory, cfg.simulation.duration_s)
     traj = trajectory_array(samples)
     sc = effective_scenario(cfg.scenario)
@@ -285,6 +401,11 @@ def analysis_metrics(ts: pd.DataFrame, cfg: RunConfig, info: ForceInfo | None = 
     :func:`metrics.limit_cycle_metrics` and ``lc_p_peak_to_peak_ticks``.  With ``analysis.stiffness``:
     :func:`metrics.stiffness_metrics` over ``t_on_s .. t_on_s + rise_s``.
     """
+    import numpy as np
+
+    from . import metrics as metmod
+    from .scenarios import effective_scenario
+
     an = cfg.analysis
     if info is None:
         info = ForceInfo(effective_scenario(cfg.scenario), "none")
@@ -352,6 +473,12 @@ def simulate_run(cfg: RunConfig) -> tuple[pd.DataFrame, dict]:
     SimulationDiverged
         If the integration produced NaN or a runaway state.
     """
+    import pandas as pd
+
+    from .metrics import compute_metrics
+    from .sim import COLUMNS, run_prepared
+    from .trajectories import trajectory_end_s
+
     prepared, info = _prepare(cfg)
     ts = pd.DataFrame(run_prepared(prepared), columns=list(COLUMNS))
     metrics = compute_metrics(
@@ -360,7 +487,7 @@ def simulate_run(cfg: RunConfig) -> tuple[pd.DataFrame, dict]:
         settling_band_mm=cfg.analysis.settling_band_mm,
         delta_v_mm_s=cfg.trajectory.delta_v_mm_s,
     )
-    metrics.update(analysis_metrics(ts, cfg, info))
+    metrics.update(expmod.analysis_for(cfg.experiment)(ts, cfg, info))
     return ts, metrics
 
 
@@ -383,31 +510,72 @@ def write_run(
     result: RunResult,
     out_root: str | os.PathLike = "results",
     *,
-    figure: bool = True,
+    figure: bool | Callable[[Path], None] = True,
     raw_log: bool = False,
     timeseries: str = "csv",
 ) -> Path:
     """Write the run's directory all or nothing: ``config.yaml``, ``metrics.json``, the time series, ``figure.png``.
 
     ``timeseries`` is ``csv`` (``timeseries.csv``), ``parquet`` (``timeseries.parquet``) or ``none`` (see
-    :mod:`dualmotor_cli.rundir`).  With ``raw_log`` also ``raw_log.csv``: the rack's I/O in the raw units of
-    table 2.1 (the format of ``dualmotor identify --from-log``, see :mod:`dualmotor_cli.rawlog`).
+    :mod:`dualmotor_cli.rundir`).  ``figure`` may also be a function that writes the figure to the path it is
+    given (a :meth:`FigureWorker.write <dualmotor_cli.figure_worker.FigureWorker.write>` that drew it in another
+    process).  With ``raw_log`` also ``raw_log.csv``: the rack's I/O in the raw units of table 2.1 (the format of
+    ``dualmotor identify --from-log``, see :mod:`dualmotor_cli.rawlog`).
     """
     from . import rundir
 
     final = run_dir(result.config, out_root)
-    extra = None
-    if raw_log:
 
-        def extra(tmp: Path) -> None:
+    def extra(tmp: Path) -> None:
+        if callable(figure):
+            figure(tmp / rundir.FIGURE_FILE)
+        if raw_log:
             from .rawlog import raw_log_from_timeseries, write_raw_log
 
             write_raw_log(raw_log_from_timeseries(result.timeseries, result.config.rack), tmp / rundir.RAW_LOG_FILE)
 
-    files = rundir.run_files(result, final, timeseries=timeseries, figure=figure)
+    files = rundir.run_files(result, final, timeseries=timeseries, figure=bool(figure) and not callable(figure))
     rundir.write_files(final, files, extra)
     result.path = final
     return final
+
+
+def run_config(
+    cfg: RunConfig,
+    *,
+    out_root: str | os.PathLike | None = "results",
+    figure: bool = True,
+    raw_log: bool = False,
+    figure_worker: FigureWorker | None = None,
+    timeseries: str = "csv",
+) -> RunResult:
+    """Simulate a resolved run and (unless ``out_root`` is None) write it.
+
+    Logs a warning (:func:`end_of_motion_warning`) if the run ends before its trajectory.  With a started
+    ``figure_worker`` (:class:`~dualmotor_cli.figure_worker.FigureWorker`) the figure is drawn in its process
+    while this one writes the other files.
+    """
+    import time
+
+    warning = end_of_motion_warning(cfg)
+    if warning is not None:
+        log.warning(warning)
+    t0 = time.perf_counter()
+    ts, metrics = simulate_run(cfg)
+    result = RunResult(cfg, ts, metrics)
+    t1 = time.perf_counter()
+    log.debug("simulated %s in %.3f s (imports included)", cfg.experiment, t1 - t0)
+    if out_root is not None:
+        how: bool | Callable[[Path], None] = figure
+        if figure and figure_worker is not None:
+            from .plotting import run_figure_title
+
+            title = run_figure_title(cfg.experiment, cfg.strategy.name)
+            figure_worker.submit(ts, title, cfg.analysis.settling_band_mm)
+            how = figure_worker.write
+        write_run(result, out_root, figure=how, raw_log=raw_log, timeseries=timeseries)
+        log.debug("wrote %s in %.3f s", result.path, time.perf_counter() - t1)
+    return result
 
 
 def run_experiment(
@@ -419,15 +587,13 @@ def run_experiment(
     exp_dir: str | os.PathLike | None = None,
     figure: bool = True,
     raw_log: bool = False,
+    rack: str | None = None,
     timeseries: str = "csv",
 ) -> RunResult:
-    """Resolve, simulate and (unless ``out_root`` is None) write one experiment run (see :func:`write_run`)."""
-    cfg = resolve(experiment, config_files, list(sets), exp_dir=exp_dir)
-    ts, metrics = simulate_run(cfg)
-    result = RunResult(cfg, ts, metrics)
-    if out_root is not None:
-        write_run(result, out_root, figure=figure, raw_log=raw_log, timeseries=timeseries)
-    return result
+    """Resolve (:func:`resolve`), simulate and (unless ``out_root`` is None) write one experiment run
+    (:func:`run_config`, :func:`write_run`)."""
+    cfg = resolve(experiment, config_files, list(sets), exp_dir=exp_dir, rack=rack)
+    return run_config(cfg, out_root=out_root, figure=figure, raw_log=raw_log, timeseries=timeseries)
 
 
 def command_line() -> str:

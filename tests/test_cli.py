@@ -3,7 +3,7 @@
 import pytest
 from typer.testing import CliRunner
 
-from dualmotor_cli.cli import app
+from dualmotor_cli.cli import app, resolve_run
 
 cli = CliRunner()
 
@@ -75,3 +75,285 @@ def test_raw_log_is_the_rack_io_in_table_2_1_units_and_identify_reads_it(tmp_pat
     )
     # identify reads it, and refuses it for the dynamic model: the run fed tau_dyn forward (issue 11)
     assert res.exit_code == 2 and "dynamic feed-forward was on" in res.output, res.output
+
+
+# ---------------------------------------------------------------------------------------------------------
+# help and listings print literally; values as YAML that paste into --set
+# ---------------------------------------------------------------------------------------------------------
+
+
+def test_run_help_keeps_units_and_lists_every_experiment_with_its_doc():
+    from dualmotor_cli.experiments import registry
+
+    res = cli.invoke(app, ["run", "--help"], terminal_width=200)
+    assert res.exit_code == 0
+    assert "simulated time [s]" in res.output
+    assert "<none|v|s>" in res.output and "<av|s>" in res.output and "<same|opposite>" in res.output
+    text = " ".join(res.output.split())
+    for name, rec in registry().items():
+        assert f"{name} {rec.doc}" in text, name
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["list", "parameters", "rack"], "rack.gap_motor1_um = 256.9 [um]  full gap width of mesh 1"),
+        (["list", "parameters", "controller"], "b = [b1, b2, b3] of eq. 4.12"),
+        (["list", "parameters", "controller"], "controller.friction_poly1_permille = [-3.912, 66.32] [permille, v"),
+        (["list", "parameters", "strategy"], "strategy.thesis.delta_pmin_mm = null [mm]"),
+        (["list", "parameters", "rack"], "rack.backlash_enabled = true  false: rigid meshes"),
+        (["list", "parameters", "controller"], "controller.delta_v_mm_s = 1.0e-10 [mm/s]"),
+        (["list", "parameters", "scenario"], "scenario.t_off_s = null [s]"),
+        (["list", "strategies"], "strategy.thesis.tau_trqctrl_permille = 144.0 [permille]"),
+        (["trajectory", "finite-jerk", "--help"], "Step distance p_f [mm]"),
+        (["trajectory", "finite-jerk", "--help"], "[default: results/trajectory-<kind>.csv]"),
+    ],
+)
+def test_help_and_listings_print_brackets_and_yaml_values_literally(args, needle):
+    res = cli.invoke(app, args, terminal_width=300)
+    assert res.exit_code == 0, res.output
+    assert " ".join(needle.split()) in " ".join(res.output.split()), res.output
+    assert "None" not in res.output.replace("NoneParams", "") and " False" not in res.output
+
+
+def _listed(output: str) -> dict[str, str]:
+    """``key = VALUE [unit]  doc`` lines -> {key: VALUE text}; a value in flow style runs to its closing bracket."""
+    out = {}
+    for line in output.splitlines():
+        if " = " not in line:
+            continue
+        key, rest = line.split(" = ", 1)
+        value = rest[: rest.index("]") + 1] if rest.startswith("[") else rest.split(" ", 1)[0]
+        out[key] = value
+    return out
+
+
+@pytest.mark.parametrize("section", ["rack", "controller", "trajectory", "scenario", "simulation", "analysis"])
+def test_every_listed_value_pastes_into_set_and_reads_back_the_same(section):
+    from dualmotor_cli import runner
+
+    res = cli.invoke(app, ["list", "parameters", section, "--experiment", "weight"], terminal_width=300)
+    assert res.exit_code == 0, res.output
+    listed = _listed(res.output)
+    assert listed and all(k.startswith(f"{section}.") for k in listed)
+    expected = runner.resolve_section(section, "weight")
+    again = runner.resolve_section(section, "weight", sets=[f"{k}={v}" for k, v in listed.items()])
+    assert again == expected
+
+
+def test_listed_values_are_those_in_effect_not_dataclass_defaults(tmp_path):
+    def value(key, *args):
+        res = cli.invoke(app, ["list", "parameters", key.split(".")[0], *args], terminal_width=300)
+        assert res.exit_code == 0, res.output
+        return _listed(res.output)[key]
+
+    assert value("scenario.force_n") == "0.0"
+    assert value("scenario.force_n", "--experiment", "weight") == "140.0"
+    assert value("scenario.force_n", "-e", "weight", "--set", "scenario.force_n=50") == "50.0"
+    cfg = tmp_path / "mine.yaml"
+    cfg.write_text("rack:\n  gap_motor1_um: 111.0\n")
+    assert value("rack.gap_motor1_um", "--config", str(cfg)) == "111.0"
+    # the YAML's value where the dataclass default differs (experiments/ is the single source of defaults)
+    assert value("controller.feedforward") == "identified"
+    res = cli.invoke(app, ["list", "strategies", "--experiment", "weight"], terminal_width=300)
+    assert _listed(res.output)["strategy.thesis.initial_sign"] == "same"
+
+
+def test_list_parameters_with_a_rack_profile(tmp_path):
+    import shutil
+    from pathlib import Path
+
+    d = tmp_path / "experiments"
+    shutil.copytree(Path(__file__).resolve().parents[1] / "experiments", d)
+    (d / "racks").mkdir(exist_ok=True)
+    (d / "racks" / "wide.yaml").write_text("# Wider gaps.\nrack:\n  gap_motor1_um: 300.0\n")
+    args = ["list", "parameters", "rack", "--experiments", str(d)]
+    res = cli.invoke(app, [*args, "--rack", "wide"], terminal_width=300)
+    assert res.exit_code == 0 and _listed(res.output)["rack.gap_motor1_um"] == "300.0"
+    res = cli.invoke(app, ["list", "racks", "--experiments", str(d)])
+    assert res.exit_code == 0 and "wide" in res.output and "Wider gaps." in res.output
+    res = cli.invoke(app, [*args, "--rack", "narrow"])
+    assert res.exit_code == 2 and res.output == "error: --rack: unknown rack 'narrow'; known: wide\n"
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["run", "step", "--lambda", "x"], "'x' is not one of 'none', 'v', 's'"),
+        (["run", "step", "--sign", "q"], "'q' is not one of 'av', 's'"),
+        (["run", "step", "--initial-sign", "up"], "'up' is not one of 'same', 'opposite'"),
+        (["list", "parameters", "nope"], "'nope' is not one of 'rack', 'controller'"),
+        (["run", "step", "--rack", "nope"], "unknown rack 'nope'"),
+        (["run", "step", "--experiments", "no/such/dir"], "no/such/dir"),
+        (["run", "step", "--bogus"], "No such option: --bogus"),
+        (["--bogus"], "No such option: --bogus"),
+    ],
+)
+def test_bad_choices_are_one_line_and_exit_code_2(tmp_path, args, needle):
+    res = cli.invoke(app, [*args, *(["--out", str(tmp_path)] if args[0] == "run" else [])])
+    assert res.exit_code == 2, res.output
+    assert res.output.count("\n") == 1 and res.output.startswith("error: ") and needle in res.output
+    assert list(tmp_path.iterdir()) == []
+
+
+# ---------------------------------------------------------------------------------------------------------
+# feedback: warnings, -v, --log-file
+# ---------------------------------------------------------------------------------------------------------
+
+
+def test_a_duration_shorter_than_the_trajectory_warns_on_one_line(tmp_path):
+    res = cli.invoke(app, ["run", "step", "--duration", "2", "--out", str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    (line,) = res.stderr.splitlines()
+    assert line.startswith("warning: the run ends mid-motion: simulation.duration_s = 2 s")
+    res = cli.invoke(app, ["run", "step", "--duration", "4", "--out", str(tmp_path)])
+    assert res.exit_code == 0 and res.stderr == ""
+
+
+def test_verbose_and_log_file_are_global_options(tmp_path):
+    log = tmp_path / "dualmotor.log"
+    res = cli.invoke(
+        app, ["-v", "--log-file", str(log), "run", "step", "--duration", "4", "--out", str(tmp_path / "r")]
+    )
+    assert res.exit_code == 0, res.output
+    assert "info: experiment step: " in res.stderr and "debug:" not in res.stderr
+    text = log.read_text()
+    assert " INFO dualmotor_cli.cli: experiment step: " in text and " DEBUG dualmotor_cli.cli: resolved in " in text
+    res = cli.invoke(app, ["-vv", "list", "experiments"])
+    assert res.exit_code == 0
+    res = cli.invoke(app, ["--log-file", str(tmp_path), "list", "experiments"])
+    assert res.exit_code == 2 and res.output.startswith("error: ")
+
+
+# ---------------------------------------------------------------------------------------------------------
+# a fast CLI: nothing heavy is imported for help and listings; sub-apps load on use
+# ---------------------------------------------------------------------------------------------------------
+
+HEAVY = ("numpy", "pandas", "numba", "scipy", "matplotlib", "dualmotor_cli.sim", "dualmotor_cli.runner", "yaml")
+
+
+@pytest.mark.parametrize(
+    ("argv", "allowed"),
+    [
+        (["--help"], ()),
+        (["run", "--help"], ()),
+        (["list", "experiments"], ()),
+        (["list", "racks"], ()),
+        (["list", "parameters", "rack"], ("dualmotor_cli.runner", "yaml")),
+        (["list", "parameters", "simulation", "-e", "weight"], ("dualmotor_cli.runner", "yaml")),
+    ],
+)
+def test_help_and_listings_import_nothing_heavy(argv, allowed):
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        f"sys.argv = ['dualmotor', *{argv!r}]\n"
+        "from dualmotor_cli.cli import app\n"
+        "try:\n"
+        "    app()\n"
+        "except SystemExit as exc:\n"
+        "    assert not exc.code, exc.code\n"
+        f"print(sorted(m for m in {HEAVY!r} if m in sys.modules), file=sys.stderr)\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    assert sorted(set(eval(res.stderr.strip().splitlines()[-1])) - set(allowed)) == []
+
+
+def test_sub_apps_load_on_use_and_their_one_line_help_is_theirs():
+    import typer
+
+    from dualmotor_cli.cli import LAZY_SUBAPPS
+
+    root = typer.main.get_command(app)
+    for name, (_, short) in LAZY_SUBAPPS.items():
+        res = cli.invoke(app, [name, "--help"])
+        assert res.exit_code == 0, res.output
+        assert root.get_command(None, name).get_short_help_str(limit=500) == short
+
+
+def test_shell_completion_completes_experiments_and_choices():
+    env = {"_DUALMOTOR_COMPLETE": "complete_bash", "COMP_WORDS": "dualmotor run st", "COMP_CWORD": "2"}
+    res = cli.invoke(app, [], env=env, prog_name="dualmotor")
+    assert res.output.split() == ["step", "step-infinite-jerk", "stiffness"]
+    env.update(COMP_WORDS="dualmotor run step --lambda ", COMP_CWORD="4")
+    assert cli.invoke(app, [], env=env, prog_name="dualmotor").output.split() == ["none", "v", "s"]
+    assert "--install-completion" in cli.invoke(app, ["--help"]).output
+
+
+def _readme_commands() -> list[list[str]]:
+    """The ``dualmotor ...`` lines of the README's indented command blocks, comments stripped, as argv."""
+    import shlex
+    from pathlib import Path
+
+    out = []
+    for line in (Path(__file__).resolve().parents[1] / "README.md").read_text().splitlines():
+        if line.startswith("    dualmotor "):
+            out.append(shlex.split(line, comments=True))
+    return out
+
+
+def test_readme_gives_one_command_per_line_and_they_resolve():
+    from dualmotor_cli.experiments import registry
+
+    commands = _readme_commands()
+    assert len(commands) > 20
+    for argv in commands:
+        assert "|" not in argv, argv  # an alternative written with | would run as a shell pipe
+    for argv in commands:
+        if argv[1] == "list":
+            res = cli.invoke(app, argv[1:])
+            assert res.exit_code == 0, (argv, res.output)
+        elif argv[1] == "run" and not any(a.startswith("my-") for a in argv):  # my-rack(.yaml): the user's files
+            assert argv[2] in registry()
+            params = {k: v for k, v in _parse_run(argv[2:]).items() if k not in ("out", "raw_log", "timeseries")}
+            assert resolve_run(**params).experiment == argv[2], argv
+
+
+def _parse_run(args):
+    import typer
+
+    return dict(typer.main.get_command(app).get_command(None, "run").make_context("run", list(args)).params)
+
+
+def test_the_section_choices_are_the_sections_of_the_schema():
+    from dualmotor_cli import runner
+    from dualmotor_cli.cli import Section
+
+    assert [s.value for s in Section] == list(runner.SCHEMA)
+
+
+def test_a_global_option_after_the_command_says_where_it_goes():
+    res = cli.invoke(app, ["list", "experiments", "-v"])
+    assert res.exit_code == 2
+    assert res.output.startswith("error: No such option: -v (global options go before the command: ")
+    assert res.output.endswith(" -v list experiments ...)\n") and res.output.count("\n") == 1
+
+
+def _main(*args, cwd=None):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "dualmotor_cli.cli", *args], capture_output=True, text=True, cwd=cwd)
+
+
+def test_the_entry_point_keeps_exit_codes_and_flushes_its_output():
+    res = _main("list", "experiments")
+    assert res.returncode == 0 and res.stdout.splitlines()[-1].startswith("stiffness ")
+    res = _main("run", "nope")
+    assert res.returncode == 2 and res.stderr.startswith("error: unknown experiment 'nope'") and res.stdout == ""
+    res = _main("run", "step", "--lambda", "x")
+    assert res.returncode == 2 and res.stderr.count("\n") == 1
+
+
+@pytest.mark.slow
+def test_the_entry_point_flushes_the_log_file_of_a_run(tmp_path):
+    log = tmp_path / "run.log"
+    res = _main("-v", "--log-file", str(log), "run", "step", "--duration", "0.5", "--out", str(tmp_path / "out"))
+    assert res.returncode == 0, res.stderr
+    assert "results: " in res.stdout and "warning: the run ends mid-motion" in res.stderr
+    text = log.read_text()
+    assert "WARNING dualmotor_cli.runner: the run ends mid-motion" in text
+    assert "DEBUG dualmotor_cli.runner: wrote" in text

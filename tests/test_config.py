@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
+import numpy as np
 import pytest
 import yaml
 from hypothesis import given, settings
@@ -519,3 +520,18 @@ def test_field_docs():
     assert by_key["rack.mode"].type == "'fast' | 'exact'"
     assert C.field_docs(Required)[0].default is dataclasses.MISSING
     assert [r.key for r in C.field_docs(Sim)] == ["duration_s", "seed"]
+
+
+@pytest.mark.parametrize(
+    ("data", "needle"),
+    [
+        ({"gap_motor1_um": np.float64(-3.5)}, "got -3.5"),
+        ({"substeps": np.float64(1.953727e-05)}, "got float 1.953727e-05"),
+        ({"mode": np.str_("slow")}, "got 'slow'"),
+        ({"gains": np.array([1.0, "x"], dtype=object)}, "'x'"),
+    ],
+)
+def test_numpy_values_print_as_plain_numbers_in_messages(data, needle):
+    with pytest.raises(ConfigError) as exc:
+        rack(data)
+    assert needle in str(exc.value) and "np." not in str(exc.value)

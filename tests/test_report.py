@@ -83,8 +83,7 @@ def test_report_of_two_runs_has_tables_embedded_figures_and_says_what_is_missing
     notes = dict(missing_notes(md))
     for experiment in ("limit-cycle", "cosine", "weight", "weight-sweep", "stiffness"):
         text = f"no runs of experiment `{experiment}` in this results directory"
-        hint = experiments.get(experiment).hint.replace("DIR", str(step_dir))
-        assert notes[text] == hint.splitlines()
+        assert notes[text] == experiments.get(experiment).hint_commands(step_dir)
     assert "ConfigError: something" in md
     verdicts = re.findall(r"\| (agrees|partly agrees|disagrees|not run) \|", md)
     assert len(verdicts) == len(thesis_values()["experiments"]["findings"])

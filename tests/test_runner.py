@@ -1,6 +1,10 @@
 """The orchestrator: composition, reproducibility from the saved config, and all-or-nothing result files."""
 
 import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -223,3 +227,115 @@ def test_stiffness_of_the_default_rack_keeps_the_motors_on_their_flanks():
         assert np.sign(m["stiffness_max_deflection_um"]) == np.sign(m["scenario_force_n"])
         assert abs(m["stiffness_ramp_rate_n_per_s"]) == pytest.approx(200.0, rel=0.01)
         assert m["stiffness_gap_crossings_m1"] == 0 and m["stiffness_n_per_um"] > 0
+
+
+# ---------------------------------------------------------------------------------------------------------
+# composition: rack profiles, one section in effect, the strategies in effect
+# ---------------------------------------------------------------------------------------------------------
+
+REPO_EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
+
+
+@pytest.fixture
+def exp_dir_with_rack(tmp_path):
+    d = tmp_path / "experiments"
+    shutil.copytree(REPO_EXPERIMENTS, d, ignore=shutil.ignore_patterns("sweeps"))
+    (d / "racks").mkdir(exist_ok=True)
+    # the profile sets a rack key (over rack.yaml) and a key the step experiment sets too (the experiment wins)
+    (d / "racks" / "wide.yaml").write_text(
+        "# Wider gaps.\nrack:\n  gap_motor1_um: 300.0\nsimulation:\n  duration_s: 2.0\n  substeps: 10\n"
+    )
+    return d
+
+
+def test_a_rack_profile_composes_after_the_base_files_before_the_experiment(exp_dir_with_rack):
+    d = exp_dir_with_rack
+    files = runner.run_files("step", ["extra.yaml"], rack="wide", exp_dir=d)
+    assert [f.name for f in files] == [*runner.BASE_FILES, "wide.yaml", "step.yaml", "extra.yaml"]
+    cfg = runner.resolve("step", rack="wide", exp_dir=d)
+    assert cfg.rack.gap_motor1_um == 300.0  # the profile over rack.yaml
+    assert cfg.simulation.substeps == 10  # the profile over simulation.yaml
+    assert cfg.simulation.duration_s == 10.0  # step.yaml over the profile
+    assert cfg.hash() != runner.resolve("step", exp_dir=d).hash()
+    assert runner.resolve("step", sets=["rack.gap_motor1_um=300.0", "simulation.substeps=10"], exp_dir=d) == cfg
+
+
+def test_an_unknown_rack_profile_is_a_config_error(exp_dir_with_rack):
+    with pytest.raises(ConfigError, match="unknown rack 'narrow'; known: wide"):
+        runner.resolve("step", rack="narrow", exp_dir=exp_dir_with_rack)
+
+
+@pytest.mark.parametrize("experiment", ["step", "weight", "limit-cycle"])
+def test_one_section_in_effect_is_that_section_of_the_resolved_run(experiment):
+    sets = ["rack.gap_motor2_um=150", "strategy.name=thesis", "controller.preset=table_4_4"]
+    cfg = runner.resolve(experiment, sets=sets)
+    for section in runner.SCHEMA:
+        assert runner.resolve_section(section, experiment, sets=sets) == getattr(cfg, section), section
+
+
+def test_a_section_in_effect_without_an_experiment_is_the_base_files():
+    assert runner.resolve_section("scenario").force_n == 0.0
+    assert runner.resolve_section("scenario", "weight").force_n == 140.0
+    with pytest.raises(ConfigError, match="unknown section 'nope'"):
+        runner.resolve_section("nope")
+    with pytest.raises(ConfigError, match="unknown section"):  # other sections' keys are still checked
+        runner.resolve_section("rack", sets=["nosection.x=1"])
+
+
+def test_the_strategies_in_effect_are_every_strategy_as_composed():
+    from dualmotor_cli.strategies import REGISTRY
+
+    active, params = runner.strategies_in_effect("weight", sets=["strategy.position-error.e_min_mm=0.02"])
+    assert active == "none" and list(params) == list(REGISTRY)
+    assert params["thesis"].initial_sign == "same"  # weight.yaml over strategy.yaml's none
+    assert params["position-error"].e_min_mm == 0.02
+    with pytest.raises(ConfigError, match="strategy.thesis.sign"):
+        runner.strategies_in_effect(sets=["strategy.thesis.sign=zz"])
+
+
+# ---------------------------------------------------------------------------------------------------------
+# warnings, the analysis named by the registry, light imports
+# ---------------------------------------------------------------------------------------------------------
+
+
+def test_a_run_that_ends_mid_motion_warns_once(caplog):
+    from dualmotor_cli.trajectories import trajectory_end_s
+
+    cfg = runner.resolve("step", sets=["simulation.duration_s=2"])
+    end_s = trajectory_end_s(cfg.trajectory)
+    msg = runner.end_of_motion_warning(cfg)
+    assert "mid-motion" in msg and "duration_s = 2 s" in msg and f"ends at {end_s:.6g} s" in msg
+    assert runner.end_of_motion_warning(runner.resolve("step", sets=[f"simulation.duration_s={end_s}"])) is None
+    assert runner.end_of_motion_warning(runner.resolve("cosine", sets=["simulation.duration_s=1"])) is None  # periodic
+    with caplog.at_level("WARNING", logger="dualmotor_cli.runner"):
+        short = runner.run_experiment("step", sets=["simulation.duration_s=2"], out_root=None)
+        full = runner.run_experiment("step", sets=["simulation.duration_s=4"], out_root=None)
+    assert [r.getMessage() for r in caplog.records] == [msg]
+    # what it warns about: the short run ends with the trajectory still moving, the full one at rest
+    assert short.timeseries["v_traj_mm_s"].iloc[-1] > 1.0 and full.timeseries["v_traj_mm_s"].iloc[-1] == 0.0
+
+
+def test_the_run_figure_draws_the_runs_settling_band(tmp_path, monkeypatch):
+    from dualmotor_cli import plotting
+
+    bands = []
+    original = plotting.figure_run
+    monkeypatch.setattr(
+        plotting,
+        "figure_run",
+        lambda ts, title, **kw: bands.append(kw["settling_band_mm"]) or original(ts, title, **kw),
+    )
+    runner.run_experiment(
+        "step", sets=["simulation.duration_s=4", "analysis.settling_band_mm=0.002"], out_root=tmp_path
+    )
+    assert bands == [0.002]
+
+
+def test_resolving_imports_neither_numpy_nor_the_core():
+    code = (
+        "import sys; from dualmotor_cli import runner; runner.resolve_section('rack'); "
+        "runner.resolve_section('controller', 'weight'); "
+        "print(sorted(m for m in ('numpy', 'pandas', 'numba', 'matplotlib', 'dualmotor_cli.sim') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"

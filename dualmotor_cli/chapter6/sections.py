@@ -37,7 +37,8 @@ def missing(doc: Document, res: Results, text: str, hint: str = "") -> None:
 
 
 def no_runs(doc: Document, res: Results, exp: Any) -> None:
-    missing(doc, res, f"no runs of experiment `{exp.name}` in this results directory", getattr(exp, "hint", ""))
+    """A "Missing" note for an experiment without runs, with its registry record's commands that add them."""
+    doc.note(f"no runs of experiment `{exp.name}` in this results directory", exp.hint_commands(res.root))
 
 
 def context_cell(ctx, hide: Sequence[str] = ()) -> str:

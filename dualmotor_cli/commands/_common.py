@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
+from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
@@ -32,27 +34,102 @@ def one_line_errors(suffix: str = "") -> Iterator[None]:
 
     ``suffix`` is appended to the message, e.g. ``"; nothing was written"``.
     """
-    from ..config import ConfigError
-    from ..sim import SimulationDiverged
+    try:
+        yield
+    except Exception as exc:
+        # ConfigError and SimulationDiverged can only come from their modules once imported; they are not imported
+        # here, so that a command that never parses YAML or simulates loads neither the parser nor the core.
+        config, sim = sys.modules.get("dualmotor_cli.config"), sys.modules.get("dualmotor_cli.sim")
+        if sim is not None and isinstance(exc, sim.SimulationDiverged):
+            raise fail(f"{exc}; nothing was written", EXIT_DIVERGED) from None
+        if isinstance(exc, (OSError, ValueError)) or (config is not None and isinstance(exc, config.ConfigError)):
+            raise fail(f"{exc}{suffix}") from None
+        raise
+
+
+#: The root command's options (``dualmotor -v run ...``), named in the error when given after a command.
+GLOBAL_OPTIONS = ("-v", "--verbose", "--log-file")
+
+
+@contextmanager
+def usage_errors_one_line() -> Iterator[None]:
+    """Turn Typer's usage errors (a bad option value, a missing argument) into one line and exit code 2.
+
+    ``error: Invalid value for '--lambda': 'x' is not one of 'none', 'v', 's' (dualmotor run --help)``.
+    The help that ``no_args_is_help`` shows is left alone.
+    """
+    from typer._click.exceptions import NoArgsIsHelpError, UsageError
 
     try:
         yield
-    except SimulationDiverged as exc:
-        raise fail(f"{exc}; nothing was written", EXIT_DIVERGED) from None
-    except (ConfigError, OSError, ValueError) as exc:
-        raise fail(f"{exc}{suffix}") from None
+    except NoArgsIsHelpError:
+        raise
+    except UsageError as exc:
+        where = f" ({exc.ctx.command_path} --help)" if exc.ctx is not None else ""
+        if getattr(exc, "option_name", None) in GLOBAL_OPTIONS and exc.ctx is not None and exc.ctx.parent:
+            root, *command = exc.ctx.command_path.split()
+            where = f" (global options go before the command: {root} {exc.option_name} {' '.join(command)} ...)"
+        raise fail(" ".join(exc.format_message().split()) + where, EXIT_BAD_INPUT) from None
+
+
+def _complete_racks(ctx: typer.Context, incomplete: str) -> list[tuple[str, str]]:
+    from ..experiments import racks
+
+    try:
+        profiles = racks(ctx.params.get("experiments"))
+    except Exception:  # noqa: BLE001 - completion must never fail
+        return []
+    return [(name, p.doc) for name, p in profiles.items() if name.startswith(incomplete)]
 
 
 ConfigOpt = Annotated[
-    list[Path] | None, typer.Option("--config", "-c", help="extra YAML file (repeatable; later ones override)")
+    list[Path] | None,
+    typer.Option(
+        "--config",
+        "-c",
+        exists=True,
+        dir_okay=False,
+        metavar="FILE",
+        help="extra YAML file (repeatable; later ones override)",
+    ),
 ]
-SetOpt = Annotated[list[str] | None, typer.Option("--set", "-s", help="override a key: key.path=value (repeatable)")]
-ExpDirOpt = Annotated[Path | None, typer.Option("--experiments", help="directory with the experiment YAML files")]
+SetOpt = Annotated[
+    list[str] | None,
+    typer.Option("--set", "-s", metavar="KEY=VALUE", help="override a key: key.path=value (repeatable)"),
+]
+ExpDirOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--experiments",
+        exists=True,
+        file_okay=False,
+        metavar="DIR",
+        help="directory with the experiment YAML files (default: ./experiments)",
+    ),
+]
+RackOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--rack",
+        metavar="NAME",
+        help="rack profile experiments/racks/NAME.yaml, composed right after the base files (dualmotor list racks)",
+        autocompletion=_complete_racks,
+    ),
+]
+
+
+class TimeseriesFormat(StrEnum):
+    """What a run directory keeps of its time series."""
+
+    csv = "csv"
+    parquet = "parquet"
+    none = "none"
+
+
 TimeseriesOpt = Annotated[
-    str,
+    TimeseriesFormat,
     typer.Option(
         "--timeseries",
-        metavar="csv|parquet|none",
         help="time-series file: csv, parquet (zstd, a seventh of the size) or none (metrics and config only; "
         "`dualmotor rerun DIR` writes it later, bit for bit)",
     ),

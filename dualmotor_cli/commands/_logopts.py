@@ -37,14 +37,13 @@ RepairOpt = Annotated[
     bool,
     typer.Option("--repair", help="interpolate isolated missing samples and drop repeated ones (listed in the result)"),
 ]
-RackOpt = Annotated[
-    str | None,
-    typer.Option("--rack", help="rack profile experiments/racks/NAME.yaml (e.g. written by identify all --write-rack)"),
-]
 
 
 def rack_config_files(rack: str | None, exp_dir: Path | None) -> list[Path]:
-    """The rack profile ``--rack NAME`` names, as a configuration file (composed after the base files).
+    """The rack profile ``--rack NAME`` names, as a configuration file for the identification pipeline.
+
+    The identification experiments compose it after their experiment's YAML (their files set no rack keys);
+    ``dualmotor run`` and ``replay`` compose it right after the base files (:func:`runner.run_files`).
 
     Raises
     ------
@@ -54,14 +53,8 @@ def rack_config_files(rack: str | None, exp_dir: Path | None) -> list[Path]:
     if rack is None:
         return []
     from .. import experiments as expmod
-    from ..config import ConfigError
 
-    d = expmod.experiments_dir(exp_dir) / "racks"
-    path = d / f"{rack}.yaml"
-    if not path.is_file():
-        known = sorted(p.stem for p in d.glob("*.yaml")) if d.is_dir() else []
-        raise ConfigError(f"unknown rack {rack!r}; known: {', '.join(known) or f'none in {d}'}", source="--rack")
-    return [path]
+    return [expmod.get_rack(rack, exp_dir).path]
 
 
 def print_log_notes(info=None, warnings=(), *, prefix: str = "", limit: int = 3) -> None:

@@ -24,8 +24,8 @@ from typing import Annotated
 import typer
 
 from ..identify import EXPERIMENTS
-from ._common import ConfigOpt, ExpDirOpt, SetOpt, console, fail, one_line_errors
-from ._logopts import ChannelsOpt, LogFormat, LogFormatOpt, RackOpt, RepairOpt, print_log_notes, rack_config_files
+from ._common import ConfigOpt, ExpDirOpt, RackOpt, SetOpt, console, fail, one_line_errors
+from ._logopts import ChannelsOpt, LogFormat, LogFormatOpt, RepairOpt, print_log_notes, rack_config_files
 
 app = typer.Typer(
     help="Identify the rack's backlash, friction, static friction, dynamics and top speed (thesis 2.2-4.4), on "

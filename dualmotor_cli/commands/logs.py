@@ -18,8 +18,8 @@ from typing import Annotated
 
 import typer
 
-from ._common import ConfigOpt, ExpDirOpt, SetOpt, console, one_line_errors
-from ._logopts import ChannelsOpt, LogFormat, LogFormatOpt, RackOpt, RepairOpt, print_log_notes, rack_config_files
+from ._common import ConfigOpt, ExpDirOpt, RackOpt, SetOpt, console, one_line_errors
+from ._logopts import ChannelsOpt, LogFormat, LogFormatOpt, RepairOpt, print_log_notes
 from .identify import OutFormat
 
 REPLAY_ROOT = Path("results") / "replay"
@@ -78,8 +78,7 @@ def replay(
     from ..replay import write_replay
 
     with one_line_errors("; nothing was written"):
-        files = [*rack_config_files(rack, experiments), *(config or [])]
-        cfg = runner.resolve("step", files, list(set_ or []), exp_dir=experiments)
+        cfg = runner.resolve("step", config or [], list(set_ or []), exp_dir=experiments, rack=rack)
         log, info = read_log(log_file, log_format=str(log_format), channels=channels, repair=repair)
         res = run_replay(log, cfg, open_loop=open_loop, source=str(log_file))
         out = out or REPLAY_ROOT / f"{log_file.stem}-{rack or 'default'}{'-open-loop' if open_loop else ''}"

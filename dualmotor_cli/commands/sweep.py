@@ -12,7 +12,7 @@ import importlib.util
 import signal
 import time
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.progress import (
@@ -27,18 +27,19 @@ from rich.progress import (
 )
 from rich.text import Text
 
-from dualmotor_cli import sweep as sweepmod
 from dualmotor_cli.commands._common import (
     EXIT_DIVERGED,
     EXIT_INTERRUPTED,
     EXIT_RUN_FAILED,
     EXIT_TERMINATED,
+    TimeseriesFormat,
     TimeseriesOpt,
     err_console,
     fail,
 )
-from dualmotor_cli.config import ConfigError, parse_set
-from dualmotor_cli.rundir import check_timeseries_format
+
+if TYPE_CHECKING:  # imported where used: dualmotor --help must not load the runner
+    from dualmotor_cli import sweep as sweepmod
 
 app = typer.Typer(
     context_settings={"allow_interspersed_args": True},
@@ -116,6 +117,8 @@ class _Display:
             self.task = self.progress.add_task(self.label, total=total, completed=0, failed=0)
 
     def result(self, row: dict, done: int, total: int) -> None:
+        from dualmotor_cli import sweep as sweepmod
+
         if row["status"] != sweepmod.STATUS_OK:
             self.failed += 1
             what = f"{row['experiment']} {row['strategy']}" + (f" {row['overrides']}" if row["overrides"] else "")
@@ -145,6 +148,8 @@ class _Display:
 
 def _dry_run(sweep: sweepmod.Sweep, out: Path, sets, exp_dir, resume: bool) -> None:
     """Print the runs as tab-separated lines: the identifying columns and the run directory (or the error)."""
+    from dualmotor_cli import sweep as sweepmod
+
     planned, duplicates = sweepmod.plan(sweepmod.expand(sweep, sets), out, exp_dir=exp_dir)
     print(f"# sweep {sweep.name}: {len(planned)} runs -> {out}")
     print("\t".join((*sweepmod.ID_COLUMNS, "run_dir")))
@@ -191,7 +196,7 @@ def sweep(
     dry_run: Annotated[
         bool, typer.Option("--dry-run", help="list the runs and their directories, run nothing")
     ] = False,
-    timeseries: TimeseriesOpt = "parquet",
+    timeseries: TimeseriesOpt = TimeseriesFormat.parquet,
     executor: Annotated[
         str,
         typer.Option(
@@ -217,11 +222,13 @@ def sweep(
     one column per varied key, status, error, log, run_dir, elapsed_s and every metric) is written from it every
     few seconds and at the end. A failed run is reported (its traceback in OUT/logs/) and the others go on.
     """
+    from dualmotor_cli import sweep as sweepmod
+    from dualmotor_cli.config import ConfigError, parse_set
+
     if resume and force:
         raise _fail("--resume and --force exclude each other: --resume keeps finished runs, --force runs all again")
     sets = list(set_ or [])
     try:
-        check_timeseries_format(timeseries)
         if executor not in sweepmod.EXECUTORS:
             raise ConfigError(f"must be one of {', '.join(sweepmod.EXECUTORS)}, got {executor!r}", key="--executor")
         if scheduler is not None and executor != "dask":
@@ -257,7 +264,7 @@ def sweep(
             figures=figures,
             exp_dir=experiments,
             extra_sets=sets,
-            timeseries=timeseries,
+            timeseries=str(timeseries),
             executor=executor,
             scheduler=scheduler,
             on_start=display.start,
@@ -301,7 +308,7 @@ def sweep(
         [f"dualmotor sweep {file} --resume", *(["--out", str(out)] if out is not None else [])]
         + (["--executor", executor] if executor != "process" else [])
         + (["--scheduler", scheduler] if scheduler else [])
-        + (["--timeseries", timeseries] if timeseries != "parquet" else [])
+        + (["--timeseries", str(timeseries)] if timeseries != "parquet" else [])
     )
     if outcome.interrupted:
         err_console.print(f"interrupted; the summary lists what finished; continue with: {again}", markup=False)

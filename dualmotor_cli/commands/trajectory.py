@@ -12,12 +12,9 @@ import math
 from pathlib import Path
 from typing import Annotated
 
-import pandas as pd
 import typer
-from rich.console import Console
-from rich.table import Table
 
-from dualmotor_cli.commands._common import fail
+from dualmotor_cli.commands._common import console, fail
 from dualmotor_cli.constants import SAMPLE_TIME_S
 from dualmotor_cli.fileio import atomic_write_text
 from dualmotor_cli.trajectories import (
@@ -32,6 +29,7 @@ from dualmotor_cli.trajectories import (
 app = typer.Typer(
     help="Generate the trajectories of thesis chapter 3 (steps, cosine), sampled at 1 ms, as CSV.",
     no_args_is_help=True,
+    rich_markup_mode=None,  # help printed literally: "[mm]" is a unit, not markup
 )
 
 _DEFAULTS = TrajectorySpec()
@@ -57,6 +55,8 @@ def _require_duration(option: str, value: float | None) -> None:
 
 def samples_to_csv_text(samples: TrajectorySamples) -> str:
     """The samples as CSV text with the columns of :data:`SAMPLE_COLUMNS`; NaN is written as empty."""
+    import pandas as pd
+
     frame = pd.DataFrame(samples.as_columns(), columns=list(SAMPLE_COLUMNS))
     return frame.to_csv(index=False, na_rep="", lineterminator="\n")
 
@@ -73,12 +73,14 @@ def _write_and_report(spec: TrajectorySpec, name: str, duration_s: float | None,
     except OSError as exc:
         raise _fail(f"cannot write {path}: {exc.strerror or exc}") from None
 
-    console = Console()
+    from rich.markup import escape
+    from rich.table import Table
+
     table = Table(show_header=False, box=None)
     table.add_column(style="bold")
     table.add_column(justify="right")
     if isinstance(profile, StepProfile):
-        console.print(f"[bold]{name}[/bold] step: case {profile.case} ({profile.description})")
+        console.print(f"[bold]{name}[/bold] step: case {profile.case} ({escape(profile.description)})")
         if profile.kind == "finite_jerk":
             table.add_row("t_j", f"{profile.t_j_s:.6g} s")
         table.add_row("t_a", f"{profile.t_a_s:.6g} s")

@@ -9,7 +9,9 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
-from dualmotor_cli.cli import _strategy_sets, app
+from dualmotor_cli import runner
+from dualmotor_cli.cli import _initial_sign_set, _strategy_sets, app
+from dualmotor_cli.experiments import names
 
 
 @pytest.fixture(scope="module")
@@ -92,13 +94,50 @@ def test_initial_sign_with_a_disturbance(cli, tmp_path):
     assert ts["sign_trqctrl"].iloc[0] == -1.0 and ts["tau_m2_cmd_permille"].iloc[0] == -thesis["tau_trqctrl_permille"]
 
 
-@pytest.mark.slow
-def test_every_run_command_has_the_options(cli):
-    for cmd in ("step", "step-infinite-jerk", "cosine"):
-        res = cli.invoke(app, ["run", cmd, "--help"])
-        assert res.exit_code == 0
-        for opt in ("--strategy", "--lambda", "--sign", "--initial-sign"):
-            assert opt in res.output
+def test_run_takes_every_experiment_with_the_options(cli):
+    res = cli.invoke(app, ["run", "--help"], terminal_width=200)
+    assert res.exit_code == 0
+    for opt in ("--strategy", "--lambda", "--sign", "--initial-sign", "--rack", "--experiments", "--raw-log"):
+        assert opt in res.output
+    for experiment in names():
+        assert cli.invoke(app, ["run", experiment, "--help"]).exit_code == 0
+
+
+@pytest.mark.parametrize(
+    ("strategy", "expected"),
+    [
+        ("thesis", "strategy.thesis.initial_sign=opposite"),
+        ("position-error", "strategy.position-error.initial_sign=opposite"),
+        ("distributed-integral", "strategy.distributed-integral.initial_sign=opposite"),
+        ("none", "scenario.force_sign_relative_to_motor2=opposite"),
+        ("constant-preload", "scenario.force_sign_relative_to_motor2=opposite"),
+        ("full-preload", "scenario.force_sign_relative_to_motor2=opposite"),
+        ("single-motor", "scenario.force_sign_relative_to_motor2=opposite"),
+    ],
+)
+def test_initial_sign_goes_to_the_strategy_or_else_to_the_force(strategy, expected):
+    cfg = runner.resolve("weight", sets=[f"strategy.name={strategy}"])
+    assert _initial_sign_set(cfg, "opposite") == expected
+
+
+@pytest.mark.parametrize("case", ["same", "opposite"])
+def test_initial_sign_without_compensation_sets_the_force_against_motor_2(cli, tmp_path, case):
+    """The thesis's no-compensation baseline of the weight cases: sign(F) = ±sign(τ_m2 at the force's start)."""
+    args = ["run", "weight", "--lambda", "none", "--initial-sign", case, "--duration", "4.5", "--out", str(tmp_path)]
+    res = cli.invoke(app, args)
+    assert res.exit_code == 0, res.output
+    d = _single_run_dir(tmp_path)
+    cfg = yaml.safe_load((d / "config.yaml").read_text())
+    assert cfg["strategy"]["name"] == "none"
+    assert cfg["scenario"]["force_sign_relative_to_motor2"] == case
+    ts = pd.read_csv(d / "timeseries.csv", usecols=["t_s", "tau_m2_cmd_permille", "f_ext_n"])
+    k_on = int((ts["t_s"] < 3.0 - 1e-9).sum())  # the force starts at t_on = 3 s
+    tau2_on = ts["tau_m2_cmd_permille"].iloc[k_on]
+    force = ts["f_ext_n"].iloc[-1]  # fully applied after the 1 s edge
+    assert tau2_on != 0 and abs(force) == pytest.approx(140.0)
+    assert (force * tau2_on > 0) == (case == "same")
+    m = json.loads((d / "metrics.json").read_text())
+    assert m["disturbance_case"] == case and m["motor2_relative_sign"] == (1.0 if case == "same" else -1.0)
 
 
 @pytest.mark.slow

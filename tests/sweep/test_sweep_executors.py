@@ -116,7 +116,7 @@ def _free_port() -> int:
     [
         (["--executor", "ray"], "--executor: must be one of process, dask, got 'ray'"),
         (["--scheduler", "tcp://127.0.0.1:1"], "--scheduler: needs --executor dask"),
-        (["--timeseries", "hdf5"], "--timeseries: must be one of csv, parquet, none, got 'hdf5'"),
+        (["--timeseries", "hdf5"], "'hdf5' is not one of 'csv', 'parquet', 'none'"),
         (["--executor", "dask", "--scheduler", "tcp://127.0.0.1:{port}"], "cannot reach the Dask scheduler"),
     ],
 )
