@@ -154,7 +154,7 @@ def run_cost_breakdown(n: int = 20) -> dict:
         t = tick("prepare", t)
         arr = run_prepared(prepared)
         t = tick("core", t)
-        ts = pd.DataFrame(arr, columns=list(COLUMNS))
+        ts = pd.DataFrame(arr, columns=list(COLUMNS), copy=False)
         t = tick("dataframe", t)
         metrics = metmod.compute_metrics(
             ts, trajectory_end_s=trajectory_end_s(cfg.trajectory), delta_v_mm_s=cfg.trajectory.delta_v_mm_s

@@ -214,8 +214,12 @@ def _remove(path: Path) -> None:
 
 
 @contextlib.contextmanager
-def atomic_dir(final_dir: str | Path) -> Iterator[Path]:
+def atomic_dir(final_dir: str | Path, *, durable: bool = True) -> Iterator[Path]:
     """Build a directory in a temporary sibling; on success it replaces ``final_dir``.
+
+    With ``durable`` (the default) the parent directory is fsync'ed after the rename, so the new directory
+    survives a power loss; a sweep passes False (3-4 ms a run on this disk, a fifth of the simulation) and relies
+    on ``--resume`` checking every run directory instead.
 
     Yields the temporary directory's path.  If the block raises, the temporary directory is deleted and an
     existing ``final_dir`` is left as it was.  On success an existing ``final_dir`` is first moved aside to
@@ -245,6 +249,7 @@ def atomic_dir(final_dir: str | Path) -> Iterator[Path]:
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
-    _fsync_dir(final.parent)
+    if durable:
+        _fsync_dir(final.parent)
     if aside is not None:
         _remove(aside)

@@ -236,17 +236,22 @@ def run_files(
 
 
 def write_files(
-    final_dir: str | os.PathLike, files: Mapping[str, bytes], extra: Callable[[Path], None] | None = None
+    final_dir: str | os.PathLike,
+    files: Mapping[str, bytes],
+    extra: Callable[[Path], None] | None = None,
+    *,
+    durable: bool = True,
 ) -> Path:
     """Write a run directory all or nothing (:func:`fileio.atomic_dir`): ``files`` and whatever ``extra(tmp)`` adds.
 
     The files are not fsync'ed one by one (9 ms a run on this disk, more than the simulation): a killed writer
-    leaves the complete directory or none, and a sweep's ``--resume`` checks each directory it relies on.
+    leaves the complete directory or none, and a sweep's ``--resume`` checks each directory it relies on.  A
+    sweep also skips the fsync of the rename (``durable=False``, see :func:`fileio.atomic_dir`).
     """
     from .fileio import atomic_dir
 
     final = Path(final_dir)
-    with atomic_dir(final) as tmp:
+    with atomic_dir(final, durable=durable) as tmp:
         for name, data in files.items():
             with open(tmp / name, "wb") as f:
                 f.write(data)

@@ -480,7 +480,7 @@ def simulate_run(cfg: RunConfig) -> tuple[pd.DataFrame, dict]:
     from .trajectories import trajectory_end_s
 
     prepared, info = _prepare(cfg)
-    ts = pd.DataFrame(run_prepared(prepared), columns=list(COLUMNS))
+    ts = pd.DataFrame(run_prepared(prepared), columns=list(COLUMNS), copy=False)  # the record, not a copy
     metrics = compute_metrics(
         ts,
         trajectory_end_s=trajectory_end_s(cfg.trajectory),

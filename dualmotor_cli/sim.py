@@ -137,7 +137,8 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
         Substeps per sample.
     f_sign : float
         Sign of the disturbance of the scenario (given to the strategy).
-    out : float64 array (N, N_COL)
+    out : float64 array (N_COL, N)
+        The record, column-major (one row per column of :data:`COLUMNS`, one column per sample).
 
     Returns
     -------
@@ -227,7 +228,7 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
         a2 = buf2[(k - d) % 8] if k >= d else 0.0
 
         # record the sample (state at t_k)
-        row = out[k]
+        row = out[:, k]  # column-major record: each column is contiguous for pandas and the metrics
         row[C_T] = k * h
         row[C_PT] = p_t
         row[C_VT] = v_t
@@ -343,12 +344,14 @@ def prepare(
         step.compile(STEP_SIG)  # no-op once compiled; makes the dispatcher usable as a first-class function
     return PreparedRun(
         rack, controller, step, strategy.params_array(strategy_params), strategy.initial_memory(),
-        traj, f_ext, over, int(substeps), float(f_sign), np.empty((n, N_COL)),
+        traj, f_ext, over, int(substeps), float(f_sign), np.empty((N_COL, n)),
     )  # fmt: skip
 
 
 def run_prepared(p: PreparedRun) -> np.ndarray:
     """Run a prepared simulation (the core releases the GIL); returns the (N, N_COL) record.
+
+    The record is a transposed view of the column-major ``out``, so that each column is contiguous.
 
     Raises
     ------
@@ -360,7 +363,7 @@ def run_prepared(p: PreparedRun) -> np.ndarray:
     )
     if status != STATUS_OK:
         raise SimulationDiverged(status, k, p.controller.h)
-    return p.out
+    return p.out.T
 
 
 def run_batch(runs: list[PreparedRun], jobs: int | None = None) -> list[np.ndarray]:
@@ -382,7 +385,7 @@ def simulate(*args, **kwargs) -> pd.DataFrame:
     SimulationDiverged
         On NaN or a runaway state; no partial result is returned.
     """
-    return pd.DataFrame(run_prepared(prepare(*args, **kwargs)), columns=list(COLUMNS))
+    return pd.DataFrame(run_prepared(prepare(*args, **kwargs)), columns=list(COLUMNS), copy=False)
 
 
 __all__ = [

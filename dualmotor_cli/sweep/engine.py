@@ -102,7 +102,7 @@ def execute_task(task: Task) -> Outcome:
                 runner.RunResult(task.cfg, ts, metrics), task.run_dir, timeseries=task.timeseries, figure=task.figure
             )
             if task.write:
-                rundir.write_files(task.run_dir, files)
+                rundir.write_files(task.run_dir, files, durable=False)
             else:
                 out.files = files
     except SimulationDiverged as exc:
@@ -419,7 +419,7 @@ def _run(specs, out, planner, ex, t_start, timeseries, resume, force, figures, s
                "elapsed_s": round(res.elapsed_s, 4), "metrics": flatten_metrics(res.metrics or {})}  # fmt: skip
         if res.status == STATUS_OK:
             if res.files is not None:
-                rundir.write_files(run.run_dir, res.files)
+                rundir.write_files(run.run_dir, res.files, durable=False)
             stale = out / LOGS_DIR / f"{run.run_dir.name}.log"
             if stale.exists():
                 stale.unlink()
