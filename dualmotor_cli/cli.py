@@ -62,6 +62,10 @@ LAZY_SUBAPPS: dict[str, tuple[str, str]] = {
         "dualmotor_cli.commands.rerun",
         "Simulate RUN_DIR's run again from its config.yaml and write its time series into RUN_DIR.",
     ),
+    "tune": (
+        "dualmotor_cli.commands.tune",
+        "Tune a strategy's tunable parameters (optuna, multi-objective) on an ensemble against no compensation.",
+    ),
 }
 
 #: Single commands imported only when they run: name -> (module, function, one-line help).

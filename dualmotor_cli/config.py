@@ -725,6 +725,51 @@ def validate_section(
         _fail(prefix or None, f"invalid {cls.__name__}: {exc}", provenance)
 
 
+#: The key of a parameter section that declares which of its parameters a tuner may vary, and over what range
+#: (``strategy.<name>.tunable: {param: [low, high]}``); it is not a parameter itself.
+TUNABLE_KEY = "tunable"
+
+
+def split_tunable(data: Mapping | None) -> tuple[dict, Any]:
+    """``data`` without its :data:`TUNABLE_KEY` entry, and that entry (None if absent)."""
+    data = dict(data or {})
+    return data, data.pop(TUNABLE_KEY, None)
+
+
+def validate_tunable(
+    data: Any, cls: type, *, prefix: str = "", provenance: Provenance | None = None
+) -> dict[str, tuple[float, float]]:
+    """Check a ``tunable:`` mapping ``{param: [low, high]}`` against the parameter dataclass ``cls``.
+
+    Each key must be a float field of ``cls``; each range two numbers with ``low < high`` that both satisfy
+    the field's bounds (``min``/``max``/``gt``/``lt``), so every value a tuner draws is a valid parameter.
+    ``null`` data is no tunable parameter.  Errors name ``prefix.param`` (one line, :class:`ConfigError`).
+    """
+    if data is None:
+        return {}
+    if not isinstance(data, Mapping):
+        _fail(prefix or None, f"expected a mapping of parameter -> [low, high], got {_describe(data)}", provenance)
+    hints = _type_hints(cls)
+    fields = {f.name: f for f in _init_fields(cls)}
+    out: dict[str, tuple[float, float]] = {}
+    for name, rng in data.items():
+        key = _join(prefix, name)
+        if name not in fields:
+            _fail(key, _unknown_key_message(name, list(fields)), provenance)
+        tp = hints.get(name)
+        if tp not in (float, float | None):
+            _fail(key, f"only float parameters are tunable, {name} is {_type_name(tp)}", provenance)
+        if not isinstance(rng, (list, tuple)) or len(rng) != 2:
+            _fail(key, f"expected a range [low, high], got {_describe(rng)}", provenance)
+        meta = fields[name].metadata
+        lo = _check_leaf(_to_float(rng[0], f"{key}[0]", meta, provenance, "a number"), f"{key}[0]", meta, provenance)
+        hi = _check_leaf(_to_float(rng[1], f"{key}[1]", meta, provenance, "a number"), f"{key}[1]", meta, provenance)
+        if not lo < hi:
+            _fail(key, f"range must have low < high, got [{lo!r}, {hi!r}]", provenance)
+        out[str(name)] = (lo, hi)
+    return out
+
+
 def _field_default(f: dataclasses.Field, defaults: Any) -> Any:
     """The value a missing field takes: from the ``defaults`` instance, else the field default."""
     if defaults is not None:

@@ -85,7 +85,7 @@ def from_yaml(path: str, *, presets: Mapping[str, Mapping] | None = None):
 
     def decorate(cls: type) -> type:
         provenance = dict(composed()[1])
-        data = section(path)
+        data = config.split_tunable(section(path))[0]  # a tuner's ranges (config.validate_tunable), no field
         if presets is not None:
             data = config.apply_preset(data, presets, prefix=path, provenance=provenance)
         hints = typing.get_type_hints(cls, include_extras=True)

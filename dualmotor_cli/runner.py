@@ -112,6 +112,10 @@ def _validate_strategy(data: Mapping, prefix: str, provenance) -> StrategyConfig
                 key=f"{prefix}.{key}",
                 source=cfgmod.source_for(f"{prefix}.{key}", provenance),
             )
+        section, tunable = cfgmod.split_tunable(section)  # the tuner's ranges: checked here, not a parameter
+        cfgmod.validate_tunable(
+            tunable, REGISTRY[key].params_cls, prefix=f"{prefix}.{key}.{cfgmod.TUNABLE_KEY}", provenance=provenance
+        )
         inst = cfgmod.validate_section(
             section, REGISTRY[key].params_cls, prefix=f"{prefix}.{key}", provenance=provenance
         )
@@ -297,7 +301,9 @@ def strategies_in_effect(
     merged, prov = compose_config(experiment, config_files, sets, rack=rack, exp_dir=exp_dir)
     data = merged.get("strategy") or {}
     params = {
-        name: cfgmod.validate_section(data.get(name), s.params_cls, prefix=f"strategy.{name}", provenance=prov)
+        name: cfgmod.validate_section(
+            cfgmod.split_tunable(data.get(name))[0], s.params_cls, prefix=f"strategy.{name}", provenance=prov
+        )
         for name, s in REGISTRY.items()
     }
     return active.name, params

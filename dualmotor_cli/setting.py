@@ -45,6 +45,7 @@ LABELS = {
     "ls_av": "λ_s, sign/av",
     "ls_s": "λ_s, sign/s",
     "lv_s": "λ_v, sign/s",
+    "contact-keeping": "contact keeping",
 }
 
 #: One colour per setting: the thesis's settings and every registered strategy (tests/test_setting.py checks
@@ -61,6 +62,7 @@ COLOURS = {
     "constant-preload": "tab:cyan",
     "load-dependent-bias": "tab:pink",
     "full-preload": "tab:olive",
+    "contact-keeping": "darkgreen",
 }
 
 #: Colours for settings the table does not know (a strategy added later), handed out in order per report.

@@ -51,10 +51,15 @@ from .strategies.base import (
     SIG_DELTA1,
     SIG_DELTA2,
     SIG_E_S,
+    SIG_ENC_DIFF1,
+    SIG_ENC_DIFF2,
     SIG_F_SIGN,
     SIG_K,
     SIG_P_ERROR,
+    SIG_TAU1_MEAS,
+    SIG_TAU2_MEAS,
     SIG_TAU_FF,
+    SIG_TAU_FRIC,
     SIG_TAU_I,
     SIG_TAU_LIM,
     SIG_TAU_P,
@@ -211,6 +216,11 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
         sig[SIG_V_FLT] = v_flt
         sig[SIG_V_TOTREF] = v_totref
         sig[SIG_K] = k
+        sig[SIG_TAU_FRIC] = tau_fric
+        sig[SIG_ENC_DIFF1] = meas.m1_mm - p
+        sig[SIG_ENC_DIFF2] = meas.m2_mm - p
+        sig[SIG_TAU1_MEAS] = meas.tau1_meas_permille
+        sig[SIG_TAU2_MEAS] = meas.tau2_meas_permille
         tau1, tau2 = step_fn(sig, prm, mem)
         if not math.isnan(tau_override[k, 0]):
             tau1 = tau_override[k, 0]

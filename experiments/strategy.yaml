@@ -23,6 +23,12 @@ strategy:
     initial_sign: none           # sign(τ_m2(0)) relative to the disturbance (section 6.2): none | same | opposite
     # Eqs. 5.3/5.4 as printed give λ = 0 at the stationary point; the text wants λ = 1 there (docs).
     lambda_as_printed: false
+    # `dualmotor tune thesis`: τ_trqctrl and the δ thresholds of λ_s (eq. 5.4, δ_pmin also of eq. 5.6); the
+    # controller's δ_1 = 0.01, δ_2 = 0.1 mm lie inside
+    tunable:
+      tau_trqctrl_permille: [0.0, 400.0]
+      delta_pmin_mm: [0.0, 0.05]
+      delta_pmax_mm: [0.06, 1.0]
 
   # Schiffer 2009, Halt 2009: integral action on motor 1 only, motor 2 opposes when the position error is small.
   position-error:
@@ -53,3 +59,27 @@ strategy:
   # Each motor drives one direction only: τ_m1 = P + 2 max(τ_totref, 0), τ_m2 = -P + 2 min(τ_totref, 0).
   full-preload:
     preload_permille: 143.0
+
+  # Ours (issue 12, docs/strategies.md): the motor on the demand's flank controls, the other opposes with
+  # τ_o = -s P; the roles change hands (with hysteresis) instead of the controlling motor crossing its gap.
+  # P = max(P_0 - κ s z, -s D/2, P_min - s D) with z = (1-w) D - 2 w d̂, d̂ a disturbance observer on the cart.
+  contact-keeping:
+    preload_permille: 143.0      # P_0 at zero anticipated load: = τ_trqctrl, as the other strategies hold the gap
+    preload_min_permille: 40.0   # the controlling motor stays pressed this hard until it hands over (our choice)
+    fade_gain: 1.0               # κ: the opposition is gone at a load of P_0 in the direction s, shared at 2 P_0
+    hysteresis_permille: 30.0    # h on z (total permille): ~8 N, above the torque quantisation and limit cycles
+    observer_time_constant_ms: 20.0   # T: 8 Hz, far above the weight's 1 s edges, below the 120 Hz mesh mode
+    observer_weight: 0.5         # w: half the controller's demand, half the observer's
+    observer_inertia_permille_per_mm_s2: 0.493   # b_3 of eq. 4.12 (thesis)
+    observer_friction_velocity_mm_s: 1.0         # v_f: = δ_vmax of λ_v (section 5.1)
+    gap_motor1_um: 256.9         # thesis section 2.3: Δp_1
+    gap_motor2_um: 163.4         # thesis section 2.3: Δp_2
+    # `dualmotor tune contact-keeping` varies these within [low, high] (config.validate_tunable: inside the
+    # parameters' valid values)
+    tunable:
+      preload_permille: [0.0, 400.0]
+      preload_min_permille: [0.0, 200.0]
+      fade_gain: [0.0, 3.0]
+      hysteresis_permille: [0.0, 200.0]
+      observer_time_constant_ms: [2.0, 200.0]
+      observer_weight: [0.0, 1.0]

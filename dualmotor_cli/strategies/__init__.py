@@ -19,6 +19,7 @@ _MODULES = (
     "constant_preload",
     "load_dependent_bias",
     "full_preload",
+    "contact_keeping",
 )
 
 REGISTRY: dict[str, Strategy] = {}

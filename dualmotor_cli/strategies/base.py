@@ -41,7 +41,12 @@ SIG_F_SIGN = 11  # sign of the disturbance force scenario (+1/-1, 0 if none), fo
 SIG_DELTA1 = 12  # δ_1 of the friction sign (eq. 4.8) [mm]
 SIG_DELTA2 = 13  # δ_2 [mm]
 SIG_TAU_LIM = 14  # the drives' torque limit (rack.torque_limit_permille) [permille]
-N_SIG = 16
+SIG_TAU_FRIC = 15  # τ_fric, the controller's friction feed-forward (eqs. 4.6-4.9) [permille]
+SIG_ENC_DIFF1 = 16  # motor 1's encoder difference (motor encoder - linear encoder) since the start [mm]
+SIG_ENC_DIFF2 = 17  # motor 2's [mm]
+SIG_TAU1_MEAS = 18  # motor 1's measured torque (INT permille, table 2.1) [permille]
+SIG_TAU2_MEAS = 19  # motor 2's [permille]
+N_SIG = 24
 
 MEM_LAMBDA = 0
 MEM_SIGN = 1

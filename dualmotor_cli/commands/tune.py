@@ -1,0 +1,165 @@
+"""``dualmotor tune STRATEGY``: multi-objective tuning of a strategy's tunable parameters (:mod:`dualmotor_cli.tune`).
+
+Exit codes: 0 done; 1 the tuning failed (a no-compensation run failed, too many candidates failed); 2 bad input
+(nothing written): an unknown strategy, a parameter not declared tunable, a range outside the parameter's valid
+values, ``--trials 0``, a storage URL that cannot be opened; 130 interrupted (the study resumes: run it again).
+"""
+
+from __future__ import annotations
+
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from dualmotor_cli.commands._common import EXIT_INTERRUPTED, EXIT_RUN_FAILED, console, err_console, fail
+
+app = typer.Typer(context_settings={"allow_interspersed_args": True}, subcommand_metavar="", no_args_is_help=True)
+
+
+class Sampler(StrEnum):
+    """optuna's multi-objective samplers."""
+
+    tpe = "tpe"
+    nsga2 = "nsga2"
+
+
+_Strategy = Annotated[str, typer.Argument(help="registered strategy (dualmotor list strategies)", show_default=False)]
+_Trials = Annotated[
+    int, typer.Option("--trials", "-n", help="complete trials in the study (counting earlier sessions)")
+]
+_Members = Annotated[
+    int, typer.Option("--members", min=1, help="ensemble members every candidate runs on (member 0: the default rack)")
+]
+_Param = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--param",
+        "-p",
+        metavar="NAME[=LOW:HIGH]",
+        help="tune only these declared parameters (repeatable), optionally over another range inside the valid one",
+    ),
+]
+_Out = Annotated[Path | None, typer.Option("--out", "-o", help="output directory (default: results/tune/STRATEGY)")]
+_Storage = Annotated[
+    str | None,
+    typer.Option(
+        "--storage",
+        metavar="URL",
+        help="optuna storage URL (default: sqlite:///OUT/study.db), e.g. a database many machines share",
+    ),
+]
+_StudyName = Annotated[
+    str | None, typer.Option("--study-name", help="study name (default: tune-STRATEGY); the same name resumes")
+]
+_SamplerOpt = Annotated[Sampler, typer.Option("--sampler", help="tpe (multivariate TPE) or nsga2 (NSGA-II)")]
+_Seed = Annotated[int, typer.Option("--seed", help="seed of the sampler and of the ensemble draw")]
+_Set = Annotated[
+    list[str] | None, typer.Option("--set", "-s", help="override for every run: key.path=value (repeatable)")
+]
+_Executor = Annotated[
+    str, typer.Option("--executor", metavar="process|dask", help="where the runs execute (as for dualmotor sweep)")
+]
+_Jobs = Annotated[int | None, typer.Option("--jobs", "-j", min=1, help="worker processes (default: all cores)")]
+_Scheduler = Annotated[
+    str | None,
+    typer.Option("--scheduler", metavar="tcp://HOST:PORT", help="with --executor dask: a running scheduler"),
+]
+
+
+@app.callback(invoke_without_command=True)
+def tune(
+    strategy: _Strategy,
+    trials: _Trials = 40,
+    members: _Members = 8,
+    param: _Param = None,
+    out: _Out = None,
+    storage: _Storage = None,
+    study_name: _StudyName = None,
+    sampler: _SamplerOpt = Sampler.tpe,
+    seed: _Seed = 0,
+    set_: _Set = None,
+    executor: _Executor = "process",
+    jobs: _Jobs = None,
+    scheduler: _Scheduler = None,
+) -> None:
+    """Tune STRATEGY's parameters declared `tunable:` in experiments/strategy.yaml (optuna, multi-objective).
+
+    Every candidate runs the step, the cosine and the weight (both cases) on the same ensemble of racks; the
+    objectives are ratios to no compensation on the same members: region IAE on the step and on the cosine, max
+    error and settling of the four weight cases, copper loss.  Writes OUT/pareto.csv, best.yaml (use it with
+    `dualmotor run EXPERIMENT --config best.yaml`), pareto.png and report.md.  Killed, it resumes from the
+    study's storage when run again with the same --out/--storage and study name.
+    """
+    from dualmotor_cli import sweep as sweepmod
+    from dualmotor_cli import tune as tunemod
+    from dualmotor_cli.config import ConfigError, parse_set
+
+    sets = list(set_ or [])
+    out_dir = out if out is not None else Path("results") / "tune" / strategy
+    try:
+        if trials < 1:
+            raise ConfigError(f"must be >= 1, got {trials}", key="--trials")
+        if executor not in sweepmod.EXECUTORS:
+            raise ConfigError(f"must be one of {', '.join(sweepmod.EXECUTORS)}, got {executor!r}", key="--executor")
+        if scheduler is not None and executor != "dask":
+            raise ConfigError("needs --executor dask", key="--scheduler")
+        for s in sets:
+            parse_set(s)
+        ranges: dict = {}
+        for text in param or []:
+            name, rng = tunemod.parse_param_range(text)
+            ranges[name] = rng
+        declared = tunemod.tunable_space(strategy, sets=sets)
+        chosen = {k: (v if v is not None else declared.get(k, (0.0, 0.0))) for k, v in ranges.items()}
+        space = tunemod.tunable_space(strategy, chosen, sets=sets) if chosen else declared
+        if storage is not None:
+            tunemod.open_storage(storage)
+    except ConfigError as exc:
+        raise fail(f"{exc}; nothing was written") from None
+
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    progress = Progress(
+        TextColumn("[bold]tune " + strategy),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[note]}"),
+        TimeElapsedColumn(),
+        console=err_console,
+        disable=not err_console.is_terminal,
+    )
+    task = progress.add_task("trials", total=trials, note="no compensation first")
+
+    def on_trial(done: int, total: int, trial) -> None:
+        note = ""
+        if trial is not None:
+            v = trial["values"]
+            note = f"last: max err {v['weight_max_error']:.2f}, copper {v['copper']:.2f} x none"
+        progress.update(task, completed=done, total=total, note=note)
+        if not err_console.is_terminal and trial is not None:
+            err_console.print(f"[{done}/{total}] trial {trial['number']}: {note}", markup=False)
+
+    try:
+        with progress:
+            res = tunemod.tune(
+                strategy, out_dir, trials=trials, space=space, members=members, seed=seed, storage=storage,
+                study_name=study_name, sampler=str(sampler), extra_sets=sets, executor=executor, jobs=jobs,
+                scheduler=scheduler, on_trial=on_trial,
+            )  # fmt: skip
+    except sweepmod.ExecutorError as exc:
+        raise fail(str(exc)) from None
+    except ConfigError as exc:
+        raise fail(str(exc)) from None
+    except KeyboardInterrupt:
+        err_console.print(f"interrupted: run the same command again to resume ({out_dir})", markup=False)
+        raise typer.Exit(EXIT_INTERRUPTED) from None
+    except RuntimeError as exc:
+        raise fail(str(exc), EXIT_RUN_FAILED) from None
+    console.print(
+        f"{len(res.trials)} trials, {len(res.pareto)} on the Pareto front; wrote "
+        + ", ".join(str(p) for p in res.files),
+        markup=False,
+        soft_wrap=True,
+    )
