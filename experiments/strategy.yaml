@@ -74,6 +74,8 @@ strategy:
     observer_friction_velocity_mm_s: 1.0         # v_f: = δ_vmax of λ_v (section 5.1)
     gap_motor1_um: 256.9         # thesis section 2.3: Δp_1
     gap_motor2_um: 163.4         # thesis section 2.3: Δp_2
+    disturbance_compensation: 0.0  # c: 0 leaves the force on the cart to the controller (2 τ_totref); 1: full DOB
+    compensation_time_constant_s: 0.5  # T_c: the fast part of d̂ is countered, the PI's integral takes the rest
     # `dualmotor tune contact-keeping` varies these within [low, high] (config.validate_tunable: inside the
     # parameters' valid values)
     tunable:
@@ -83,3 +85,5 @@ strategy:
       hysteresis_permille: [0.0, 200.0]
       observer_time_constant_ms: [2.0, 200.0]
       observer_weight: [0.0, 1.0]
+      disturbance_compensation: [0.0, 1.0]
+      compensation_time_constant_s: [0.05, 5.0]

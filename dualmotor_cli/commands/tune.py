@@ -61,6 +61,15 @@ _Set = Annotated[
 _Executor = Annotated[
     str, typer.Option("--executor", metavar="process|dask", help="where the runs execute (as for dualmotor sweep)")
 ]
+_Targets = Annotated[
+    int | None,
+    typer.Option(
+        "--targets",
+        metavar="MEMBERS",
+        min=1,
+        help="then check best.yaml against none and λ_s sign/av on MEMBERS members: OUT/targets.md",
+    ),
+]
 _Jobs = Annotated[int | None, typer.Option("--jobs", "-j", min=1, help="worker processes (default: all cores)")]
 _Scheduler = Annotated[
     str | None,
@@ -83,6 +92,7 @@ def tune(
     executor: _Executor = "process",
     jobs: _Jobs = None,
     scheduler: _Scheduler = None,
+    targets: _Targets = None,
 ) -> None:
     """Tune STRATEGY's parameters declared `tunable:` in experiments/strategy.yaml (optuna, multi-objective).
 
@@ -157,6 +167,16 @@ def tune(
         raise typer.Exit(EXIT_INTERRUPTED) from None
     except RuntimeError as exc:
         raise fail(str(exc), EXIT_RUN_FAILED) from None
+    if targets is not None and res.best is not None:
+        try:
+            text = tunemod.evaluate_targets(
+                out_dir / "best.yaml", out_dir, members=targets, seed=seed, extra_sets=sets, executor=executor,
+                jobs=jobs, scheduler=scheduler,
+            )  # fmt: skip
+        except KeyboardInterrupt:
+            err_console.print("interrupted: run the same command again to resume", markup=False)
+            raise typer.Exit(EXIT_INTERRUPTED) from None
+        console.print(text, markup=False, soft_wrap=True)
     console.print(
         f"{len(res.trials)} trials, {len(res.pareto)} on the Pareto front; wrote "
         + ", ".join(str(p) for p in res.files),

@@ -31,7 +31,9 @@ holding load (external force and static friction: both load the flanks the same 
 
 The torques
 -----------
-With D = 2 τ_totref the total demand (what the motors must sum to) and s = ±1 the direction the controlling motor
+With D = 2 (τ_totref - c d̂) the total demand (what the motors must sum to; c = 0 by default: the controller's
+own demand, c > 0 adds the classical disturbance-observer compensation, which the observer sees through the
+measured torques) and s = ±1 the direction the controlling motor
 pushes, the controlling motor c and the other motor o get
 
     τ_o = -s P,     τ_c = D + s P            (sum D, as without compensation)
@@ -97,11 +99,20 @@ class ContactKeepingParams:
     )
     gap_motor1_um: float = param("um", "Δp_1, motor 1's gap as identified (section 2.3)", gt=0)
     gap_motor2_um: float = param("um", "Δp_2, motor 2's gap (section 2.3)", gt=0)
+    disturbance_compensation: float = param(
+        "",
+        "c: the demand also counters c times the observed force (0: the controller's demand unchanged)",
+        min=0,
+        max=1,
+    )
+    compensation_time_constant_s: float = param(
+        "s", "T_c: only the observed force's changes faster than T_c are countered (the integral keeps the rest)", gt=0
+    )
 
 
 # positions in prm (declaration order; tests/strategies/test_contact_keeping.py checks them)
-P_P0, P_PMIN, P_KAPPA, P_HYST, P_T_MS, P_W, P_B3, P_VF, P_GAP1, P_GAP2 = range(10)
-M_VQ, M_DHAT, M_S, M_CTRL, M_P = 2, 3, 4, 5, 6
+P_P0, P_PMIN, P_KAPPA, P_HYST, P_T_MS, P_W, P_B3, P_VF, P_GAP1, P_GAP2, P_COMP, P_TC = range(12)
+M_VQ, M_DHAT, M_S, M_CTRL, M_P, M_DSLOW = 2, 3, 4, 5, 6, 7
 
 
 @njit(cache=True, inline="always")
@@ -163,11 +174,14 @@ def contact_keeping_step(sig, prm, mem):
         mem[M_DHAT] = 0.0
         mem[M_S] = 0.0
         mem[M_CTRL] = 1.0
+        mem[M_DSLOW] = 0.0
     v_q, d_hat = observer_update(mem[M_VQ], mem[M_DHAT], v, fric, tau_mean, prm[P_B3], prm[P_T_MS] * 1e-3, h_s)
     mem[M_VQ] = v_q
     mem[M_DHAT] = d_hat
 
-    demand = 2.0 * sig[SIG_TAU_TOTREF]
+    # the compensation counters d̂'s fast part only: d̂ - d̂_slow, d̂_slow a first-order lag of T_c
+    mem[M_DSLOW] += (1.0 - math.exp(-h_s / prm[P_TC])) * (d_hat - mem[M_DSLOW])
+    demand = 2.0 * (sig[SIG_TAU_TOTREF] - prm[P_COMP] * (d_hat - mem[M_DSLOW]))
     w = prm[P_W]
     z = (1.0 - w) * demand - w * 2.0 * d_hat
     s = direction_with_hysteresis(mem[M_S], z, prm[P_HYST])

@@ -25,6 +25,11 @@ SIG_NAMES = {
     "delta1": base.SIG_DELTA1,
     "delta2": base.SIG_DELTA2,
     "tau_lim": base.SIG_TAU_LIM,
+    "tau_fric": base.SIG_TAU_FRIC,
+    "enc_diff1": base.SIG_ENC_DIFF1,
+    "enc_diff2": base.SIG_ENC_DIFF2,
+    "tau1_meas": base.SIG_TAU1_MEAS,
+    "tau2_meas": base.SIG_TAU2_MEAS,
 }
 
 

@@ -1,0 +1,141 @@
+"""strategies/contact_keeping.py: observer, hysteresis, role hand-over, and what it does on the weight experiment."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from dualmotor_cli.strategies import contact_keeping as ck
+from dualmotor_cli.strategies import get_strategy
+from dualmotor_cli.strategies.base import param_index
+
+S = get_strategy("contact-keeping")
+H_S = 1e-3
+
+
+def test_parameter_positions_match_the_step_function():
+    idx = param_index(S.params_cls)
+    assert [idx[n] for n in ("preload_permille", "preload_min_permille", "fade_gain", "hysteresis_permille")] == [
+        ck.P_P0,
+        ck.P_PMIN,
+        ck.P_KAPPA,
+        ck.P_HYST,
+    ]
+    assert idx["observer_time_constant_ms"] == ck.P_T_MS and idx["observer_weight"] == ck.P_W
+    assert idx["observer_inertia_permille_per_mm_s2"] == ck.P_B3
+    assert idx["observer_friction_velocity_mm_s"] == ck.P_VF
+    assert (idx["gap_motor1_um"], idx["gap_motor2_um"]) == (ck.P_GAP1, ck.P_GAP2)
+    assert idx["disturbance_compensation"] == ck.P_COMP and idx["compensation_time_constant_s"] == ck.P_TC
+
+
+def test_observer_converges_to_a_constant_force_as_the_closed_form():
+    """At rest, motors holding τ̄ against a constant force: d̂(k) = d (1 - (1 - α)^k), d = -τ̄, α = 1 - e^(-h/T)."""
+    t_s, tau_mean = 0.02, -90.0
+    alpha = 1.0 - math.exp(-H_S / t_s)
+    v_q, d_hat = 0.0, 0.0
+    for k in range(1, 301):
+        v_q, d_hat = ck.observer_update(v_q, d_hat, 0.0, 0.0, tau_mean, 0.493, t_s, H_S)
+        assert d_hat == pytest.approx(-tau_mean * (1.0 - (1.0 - alpha) ** k), rel=1e-12)
+    assert d_hat == pytest.approx(90.0, rel=1e-6)  # 15 time constants
+
+
+def test_observer_sees_no_force_in_a_free_acceleration():
+    """A cart accelerating at a with the motors supplying exactly b_3 a: the observer's estimate stays ~0."""
+    t_s, b3, a = 0.02, 0.493, 200.0  # mm/s^2
+    v_q = d_hat = 0.0
+    worst = 0.0
+    for k in range(2000):
+        v = a * k * H_S
+        v_q, d_hat = ck.observer_update(v_q, d_hat, v, 0.0, b3 * a, b3, t_s, H_S)
+        if k > 300:
+            worst = max(worst, abs(d_hat))
+    # the discrete filter's lag against its exact derivative leaves a bias of order b3 a h / (2 T)
+    assert worst < b3 * a * H_S / t_s
+
+
+def test_hysteresis_holds_the_direction_for_a_signal_inside_the_band():
+    s, flips = 1.0, 0
+    for k in range(2000):
+        z = 25.0 * math.sin(2 * math.pi * k / 37.0)  # inside ±h = 30
+        new = ck.direction_with_hysteresis(s, z, 30.0)
+        flips += new != s
+        s = new
+    assert flips == 0
+    # the same oscillation through a band of 10 switches every half period
+    s, flips = 1.0, 0
+    for k in range(2000):
+        new = ck.direction_with_hysteresis(s, 25.0 * math.sin(2 * math.pi * k / 37.0), 10.0)
+        flips += new != s
+        s = new
+    assert flips >= 2000 // 37
+
+
+def test_hysteresis_switches_once_the_band_is_crossed():
+    assert ck.direction_with_hysteresis(1.0, -30.1, 30.0) == -1.0
+    assert ck.direction_with_hysteresis(1.0, -29.9, 30.0) == 1.0
+    assert ck.direction_with_hysteresis(-1.0, 30.1, 30.0) == 1.0
+    assert ck.direction_with_hysteresis(0.0, -1.0, 30.0) == -1.0
+
+
+def _steps(stepper, forces, **params):
+    """The step function at rest, the motors holding against ``forces`` (per-motor permille), motor 1 on its
+    forward flank and motor 2 on its backward one (x_1 = 1, x_2 = 0)."""
+    st = stepper(S, **params)
+    out = []
+    for d in forces:
+        out.append(st(tau_totref=-d, tau1_meas=-d, tau2_meas=-d, enc_diff1=0.0, enc_diff2=-0.1634, tau_lim=1000.0))
+    return st, out
+
+
+def test_role_follows_the_sign_of_the_force(stepper):
+    """A force pushing backward (needs forward torque): motor 1, on its forward flank, controls.
+    The force reversed: motor 2, on its backward flank, controls and motor 1 holds its forward flank."""
+    st, out = _steps(stepper, [-100.0] * 300)
+    t1, t2, _, _ = out[-1]
+    assert st.mem[ck.M_S] == 1.0 and st.mem[ck.M_CTRL] == 1.0
+    assert t1 > 0.0 and t1 >= t2 and t1 + t2 == pytest.approx(200.0)  # 200 > P_0: the load is shared
+    st, out = _steps(stepper, [100.0] * 300)
+    t1, t2, _, _ = out[-1]
+    assert st.mem[ck.M_S] == -1.0 and st.mem[ck.M_CTRL] == 2.0
+    assert t2 < 0.0 and t2 <= t1 and t1 + t2 == pytest.approx(-200.0)
+
+
+def test_controlling_motor_keeps_its_sign_through_a_slow_reversal(stepper):
+    """The demand ramps from +120 to -120 (total, below P_0): the torque of the motor on each flank keeps that
+    flank's sign whichever motor controls, and the sum is the demand."""
+    forces = np.linspace(-60.0, 60.0, 3000)
+    _, out = _steps(stepper, forces)
+    t1 = np.array([o[0] for o in out])
+    t2 = np.array([o[1] for o in out])
+    assert np.all(t1 > 0.0)  # motor 1 stays pressed on its forward flank
+    assert np.all(t2 < 0.0)  # motor 2 on its backward one
+    assert t1 + t2 == pytest.approx(-2.0 * forces)
+
+
+@pytest.mark.parametrize("d", [-400.0, -100.0, 0.0, 50.0, 300.0])
+def test_sum_is_the_demand_and_the_limit_holds(stepper, d):
+    _, out = _steps(stepper, [d] * 50)
+    t1, t2, lam, _ = out[-1]
+    assert t1 + t2 == pytest.approx(-2.0 * d)
+    assert max(abs(t1), abs(t2)) <= 1000.0 + 1e-9
+    assert 0.0 <= lam <= 1.0
+
+
+@pytest.mark.slow
+def test_weight_keeps_the_controlling_motor_on_its_flank(run):
+    """The thesis's failure (section 6.2): without compensation a 140 N weight that reverses the demand makes both
+    motors cross their gaps on application and removal.  Contact keeping with a fade that keeps the opposition
+    under the weight (κ = 0.3) crosses no gap in either case, and its worst-case error of the four is smaller."""
+    crossings, worst = {}, {}
+    for name, extra in (("none", ()), ("contact-keeping", ("strategy.contact-keeping.fade_gain=0.3",))):
+        n, w = 0, 0.0
+        for case in ("same", "opposite"):
+            _, m = run("weight", f"strategy.name={name}", f"scenario.force_sign_relative_to_motor2={case}", *extra)
+            n += sum(m[f"{win}_gap_crossings_m{i}"] for win in ("applied", "removed") for i in (1, 2))
+            w = max(w, m["applied_max_abs_error_mm"], m["removed_max_abs_error_mm"])
+        crossings[name], worst[name] = n, w
+    assert crossings["none"] >= 4
+    assert crossings["contact-keeping"] == 0
+    assert worst["contact-keeping"] < 0.5 * worst["none"]

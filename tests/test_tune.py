@@ -1,0 +1,119 @@
+"""tune.py and `dualmotor tune`: the search space's validation, the ensemble, bad input, outputs and resuming."""
+
+from __future__ import annotations
+
+import csv
+import sqlite3
+
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from dualmotor_cli import tune
+from dualmotor_cli.cli import app
+from dualmotor_cli.config import ConfigError
+
+cli = CliRunner()
+
+# A weight experiment that fits into 3.5 s (the 20 mm step rests by 1.3 s), for every run of a tiny tune
+TINY = [
+    "--set", "simulation.duration_s=3.5", "--set", "scenario.t_on_s=1.6", "--set", "scenario.t_off_s=2.4",
+    "--set", "scenario.rise_s=0.2", "--set", "scenario.fall_s=0.2",
+]  # fmt: skip
+
+
+def test_declared_space_comes_from_the_yaml_and_lies_inside_the_valid_values():
+    space = tune.tunable_space("contact-keeping")
+    assert space["observer_weight"] == (0.0, 1.0)
+    assert set(tune.tunable_space("thesis")) == {"tau_trqctrl_permille", "delta_pmin_mm", "delta_pmax_mm"}
+
+
+def test_a_subset_with_its_own_range():
+    assert tune.tunable_space("contact-keeping", {"fade_gain": (0.1, 0.5)}) == {"fade_gain": (0.1, 0.5)}
+
+
+@pytest.mark.parametrize(
+    ("ranges", "sets", "needle"),
+    [
+        ({"gap_motor1_um": (100.0, 200.0)}, [], "not declared tunable"),
+        ({"observer_weight": (0.5, 1.5)}, [], "must be <= 1"),
+        ({"fade_gain": (2.0, 1.0)}, [], "low < high"),
+        (None, ["strategy.contact-keeping.tunable.observer_weight=[-1, 0.5]"], "observer_weight[0]: must be >= 0"),
+        (None, ["strategy.contact-keeping.tunable.initial={a: 1}"], "unknown key"),
+    ],
+)
+def test_bad_space_is_a_config_error(ranges, sets, needle):
+    with pytest.raises(ConfigError, match=None) as info:
+        tune.tunable_space("contact-keeping", ranges, sets=sets)
+    assert needle in str(info.value)
+
+
+def test_ensemble_is_fixed_by_its_seed_and_starts_at_the_default_rack():
+    a, b = tune.ensemble_members(6, seed=3), tune.ensemble_members(6, seed=3)
+    assert a == b and a[0] == () and len(set(a)) == 6
+    assert tune.ensemble_members(6, seed=4) != a
+    for member in a[1:]:  # the mass split keeps the total (b_3 of eq. 4.12)
+        masses = {s.split("=")[0]: float(s.split("=")[1]) for s in member if "mass" in s}
+        assert sum(masses.values()) == pytest.approx(383.0, abs=0.01)
+
+
+def test_score_of_the_baseline_is_one():
+    m = {
+        "region_iae_mm_s": 2.0, "copper_loss_proxy": 5.0, "applied_max_abs_error_mm": 0.1,
+        "removed_max_abs_error_mm": 0.2, "applied_settling_time_s": 1.0, "removed_settling_time_s": None,
+        "scenario_t_on_s": 3.0, "scenario_t_off_s": 10.0,
+    }  # fmt: skip
+    base = {(i, c): dict(m) for i in range(3) for c, _, _ in tune.CASES}
+    assert tune.score(base, base) == pytest.approx((1.0,) * len(tune.OBJECTIVES))
+    half = {k: {**v, "copper_loss_proxy": 10.0} for k, v in base.items()}
+    assert tune.score(half, base)[tune.OBJECTIVES.index("copper")] == pytest.approx(2.0)
+    failed = {**base, (0, "step"): None}
+    assert tune.score(failed, base) is None
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["contact-keeping", "--param", "gap_motor1_um"], "not declared tunable"),
+        (["contact-keeping", "--param", "preload_permille=-10:50"], "must be >= 0"),
+        (["contact-keeping", "--trials", "0"], "--trials"),
+        (["contact-keeping", "--storage", "sqlite:////no/such/dir/study.db"], "cannot open storage"),
+        (["contact-keeping", "--storage", "nosuchdb://x"], "cannot open storage"),
+        (["no-such-strategy"], "unknown strategy"),
+    ],
+)
+def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, args, needle):
+    out = tmp_path / "out"
+    res = cli.invoke(app, ["tune", *args, "--out", str(out)])
+    assert res.exit_code == 2, res.output
+    lines = [ln for ln in res.output.splitlines() if ln.strip()]
+    assert len(lines) == 1 and needle in lines[0] and "Traceback" not in res.output
+    assert not out.exists()
+
+
+@pytest.mark.slow
+def test_tiny_tune_writes_its_files_and_resumes_from_sqlite(tmp_path):
+    out = tmp_path / "t"
+    args = ["tune", "contact-keeping", "--members", "1", "--out", str(out), "--jobs", "1", *TINY]
+    res = cli.invoke(app, [*args, "--trials", "2"])
+    assert res.exit_code == 0, res.output
+    for name in ("pareto.csv", "best.yaml", "pareto.png", "report.md", "study.db"):
+        assert (out / name).is_file(), name
+    best = yaml.safe_load((out / "best.yaml").read_text())
+    assert best["strategy"]["name"] == "contact-keeping"
+    assert set(best["strategy"]["contact-keeping"]) == set(tune.tunable_space("contact-keeping"))
+    rows = list(csv.DictReader((out / "pareto.csv").open()))
+    assert 1 <= len(rows) <= 2 and sum(r["best"] == "true" for r in rows) == 1
+
+    def complete():
+        with sqlite3.connect(out / "study.db") as db:
+            return db.execute("select count(*) from trials where state = 'COMPLETE'").fetchone()[0]
+
+    assert complete() == 2
+    res = cli.invoke(app, [*args, "--trials", "3"])  # the same study: one more trial, not three
+    assert res.exit_code == 0, res.output
+    assert complete() == 3
+    # best.yaml works as --config
+    res = cli.invoke(app, ["run", "step", "--config", str(out / "best.yaml"), "--duration", "0.05", "--out",
+                           str(tmp_path / "run")])  # fmt: skip
+    assert res.exit_code == 0, res.output
