@@ -535,3 +535,28 @@ def test_numpy_values_print_as_plain_numbers_in_messages(data, needle):
     with pytest.raises(ConfigError) as exc:
         rack(data)
     assert needle in str(exc.value) and "np." not in str(exc.value)
+
+
+def test_tunable_ranges_must_lie_inside_the_parameters_valid_values():
+    """config.validate_tunable: the one check of a strategy section's `tunable:` mapping."""
+    from dualmotor_cli.config import ConfigError, validate_tunable
+
+    @dataclass(frozen=True)
+    class P:
+        a: float = field(default=1.0, metadata={"min": 0, "max": 2})
+        b: float | None = field(default=None, metadata={"gt": 0})
+        name: str = field(default="x", metadata={})
+
+    assert validate_tunable({"a": [0, 2], "b": [0.1, 5]}, P, prefix="t") == {"a": (0.0, 2.0), "b": (0.1, 5.0)}
+    assert validate_tunable(None, P) == {}
+    for data, needle in (
+        ({"a": [0, 3]}, "t.a[1]: must be <= 2"),
+        ({"b": [0, 1]}, "t.b[0]: must be > 0"),
+        ({"a": [1, 1]}, "low < high"),
+        ({"a": 1}, "expected a range"),
+        ({"name": [0, 1]}, "only float parameters"),
+        ({"c": [0, 1]}, "unknown key 'c'"),
+    ):
+        with pytest.raises(ConfigError) as info:
+            validate_tunable(data, P, prefix="t")
+        assert needle in str(info.value), str(info.value)

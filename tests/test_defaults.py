@@ -39,7 +39,7 @@ def _sections():
         ("simulation", runner.SimulationParams, valid["simulation"], merged["simulation"]),
     ]
     for name, s in REGISTRY.items():
-        data = merged["strategy"].get(name, {})
+        data = config.split_tunable(merged["strategy"].get(name, {}))[0]  # a tuner's ranges are not parameters
         out.append((f"strategy.{name}", s.params_cls, config.validate_section(data, s.params_cls), data))
     return out
 
