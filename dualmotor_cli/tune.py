@@ -660,9 +660,30 @@ def evaluate_targets(
         for w in WINDOWS:
             key = f"{w}_max_abs_error_mm"
             flags = [_metric(cand, m, case, key) < _metric(none, m, case, key) for m in ms]
+            med = float(np.nanmedian([_ratio(_metric(cand, m, case, key), _metric(none, m, case, key)) for m in ms]))
             ok = sum(flags) >= 0.8 * members
-            lines.append(f"| max error {case.split('-')[1]} / {w}: beats none in ≥ 80 % | {_frac(flags)} | "
-                         f"{'yes' if ok else 'no'} |")  # fmt: skip
+            lines.append(f"| max error {case.split('-')[1]} / {w}: beats none in ≥ 80 % | {_frac(flags)}; median "
+                         f"ratio to none {med:.3g} | {'yes' if ok else 'no'} |")  # fmt: skip
+
+    # the same physical disturbance: the case whose force is +140 N (or -140 N) for each setting
+    def by_force(res, m, positive):
+        for c in ("weight-same", "weight-opposite"):
+            f = _metric(res, m, c, "scenario_force_n")
+            if not math.isnan(f) and (f > 0) == positive:
+                return c
+        return "weight-same"
+
+    for positive in (True, False):
+        for w in WINDOWS:
+            key = f"{w}_max_abs_error_mm"
+            pairs = [
+                (_metric(cand, m, by_force(cand, m, positive), key), _metric(none, m, by_force(none, m, positive), key))
+                for m in ms
+            ]
+            flags = [a < b for a, b in pairs]
+            med = float(np.nanmedian([_ratio(a, b) for a, b in pairs]))
+            lines.append(f"| (same force, not a target) max error F {'> 0' if positive else '< 0'} / {w}: beats none "
+                         f"| {_frac(flags)}; median ratio {med:.3g} | |")  # fmt: skip
     for case in ("step", "cosine"):
         r = [_ratio(_metric(cand, m, case, "region_iae_mm_s"), _metric(none, m, case, "region_iae_mm_s")) for m in ms]
         mean = float(np.nanmean(r))
@@ -692,6 +713,15 @@ def evaluate_targets(
         rows.append(f"| {title} | beats λ_s sign/av in {_frac(flags)} | {'won' if won else 'lost'} |")
     lines.append(f"| beats λ_s sign/av on ≥ 4 of the 5 chapter-6 comparisons | {wins} of 5 | "
                  f"{'yes' if wins >= 4 else 'no'} |")  # fmt: skip
+    signs = {
+        k: ", ".join(
+            f"{c.split('-')[1]} → {_metric(v, 0, c, 'scenario_force_n'):+g} N"
+            for c in ("weight-same", "weight-opposite")
+        )  # fmt: skip
+        for k, v in runs.items()
+    }
+    lines += ["", "The weight's sign per case on member 0 (the case is sign(τ_m2(t_on)) relative to the force, "
+              "thesis section 6.2): " + "; ".join(f"{k}: {v}" for k, v in signs.items()) + ".", ""]  # fmt: skip
     lines += ["", "## The five comparisons with λ_s sign/av (won: in more than half of the members)", "",
               "| comparison | measured | |", "| --- | --- | --- |", *rows, "", "## Energy", "",
               "Copper-loss proxy summed over step, cosine and both weight cases, all members, relative to none: "
