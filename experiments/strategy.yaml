@@ -64,12 +64,14 @@ strategy:
   # τ_o = -s P; the roles change hands (with hysteresis) instead of the controlling motor crossing its gap.
   # P = max(P_0 - κ s z, -s D/2, P_min - s D) with z = (1-w) D - 2 w d̂, d̂ a disturbance observer on the cart.
   contact-keeping:
-    preload_permille: 143.0      # P_0 at zero anticipated load: = τ_trqctrl, as the other strategies hold the gap
-    preload_min_permille: 40.0   # the controlling motor stays pressed this hard until it hands over (our choice)
-    fade_gain: 1.0               # κ: the opposition is gone at a load of P_0 in the direction s, shared at 2 P_0
-    hysteresis_permille: 30.0    # h on z (total permille): ~8 N, above the torque quantisation and limit cycles
-    observer_time_constant_ms: 20.0   # T: 8 Hz, far above the weight's 1 s edges, below the 120 Hz mesh mode
-    observer_weight: 0.5         # w: half the controller's demand, half the observer's
+    # Tuned: `dualmotor tune contact-keeping --trials 40 --members 12` (docs/tuning.md), its best.yaml rounded and
+    # with the optional compensation off (c = 0.04 there; off it does as well on 32 members)
+    preload_permille: 73.0       # P_0 at zero anticipated load (tuned; 143 = τ_trqctrl before tuning)
+    preload_min_permille: 30.0   # the controlling motor stays pressed this hard until it hands over (tuned)
+    fade_gain: 0.3               # κ: the opposition is gone at a load of P_0/κ ≈ 240 in the direction s (tuned)
+    hysteresis_permille: 187.0   # h on z (total permille, ~73 N): roles change only on a clear reversal (tuned)
+    observer_time_constant_ms: 134.0  # T: 1.2 Hz, below the mesh and PI dynamics, above the weight's 1 s edges (tuned)
+    observer_weight: 0.8         # w: the anticipated demand leans on the observer (tuned)
     observer_inertia_permille_per_mm_s2: 0.493   # b_3 of eq. 4.12 (thesis)
     observer_friction_velocity_mm_s: 1.0         # v_f: = δ_vmax of λ_v (section 5.1)
     gap_motor1_um: 256.9         # thesis section 2.3: Δp_1

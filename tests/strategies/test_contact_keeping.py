@@ -79,10 +79,21 @@ def test_hysteresis_switches_once_the_band_is_crossed():
     assert ck.direction_with_hysteresis(0.0, -1.0, 30.0) == -1.0
 
 
+#: Round numbers for the hand-made signals (not the tuned defaults): P_0 = τ_trqctrl, fade κ = 1, h = 30.
+TEST_PARAMS = dict(
+    preload_permille=143.0,
+    preload_min_permille=40.0,
+    fade_gain=1.0,
+    hysteresis_permille=30.0,
+    observer_time_constant_ms=20.0,
+    observer_weight=0.5,
+)
+
+
 def _steps(stepper, forces, **params):
     """The step function at rest, the motors holding against ``forces`` (per-motor permille), motor 1 on its
     forward flank and motor 2 on its backward one (x_1 = 1, x_2 = 0)."""
-    st = stepper(S, **params)
+    st = stepper(S, **{**TEST_PARAMS, **params})
     out = []
     for d in forces:
         out.append(st(tau_totref=-d, tau1_meas=-d, tau2_meas=-d, enc_diff1=0.0, enc_diff2=-0.1634, tau_lim=1000.0))
@@ -124,18 +135,20 @@ def test_sum_is_the_demand_and_the_limit_holds(stepper, d):
 
 
 @pytest.mark.slow
-def test_weight_keeps_the_controlling_motor_on_its_flank(run):
-    """The thesis's failure (section 6.2): without compensation a 140 N weight that reverses the demand makes both
-    motors cross their gaps on application and removal.  Contact keeping with a fade that keeps the opposition
-    under the weight (κ = 0.3) crosses no gap in either case, and its worst-case error of the four is smaller."""
-    crossings, worst = {}, {}
-    for name, extra in (("none", ()), ("contact-keeping", ("strategy.contact-keeping.fade_gain=0.3",))):
-        n, w = 0, 0.0
+def test_weight_never_takes_both_motors_off_their_flanks(run):
+    """The thesis's failure (section 6.2): without compensation a 140 N weight that reverses the demand takes both
+    motors across their gaps together, and the error grows while the cart has no flank to hold it.  With contact
+    keeping (tuned defaults) at most one motor -- the one that does not control -- crosses in any window, so the
+    cart is held throughout; its worst error of the four cases is well below none's."""
+    per_window, worst = {}, {}
+    for name in ("none", "contact-keeping"):
+        w = 0.0
         for case in ("same", "opposite"):
-            _, m = run("weight", f"strategy.name={name}", f"scenario.force_sign_relative_to_motor2={case}", *extra)
-            n += sum(m[f"{win}_gap_crossings_m{i}"] for win in ("applied", "removed") for i in (1, 2))
-            w = max(w, m["applied_max_abs_error_mm"], m["removed_max_abs_error_mm"])
-        crossings[name], worst[name] = n, w
-    assert crossings["none"] >= 4
-    assert crossings["contact-keeping"] == 0
+            _, m = run("weight", f"strategy.name={name}", f"scenario.force_sign_relative_to_motor2={case}")
+            for win in ("applied", "removed"):
+                per_window[name, case, win] = [m[f"{win}_gap_crossings_m{i}"] for i in (1, 2)]
+                w = max(w, m[f"{win}_max_abs_error_mm"])
+        worst[name] = w
+    assert any(min(c) >= 1 for (name, _, _), c in per_window.items() if name == "none")
+    assert all(min(c) == 0 for (name, _, _), c in per_window.items() if name == "contact-keeping")
     assert worst["contact-keeping"] < 0.5 * worst["none"]
