@@ -64,7 +64,7 @@ LAZY_SUBAPPS: dict[str, tuple[str, str]] = {
     ),
     "tune": (
         "dualmotor_cli.commands.tune",
-        "Tune a strategy's tunable parameters (optuna, multi-objective) on an ensemble against no compensation.",
+        "Tune STRATEGY's parameters declared `tunable:` in experiments/strategy.yaml (optuna, multi-objective).",
     ),
 }
 
