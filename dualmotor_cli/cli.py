@@ -501,6 +501,20 @@ def _print_strategies(active: str, params: dict) -> None:
         source = f"  ({s.source})" if s.source else ""
         console.print(f"{name}: {s.doc}{source}{mark}", markup=False, highlight=False, soft_wrap=True, style="bold")
         _print_fields(f"strategy.{name}", params[name])
+        tunable = _tunable_ranges(name)
+        if tunable:
+            ranges = ", ".join(f"{k} [{lo:g}, {hi:g}]" for k, (lo, hi) in tunable.items())
+            console.print(f"strategy.{name}.tunable: {ranges}  (dualmotor tune {name})", markup=False,
+                          highlight=False, soft_wrap=True)  # fmt: skip
+
+
+def _tunable_ranges(name: str) -> dict:
+    """The ranges the base YAML declares tunable for strategy ``name`` (validated: config.validate_tunable)."""
+    from . import config, defaults
+    from .strategies import REGISTRY
+
+    data = config.split_tunable(defaults.section(f"strategy.{name}"))[1]
+    return config.validate_tunable(data, REGISTRY[name].params_cls, prefix=f"strategy.{name}.tunable")
 
 
 @list_app.command("experiments")
