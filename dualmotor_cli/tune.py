@@ -342,7 +342,7 @@ def tune(
     study.set_user_attr("objectives", list(OBJECTIVES))
     for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):  # a killed session's trial
         study.tell(t.number, state=TrialState.FAIL)
-        study.enqueue_trial(t.params, skip_if_exists=True)
+        study.enqueue_trial(t.params)  # (skip_if_exists would see the failed trial itself and skip it)
     dists = {k: optuna.distributions.FloatDistribution(lo, hi) for k, (lo, hi) in space.items()}
     mem = ensemble_members(members, seed)
     extra = tuple(extra_sets)

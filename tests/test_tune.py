@@ -110,9 +110,19 @@ def test_tiny_tune_writes_its_files_and_resumes_from_sqlite(tmp_path):
             return db.execute("select count(*) from trials where state = 'COMPLETE'").fetchone()[0]
 
     assert complete() == 2
+    # a session killed mid-trial leaves it RUNNING: the next session asks for the same parameters again
+    import optuna
+
+    study = optuna.load_study(study_name="tune-contact-keeping", storage=f"sqlite:///{out / 'study.db'}")
+    space = tune.tunable_space("contact-keeping")
+    killed = study.ask({k: optuna.distributions.FloatDistribution(lo, hi) for k, (lo, hi) in space.items()})
     res = cli.invoke(app, [*args, "--trials", "3"])  # the same study: one more trial, not three
     assert res.exit_code == 0, res.output
     assert complete() == 3
+    study = optuna.load_study(study_name="tune-contact-keeping", storage=f"sqlite:///{out / 'study.db'}")
+    states = {t.number: t.state.name for t in study.trials}
+    assert states[killed.number] == "FAIL"
+    assert study.trials[-1].state.name == "COMPLETE" and study.trials[-1].params == killed.params
     # best.yaml works as --config
     res = cli.invoke(app, ["run", "step", "--config", str(out / "best.yaml"), "--duration", "0.05", "--out",
                            str(tmp_path / "run")])  # fmt: skip
