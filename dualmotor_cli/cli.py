@@ -62,6 +62,10 @@ LAZY_SUBAPPS: dict[str, tuple[str, str]] = {
         "dualmotor_cli.commands.rerun",
         "Simulate RUN_DIR's run again from its config.yaml and write its time series into RUN_DIR.",
     ),
+    "tune": (
+        "dualmotor_cli.commands.tune",
+        "Tune STRATEGY's parameters declared `tunable:` in experiments/strategy.yaml (optuna, multi-objective).",
+    ),
 }
 
 #: Single commands imported only when they run: name -> (module, function, one-line help).
@@ -497,6 +501,20 @@ def _print_strategies(active: str, params: dict) -> None:
         source = f"  ({s.source})" if s.source else ""
         console.print(f"{name}: {s.doc}{source}{mark}", markup=False, highlight=False, soft_wrap=True, style="bold")
         _print_fields(f"strategy.{name}", params[name])
+        tunable = _tunable_ranges(name)
+        if tunable:
+            ranges = ", ".join(f"{k} [{lo:g}, {hi:g}]" for k, (lo, hi) in tunable.items())
+            console.print(f"strategy.{name}.tunable: {ranges}  (dualmotor tune {name})", markup=False,
+                          highlight=False, soft_wrap=True)  # fmt: skip
+
+
+def _tunable_ranges(name: str) -> dict:
+    """The ranges the base YAML declares tunable for strategy ``name`` (validated: config.validate_tunable)."""
+    from . import config, defaults
+    from .strategies import REGISTRY
+
+    data = config.split_tunable(defaults.section(f"strategy.{name}"))[1]
+    return config.validate_tunable(data, REGISTRY[name].params_cls, prefix=f"strategy.{name}.tunable")
 
 
 @list_app.command("experiments")
