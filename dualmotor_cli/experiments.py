@@ -34,6 +34,7 @@ __all__ = [
     "BASE_FILES",
     "BUILTIN",
     "DEFAULT_ANALYSIS",
+    "NOT_EXPERIMENTS",
     "RACKS_SUBDIR",
     "Experiment",
     "RackProfile",
@@ -49,6 +50,10 @@ __all__ = [
 
 #: Files under ``experiments/`` every run starts from, in this order; the experiment's own file comes after.
 BASE_FILES = ("rack.yaml", "controller.yaml", "strategy.yaml", "scenario.yaml", "simulation.yaml")
+
+#: Files of the experiments directory that are not experiments: the distributions of the parameters
+#: identification does not fix (``parameters: from uncertainty.yaml`` of a sweep's ensemble, docs/sweeps.md).
+NOT_EXPERIMENTS = ("uncertainty.yaml",)
 
 #: Rack profiles live in this subdirectory of the experiments directory (``--rack NAME``).
 RACKS_SUBDIR = "racks"
@@ -225,7 +230,7 @@ def _first_comment(path: Path) -> str:
 def registry(exp_dir: str | os.PathLike | None = None) -> dict[str, Experiment]:
     """Every experiment of the experiments directory, by name: built-ins in their order, then the others sorted."""
     d = experiments_dir(exp_dir)
-    files = {p.stem: p for p in sorted(d.glob("*.yaml")) if p.name not in BASE_FILES}
+    files = {p.stem: p for p in sorted(d.glob("*.yaml")) if p.name not in (*BASE_FILES, *NOT_EXPERIMENTS)}
     out: dict[str, Experiment] = {}
     for rec in BUILTIN:
         if rec.name in files:

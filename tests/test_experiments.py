@@ -44,6 +44,7 @@ def _base_dir(tmp_path: Path) -> Path:
 def test_every_yaml_of_the_directory_is_an_experiment_builtins_first():
     reg = E.registry(REPO_EXPERIMENTS)
     stems = {p.stem for p in REPO_EXPERIMENTS.glob("*.yaml")} - {Path(b).stem for b in E.BASE_FILES}
+    stems -= {Path(b).stem for b in E.NOT_EXPERIMENTS}
     assert set(reg) == stems
     assert list(reg)[: len(E.BUILTIN)] == [rec.name for rec in E.BUILTIN]
     for rec in reg.values():

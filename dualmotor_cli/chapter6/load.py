@@ -49,7 +49,8 @@ __all__ = [
 ]
 
 #: Configuration keys whose runs are repetitions of one another (pooled in a table row).  A sweep's own
-#: ``repetition_key`` (from its ``sweep.yaml``) is added per results directory; ensemble members would be too.
+#: ``repetition_key`` and its ensemble's drawn and derived keys (from its ``sweep.yaml``) are added per results
+#: directory: runs that differ only in them are repetitions or ensemble members of one setting.
 POOLED_KEYS = ("scenario.seed",)
 
 #: Configuration keys that set the disturbance case (the case is classified from the run's metrics instead).
@@ -138,7 +139,8 @@ class Run:
     config: dict  # config.yaml (empty if missing)
     row: dict = field(default_factory=dict)  # the summary row (empty for a run the summary does not list)
     context: tuple[tuple[str, Any], ...] = ()  # values of the experiment's varied keys (set by load_results)
-    pooled: tuple[tuple[str, Any], ...] = ()  # values of the pooled keys it has (repetition seed)
+    pooled: tuple[tuple[str, Any], ...] = ()  # values of the pooled keys it has (repetition seed, ensemble keys)
+    member: int | None = None  # the ensemble member (summary column ``member``), None outside an ensemble
 
     @property
     def key(self) -> str:
@@ -285,13 +287,41 @@ def _is_run_dir(path: Path) -> bool:
     return path.is_dir() and (path / "metrics.json").is_file() and (path / "config.yaml").is_file()
 
 
-def _sweep_repetition_key(root: Path) -> str | None:
+def _sweep_copy(root: Path) -> dict:
     try:
         data = _yaml_load((root / SWEEP_COPY_FILE).read_text(encoding="utf-8"))
     except (OSError, yaml.YAMLError):
-        return None
-    key = data.get("repetition_key") if isinstance(data, dict) else None
+        return {}
+    return data if isinstance(data, dict) else {}
+
+
+def _sweep_repetition_key(root: Path) -> str | None:
+    key = _sweep_copy(root).get("repetition_key")
     return str(key) if key else None
+
+
+def _sweep_ensemble_keys(root: Path) -> tuple[str, ...]:
+    """The keys a sweep's ensemble draws and derives (``ensemble.parameters`` of its ``sweep.yaml``, which the
+    sweep writes with the parameters expanded)."""
+    ens = _sweep_copy(root).get("ensemble")
+    params = ens.get("parameters") if isinstance(ens, dict) else None
+    if not isinstance(params, dict):
+        return ()
+    keys: list[str] = []
+    for key, entry in params.items():
+        keys.append(str(key))
+        derived = entry.get("derived") if isinstance(entry, dict) else None
+        if isinstance(derived, dict):
+            keys.extend(str(k) for k in derived)
+    return tuple(keys)
+
+
+def _member(row: Mapping) -> int | None:
+    text = (row.get("member") or "").strip()
+    try:
+        return int(text)
+    except ValueError:
+        return None
 
 
 def load_results(results_dir: str | os.PathLike) -> Results:
@@ -331,7 +361,9 @@ def load_results(results_dir: str | os.PathLike) -> Results:
                 own, config = _read_run_dir(path)
                 metrics = {**metrics, **own}
             setting = settingmod.control_setting(config) if config else settingmod.setting_from_columns(row)
-            runs.append(Run((row.get("experiment") or "").strip(), setting, path, metrics, config, row))
+            runs.append(
+                Run((row.get("experiment") or "").strip(), setting, path, metrics, config, row, member=_member(row))
+            )
     for path in sorted(p for p in root.iterdir() if p.name not in listed and _is_run_dir(p)):
         metrics, config = _read_run_dir(path)
         if config:
@@ -341,7 +373,8 @@ def load_results(results_dir: str | os.PathLike) -> Results:
             f"{root}: no runs (neither summary.csv nor run directories with config.yaml and metrics.json)"
         )
     rep = _sweep_repetition_key(root) if summary.is_file() else None
-    pooled = tuple(dict.fromkeys([*POOLED_KEYS, *([rep] if rep else [])]))
+    ens = _sweep_ensemble_keys(root) if summary.is_file() else ()
+    pooled = tuple(dict.fromkeys([*POOLED_KEYS, *([rep] if rep else []), *ens]))
     varied = _assign_contexts(runs, pooled)
     return Results(root, runs, failed, columns, pooled, varied, summary.is_file())
 

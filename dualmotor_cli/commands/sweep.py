@@ -152,7 +152,8 @@ def _dry_run(sweep: sweepmod.Sweep, out: Path, sets, exp_dir, resume: bool) -> N
 
     planned, duplicates = sweepmod.plan(sweepmod.expand(sweep, sets), out, exp_dir=exp_dir)
     print(f"# sweep {sweep.name}: {len(planned)} runs -> {out}")
-    print("\t".join((*sweepmod.ID_COLUMNS, "run_dir")))
+    member = ("member",) if sweep.ensemble is not None else ()  # ensemble.MEMBER_COLUMN
+    print("\t".join((*sweepmod.ID_COLUMNS, *member, "run_dir")))
     for run in planned:
         if run.error is not None:
             where = f"error: {run.error}"
@@ -160,9 +161,27 @@ def _dry_run(sweep: sweepmod.Sweep, out: Path, sets, exp_dir, resume: bool) -> N
             where = run.run_dir.name
             if resume and (run.run_dir / "metrics.json").is_file():
                 where += " (complete)"
-        print("\t".join([*(str(run.ids[c]) for c in sweepmod.ID_COLUMNS), where]))
+        print(
+            "\t".join([*(str(run.ids[c]) for c in sweepmod.ID_COLUMNS), *(str(run.columns[c]) for c in member), where])
+        )
     if duplicates:
         print(f"# {len(duplicates)} more resolve to the same configuration as an earlier run and are listed once")
+
+
+def _check_resumed_seed(out_dir: Path, seed: int) -> None:
+    """--resume draws the members again: with another seed than the directory's they would be other racks."""
+    import yaml
+
+    try:
+        data = yaml.safe_load((out_dir / "sweep.yaml").read_text(encoding="utf-8"))
+        old = data["ensemble"]["seed"]
+    except (OSError, yaml.YAMLError, KeyError, TypeError):
+        return
+    if old != seed:
+        raise _fail(
+            f"--seed: {out_dir} holds an ensemble drawn with seed {old}, this one is drawn with seed {seed}; "
+            f"resume with --seed {old} (or --force to start again)"
+        )
 
 
 @app.callback(invoke_without_command=True)
@@ -213,6 +232,10 @@ def sweep(
             help="with --executor dask: a running scheduler (default: a LocalCluster of --jobs workers)",
         ),
     ] = None,
+    seed: Annotated[
+        int | None,
+        typer.Option("--seed", min=0, help="the ensemble's seed (replaces ensemble.seed of the file)"),
+    ] = None,
 ) -> None:
     """Run a sweep file (experiments x strategies x variants x grids x repetitions) in parallel.
 
@@ -233,12 +256,14 @@ def sweep(
             raise ConfigError(f"must be one of {', '.join(sweepmod.EXECUTORS)}, got {executor!r}", key="--executor")
         if scheduler is not None and executor != "dask":
             raise ConfigError("needs --executor dask", key="--scheduler")
-        spec = sweepmod.load_sweep(file, exp_dir=experiments)
+        spec = sweepmod.load_sweep(file, exp_dir=experiments, seed=seed)
         for s in sets:
             parse_set(s)
     except ConfigError as exc:
         raise _fail(str(exc)) from None
     out_dir = out if out is not None else sweepmod.default_out_dir(spec)
+    if resume and spec.ensemble is not None:
+        _check_resumed_seed(out_dir, spec.ensemble.seed)
     if dry_run:
         try:
             _dry_run(spec, out_dir, sets, experiments, resume)
@@ -309,6 +334,7 @@ def sweep(
         + (["--executor", executor] if executor != "process" else [])
         + (["--scheduler", scheduler] if scheduler else [])
         + (["--timeseries", str(timeseries)] if timeseries != "parquet" else [])
+        + (["--seed", str(seed)] if seed is not None else [])
     )
     if outcome.interrupted:
         err_console.print(f"interrupted; the summary lists what finished; continue with: {again}", markup=False)

@@ -18,6 +18,7 @@ writing nothing (see :mod:`.engine`).
 """
 
 from .engine import (
+    ENSEMBLE_FILE,
     LOGS_DIR,
     SWEEP_COPY_FILE,
     Outcome,
@@ -60,18 +61,24 @@ from .spec import (
     RUN_COLUMNS,
     STRATEGY_PLACEHOLDER,
     Block,
+    EnsembleParameter,
+    EnsembleSection,
     RunSpec,
     Sweep,
     SweepEntry,
     SweepFile,
+    UncertaintyFile,
     default_out_dir,
     expand,
     load_sweep,
+    load_uncertainty,
     parse_sweep,
+    sweep_copy_text,
 )
 
 __all__ = [
     "DEFAULT_REPETITION_KEY",
+    "ENSEMBLE_FILE",
     "EXECUTORS",
     "ID_COLUMNS",
     "LOGS_DIR",
@@ -85,6 +92,8 @@ __all__ = [
     "SWEEP_COPY_FILE",
     "Block",
     "DaskExecutor",
+    "EnsembleParameter",
+    "EnsembleSection",
     "Executor",
     "ExecutorError",
     "Outcome",
@@ -103,6 +112,7 @@ __all__ = [
     "SweepFile",
     "SweepOutcome",
     "Task",
+    "UncertaintyFile",
     "config_value",
     "default_out_dir",
     "evaluate",
@@ -111,6 +121,7 @@ __all__ = [
     "flatten_metrics",
     "identity_columns",
     "load_sweep",
+    "load_uncertainty",
     "make_executor",
     "parse_sweep",
     "plan",
@@ -119,6 +130,7 @@ __all__ = [
     "run_specs",
     "run_sweep",
     "summary_columns",
+    "sweep_copy_text",
     "varied_columns",
     "write_summary",
 ]

@@ -49,11 +49,12 @@ from .results import (
     read_summary,
     record_row,
 )
-from .spec import RunSpec, Sweep, default_out_dir, expand
+from .spec import RunSpec, Sweep, default_out_dir, expand, sweep_copy_text
 
 logger = logging.getLogger("dualmotor_cli.sweep")
 
 SWEEP_COPY_FILE = "sweep.yaml"
+ENSEMBLE_FILE = "ensemble.csv"  # an ensemble's members: member + one column per drawn (and derived) key
 LOGS_DIR = "logs"  # a failed run's traceback: logs/<run>.log
 
 
@@ -231,10 +232,18 @@ def run_sweep(
     """Run every run of ``sweep`` that is not complete yet (:func:`run_specs` on :func:`expand`'s runs).
 
     ``out_dir`` defaults to ``results/sweeps/<name>``; ``extra_sets`` (``--set``) apply to every run; the
-    other keyword arguments are :func:`run_specs`'s.  The sweep file is copied to ``sweep.yaml``.
+    other keyword arguments are :func:`run_specs`'s.  The sweep file is copied to ``sweep.yaml``; with an
+    ensemble, ``sweep.yaml`` is the file's mapping with the ensemble expanded (parameters listed, the seed it
+    ran with) and ``ensemble.csv`` the members' values.
     """
+    from .. import ensemble as ensmod
+
     out = Path(out_dir) if out_dir is not None else default_out_dir(sweep)
-    return run_specs(expand(sweep, extra_sets), out, sweep_file=sweep.path, **kwargs)
+    copy = sweep_copy_text(sweep)
+    if copy is None:
+        return run_specs(expand(sweep, extra_sets), out, sweep_file=sweep.path, **kwargs)
+    files = {SWEEP_COPY_FILE: copy, ENSEMBLE_FILE: ensmod.table_csv(sweep.draws, sweep.ensemble.keys)}
+    return run_specs(expand(sweep, extra_sets), out, files=files, **kwargs)
 
 
 def run_specs(
@@ -250,6 +259,7 @@ def run_specs(
     figures: bool = False,
     exp_dir=None,
     sweep_file: Path | None = None,
+    files: dict[str, str] | None = None,
     on_start: Callable[[int], None] | None = None,
     on_result: ResultCallback | None = None,
     summary_interval_s: float = 5.0,
@@ -271,6 +281,8 @@ def run_specs(
         Run everything again in a directory that already holds a sweep.
     figures
         Write each run's ``figure.png`` (off by default: it triples the cost of a run).
+    sweep_file, files
+        A file copied to ``sweep.yaml``; ``{name: text}`` written into ``out_dir`` (both before any run).
     on_start, on_result
         Progress: ``on_start(total)`` once the workers are up, ``on_result(row, done, total)`` per summary row.
 
@@ -307,20 +319,22 @@ def run_specs(
         _warm_up(_first_of_each_strategy(specs, planner))  # before forking: the workers inherit the compiled core
     ex.start()  # ExecutorError: nothing written yet
     try:
-        return _run(specs, out, planner, ex, t_start, timeseries, resume, force, figures, sweep_file, on_start,
-                    on_result, summary_interval_s)  # fmt: skip
+        return _run(specs, out, planner, ex, t_start, timeseries, resume, force, figures, sweep_file, files or {},
+                    on_start, on_result, summary_interval_s)  # fmt: skip
     finally:
         if owned:
             ex.close()
 
 
-def _run(specs, out, planner, ex, t_start, timeseries, resume, force, figures, sweep_file, on_start, on_result,
-         summary_interval_s) -> SweepOutcome:  # fmt: skip
+def _run(specs, out, planner, ex, t_start, timeseries, resume, force, figures, sweep_file, files, on_start,
+         on_result, summary_interval_s) -> SweepOutcome:  # fmt: skip
     summary_path, log_path = out / SUMMARY_FILE, out / LOG_FILE
     out.mkdir(parents=True, exist_ok=True)
     _clean_stale_temporaries(out)
     if sweep_file is not None and Path(sweep_file).is_file():
         atomic_write_text(out / SWEEP_COPY_FILE, Path(sweep_file).read_text(encoding="utf-8"))
+    for name, text in files.items():
+        atomic_write_text(out / name, text)
 
     previous: dict[str, int] = {}  # run name -> offset of its last record, if that one is ok (not the record:
     if resume:  # memory stays flat; a record is read again when its run is planned)
@@ -449,6 +463,7 @@ def _run(specs, out, planner, ex, t_start, timeseries, resume, force, figures, s
 
 
 __all__ = [
+    "ENSEMBLE_FILE",
     "LOGS_DIR",
     "SWEEP_COPY_FILE",
     "ExecutorError",

@@ -13,13 +13,16 @@ import itertools
 import json
 import math
 import os
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 from .. import config as cfgmod
+from .. import ensemble as ensmod
 from ..config import ConfigError, parse_set
+from ..ensemble import MEMBER_COLUMN, Distribution, Sampler
 
 #: Identifying columns of ``summary.csv`` (see :func:`plan.identity_columns`).
 ID_COLUMNS = ("experiment", "strategy", "lambda", "sign", "initial_sign", "repetition", "overrides")
@@ -48,6 +51,48 @@ class SweepEntry:
     grid: dict[str, list[Any]] | None = _f(None, "replaces the top-level grid")
     sets: Sets = _f(None, "overrides after the top-level sets")
     repetitions: int | None = _f(None, "replaces the top-level repetitions", min=1)
+    members: int | None = _f(None, "run only the ensemble's first K members (default: all)", min=1)
+
+
+@dataclass(frozen=True)
+class DerivedEntry:
+    """A key an ensemble parameter sets besides its own: ``offset + scale * value``."""
+
+    scale: float = _f(1.0, "factor on the drawn value")
+    offset: float = _f(0.0, "added to it")
+
+
+@dataclass(frozen=True)
+class EnsembleParameter:
+    """One drawn configuration key (``ensemble.parameters.KEY``, or ``parameters.KEY`` of uncertainty.yaml)."""
+
+    dist: Distribution = _f(Distribution.uniform, "uniform, loguniform, normal or integer")
+    low: float | None = _f(None, "lower end (uniform, loguniform, integer; truncates a normal)")
+    high: float | None = _f(None, "upper end (uniform, loguniform, integer; truncates a normal)")
+    mean: float | None = _f(None, "mean (normal)")
+    sd: float | None = _f(None, "standard deviation (normal)", gt=0)
+    derived: dict[str, DerivedEntry | None] | None = _f(None, "key -> {scale, offset}: set from the drawn value")
+    source: str = _f("", "where the range comes from (documentation)")
+
+
+@dataclass(frozen=True)
+class EnsembleSection:
+    """The ``ensemble:`` section of a sweep file (``docs/sweeps.md``)."""
+
+    members: int = field(metadata={"doc": "racks drawn (N)", "min": 1})
+    parameters: dict[str, EnsembleParameter] | str = field(
+        metadata={"doc": "key -> distribution, or 'from FILE' (relative to the experiments directory)"}
+    )
+    seed: int = _f(0, "the sampler's seed (dualmotor sweep --seed overrides it)", min=0)
+    sampler: Sampler = _f(Sampler.sobol, "sobol (scrambled), lhs or random")
+
+
+@dataclass(frozen=True)
+class UncertaintyFile:
+    """``experiments/uncertainty.yaml``: the parameters identification does not fix, with their distributions."""
+
+    parameters: dict[str, EnsembleParameter] = field(metadata={"doc": "key -> distribution"})
+    description: str = _f("", "free text")
 
 
 @dataclass(frozen=True)
@@ -65,6 +110,7 @@ class SweepFile:
     sets: Sets = _f(None, "overrides for every run")
     repetitions: int = _f(1, "runs per combination, k = 0.. -> --set <repetition_key>=k", min=1)
     repetition_key: str = _f(DEFAULT_REPETITION_KEY, "the key the repetition index k is set to")
+    ensemble: EnsembleSection | None = _f(None, "members drawn from distributions; every run on each member")
 
 
 @dataclass(frozen=True)
@@ -80,6 +126,7 @@ class Block:
     grid: tuple[tuple[str, tuple[str, ...]], ...] = ()
     sets: tuple[str, ...] = ()
     repetitions: int = 1
+    members: int | None = None  # the ensemble's first K members (None: all)
 
 
 @dataclass(frozen=True)
@@ -93,6 +140,9 @@ class Sweep:
     repetition_key: str = DEFAULT_REPETITION_KEY
     sets: tuple[str, ...] = ()  # common to every run, before the blocks' own
     path: Path | None = None
+    ensemble: ensmod.Ensemble | None = None
+    draws: tuple[Mapping[str, float | int], ...] = ()  # ensemble.draw(ensemble): member m -> its values
+    data: Mapping | None = field(default=None, compare=False, repr=False)  # the file's mapping (sweep.yaml)
 
 
 @dataclass(frozen=True)
@@ -187,7 +237,7 @@ class _Checker:
             dim_key = f"{key}.{dim}"
             if not dim:
                 raise self.fail(key, "a variant dimension needs a name")
-            if dim in ID_COLUMNS[:1] + ID_COLUMNS[5:] or dim in RUN_COLUMNS or dim == "strategy":
+            if dim in (*ID_COLUMNS[:1], *ID_COLUMNS[5:], *RUN_COLUMNS, "strategy", MEMBER_COLUMN):
                 raise self.fail(dim_key, f"{dim!r} is a column of summary.csv; name the dimension otherwise")
             if not labels:
                 raise self.fail(dim_key, "expected at least one label")
@@ -213,14 +263,24 @@ class _Checker:
 
 
 def parse_sweep(
-    data: Mapping, *, path: str | os.PathLike | None = None, name: str | None = None, exp_dir=None
+    data: Mapping,
+    *,
+    path: str | os.PathLike | None = None,
+    name: str | None = None,
+    exp_dir=None,
+    seed: int | None = None,
 ) -> Sweep:
     """Validate the mapping of a sweep file (see ``docs/sweeps.md``); errors name the key and ``path``.
+
+    ``seed`` replaces the ensemble's seed (``dualmotor sweep --seed``); the members are drawn here, so a sweep
+    whose ensemble cannot be drawn, or draws a value its key does not accept, never starts.
 
     Raises
     ------
     ConfigError
-        An unknown key, a wrong type, an unknown experiment or strategy combination, a malformed override.
+        An unknown key, a wrong type, an unknown experiment or strategy combination, a malformed override; an
+        ensemble parameter that is not a configuration key, a range outside the key's valid values, an unknown
+        sampler or distribution, ``members < 1``; ``seed`` for a sweep without an ensemble.
     """
     from ..experiments import names as experiment_names
 
@@ -285,22 +345,251 @@ def parse_sweep(
                 grid=grid if e.grid is None else check.grid(e.grid, f"{key}.grid"),
                 sets=check.sets(e.sets, f"{key}.sets"),
                 repetitions=f.repetitions if e.repetitions is None else e.repetitions,
+                members=e.members,
             )
         )
+    top_sets = check.sets(f.sets, "sets")
+    ens, draws = None, ()
+    if f.ensemble is not None:
+        ens = _ensemble(f.ensemble, check, exp_dir, seed)
+        _check_drawn_keys_not_set(ens, check, top_sets, strategies, entries, blocks)
+        for (key, _), b in zip(entries, blocks, strict=True):
+            if b.members is not None and b.members > ens.members:
+                raise check.fail(f"{key}.members", f"must be <= ensemble.members ({ens.members}), got {b.members}")
+        draws = tuple(_checked_draws(ens, check, blocks[0].experiment, exp_dir))
+    else:
+        if seed is not None:
+            raise ConfigError("the sweep has no ensemble section to seed", key="--seed", source=check.source)
+        for (key, _), b in zip(entries, blocks, strict=True):
+            if b.members is not None:
+                raise check.fail(f"{key}.members", "needs an ensemble section")
     return Sweep(
         name=sweep_name,
         blocks=tuple(blocks),
         strategies=strategies,
         description=f.description,
         repetition_key=repetition_key,
-        sets=check.sets(f.sets, "sets"),
+        sets=top_sets,
         path=None if path is None else Path(path),
+        ensemble=ens,
+        draws=draws,
+        data=data,
     )
 
 
-def load_sweep(path: str | os.PathLike, *, exp_dir=None) -> Sweep:
-    """Read and validate a sweep file; its name defaults to the file's stem."""
-    return parse_sweep(cfgmod.load_yaml(path), path=path, name=Path(path).stem, exp_dir=exp_dir)
+def load_sweep(path: str | os.PathLike, *, exp_dir=None, seed: int | None = None) -> Sweep:
+    """Read and validate a sweep file; its name defaults to the file's stem (``seed``: see :func:`parse_sweep`)."""
+    return parse_sweep(cfgmod.load_yaml(path), path=path, name=Path(path).stem, exp_dir=exp_dir, seed=seed)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# The ensemble
+# ---------------------------------------------------------------------------------------------------------
+
+_FROM = re.compile(r"^\s*from\s+(?P<path>\S.*?)\s*$")
+
+
+def uncertainty_path(text: str, exp_dir=None) -> Path:
+    """The file of ``parameters: from FILE``: absolute, or relative to the experiments directory."""
+    from ..experiments import experiments_dir
+
+    p = Path(text)
+    return p if p.is_absolute() else experiments_dir(exp_dir) / p
+
+
+def load_uncertainty(path: str | os.PathLike | None = None, *, exp_dir=None) -> tuple[ensmod.Parameter, ...]:
+    """The parameters of an uncertainty file (default: ``uncertainty.yaml`` of the experiments directory),
+    checked like a sweep's ensemble: keys of the configuration, ranges inside their valid values.
+
+    Raises
+    ------
+    ConfigError
+        Naming the key and the file.
+    """
+    p = uncertainty_path("uncertainty.yaml" if path is None else str(path), exp_dir)
+    from ..experiments import names
+
+    params = _uncertainty_parameters(p)
+    _check_ranges(params, _Checker(p), "parameters", names(exp_dir)[0], exp_dir)
+    return params
+
+
+def _uncertainty_parameters(path: Path) -> tuple[ensmod.Parameter, ...]:
+    data = cfgmod.load_yaml(path)
+    try:
+        f = cfgmod.validate_section(data, UncertaintyFile, provenance={str(k): str(path) for k in data})
+    except ConfigError as exc:
+        raise ConfigError(exc.message, key=exc.key, source=str(path)) from None
+    return _parameters(f.parameters, _Checker(path), "parameters")
+
+
+def _ensemble(section: EnsembleSection, check: _Checker, exp_dir, seed: int | None) -> ensmod.Ensemble:
+    """The validated ensemble: its parameters (from the sweep file or from an uncertainty file) checked against
+    the configuration."""
+    if isinstance(section.parameters, str):
+        m = _FROM.match(section.parameters)
+        if m is None:
+            raise check.fail("ensemble.parameters", f"expected a mapping or 'from FILE', got {section.parameters!r}")
+        try:
+            path = uncertainty_path(m["path"], exp_dir)
+        except ConfigError as exc:
+            raise check.fail("ensemble.parameters", exc.message) from None
+        params = _uncertainty_parameters(path)
+        where, prefix = _Checker(path), "parameters"
+    else:
+        params = _parameters(section.parameters, check, "ensemble.parameters")
+        where, prefix = check, "ensemble.parameters"
+    from ..experiments import names
+
+    _check_ranges(params, where, prefix, names(exp_dir)[0], exp_dir)
+    return ensmod.Ensemble(
+        members=section.members,
+        seed=section.seed if seed is None else seed,
+        sampler=section.sampler,
+        parameters=params,
+    )
+
+
+def _parameters(entries: Mapping[str, EnsembleParameter], check: _Checker, prefix: str):
+    """Each entry as an :class:`ensemble.Parameter`, with what its distribution needs."""
+    if not entries:
+        raise check.fail(prefix, "expected at least one parameter")
+    out = []
+    seen: dict[str, str] = {}
+    for key, e in entries.items():
+        pkey = f"{prefix}.{key}"
+        check.config_key(key, pkey)
+        given = {n for n in ("low", "high", "mean", "sd") if getattr(e, n) is not None}
+        dist = Distribution(e.dist)
+        need = {"normal": {"mean", "sd"}}.get(dist, {"low", "high"})
+        allowed = need | ({"low", "high"} if dist is Distribution.normal else set())
+        for n in sorted(need - given):
+            raise check.fail(f"{pkey}.{n}", f"missing required key (dist {dist})")
+        for n in sorted(given - allowed):
+            raise check.fail(f"{pkey}.{n}", f"not a parameter of dist {dist} (it takes {', '.join(sorted(allowed))})")
+        if e.low is not None and e.high is not None and not e.low < e.high:
+            if not (dist is Distribution.integer and e.low == e.high):
+                raise check.fail(f"{pkey}.high", f"must be > low ({e.low!r}), got {e.high!r}")
+        if dist is Distribution.loguniform and e.low <= 0:
+            raise check.fail(f"{pkey}.low", f"must be > 0 for dist loguniform, got {e.low!r}")
+        if dist is Distribution.integer:
+            for n in ("low", "high"):
+                if not float(getattr(e, n)).is_integer():
+                    raise check.fail(f"{pkey}.{n}", f"must be a whole number for dist integer, got {getattr(e, n)!r}")
+        derived = []
+        for dkey, d in (e.derived or {}).items():
+            check.config_key(dkey, f"{pkey}.derived.{dkey}")
+            d = d or DerivedEntry()
+            derived.append(ensmod.Derived(dkey.strip(), d.scale, d.offset))
+        param = ensmod.Parameter(
+            key=key.strip(),
+            dist=str(dist),
+            low=None if e.low is None else float(e.low),
+            high=None if e.high is None else float(e.high),
+            mean=e.mean,
+            sd=e.sd,
+            derived=tuple(derived),
+            source=" ".join(e.source.split()),
+        )
+        for k, where in zip(param.keys, [pkey, *(f"{pkey}.derived.{d.key}" for d in derived)], strict=True):
+            if k in seen:
+                raise check.fail(where, f"{k} is already drawn or derived by {seen[k]}")
+            seen[k] = where
+        out.append(param)
+    return tuple(out)
+
+
+def _resolve_error(exc: ConfigError, param: ensmod.Parameter, check: _Checker, prefix: str, what: str):
+    """A member's or an end's ConfigError as the ensemble file's: ``source: prefix.KEY[.end]: message``."""
+    pkey = f"{prefix}.{param.key}"
+    message = exc.message
+    if message.startswith(("unknown key", "unknown section")):
+        message = f"not a configuration key: {message}"
+    if exc.key == param.key:
+        key = f"{pkey}.{what}" if what in ("low", "high", "mean") else pkey
+    elif exc.key in {d.key for d in param.derived}:
+        key = f"{pkey}.derived.{exc.key}"
+    else:
+        key = pkey if not exc.key else f"{pkey} ({exc.key})"
+    suffix = "" if what in ("low", "high", "mean") else f" ({what})"
+    return check.fail(key, f"{message}{suffix}")
+
+
+def _member_sets(param: ensmod.Parameter, x: float | int) -> list[str]:
+    return [f"{param.key}={x!r}", *(f"{d.key}={d.value(x)!r}" for d in param.derived)]
+
+
+def _check_ranges(params, check: _Checker, prefix: str, experiment: str, exp_dir) -> None:
+    """Every end of every range (and a normal's mean) is a valid value of its key, derived keys included:
+    the run configuration's own validator says so, through one resolution of ``experiment`` per end."""
+    from .plan import Resolver
+
+    resolver = Resolver(exp_dir)
+    for p in params:
+        ends = [(n, getattr(p, n)) for n in ("low", "high") if getattr(p, n) is not None]
+        if p.dist == Distribution.normal:
+            ends.append(("mean", p.mean))
+        for what, x in ends:
+            x = int(x) if p.dist == Distribution.integer else x
+            try:
+                resolver.resolve(experiment, _member_sets(p, x))
+            except ConfigError as exc:
+                raise _resolve_error(exc, p, check, prefix, what) from None
+
+
+def _checked_draws(ens: ensmod.Ensemble, check: _Checker, experiment: str, exp_dir):
+    """The members' values, each member resolved once (a normal's tail, an int key drawn from a float
+    distribution): a member its configuration rejects is an error of the sweep file, not a failed row."""
+    from .plan import Resolver
+
+    resolver = Resolver(exp_dir)
+    rows = ensmod.draw(ens)
+    prefix = "ensemble.parameters"
+    for m, row in enumerate(rows):
+        sets = ensmod.member_sets(row)
+        try:
+            resolver.resolve(experiment, sets)
+        except ConfigError as exc:
+            param = next((p for p in ens.parameters if exc.key in p.keys), None)
+            if param is None:
+                raise check.fail(prefix, f"member {m}: {exc.message}") from None
+            hint = ""
+            if "expected int" in exc.message and param.dist != Distribution.integer:
+                hint = "; an int key needs dist: integer"
+            raise _resolve_error(exc, param, check, prefix, f"member {m} draws {row[param.key]!r}{hint}") from None
+    return rows
+
+
+def _check_drawn_keys_not_set(ens, check: _Checker, top_sets, strategies, entries, blocks) -> None:
+    """A key the ensemble draws is set by nothing else in the file: a member is the same rack in every run."""
+    drawn = set(ens.keys)
+    places = [("sets", top_sets)]
+    places += [(f"strategies.{k}", v) for k, v in strategies.items()]
+    for (key, _), b in zip(entries, blocks, strict=True):
+        places.append((f"{key}.sets", b.sets))
+        places += [(f"{key}.grid.{gkey}", (f"{gkey}=",)) for gkey, _ in b.grid]
+        for dim, labels in b.variants:
+            places += [(f"{key}.variants.{dim}.{label}", sets) for label, sets in labels]
+    for where, sets in places:
+        for text in sets:
+            k = _set_key(text)
+            if k in drawn:
+                raise check.fail(where, f"{k} is drawn by the ensemble; nothing else in the sweep may set it")
+
+
+def sweep_copy_text(sweep: Sweep) -> str | None:
+    """``sweep.yaml`` of a sweep with an ensemble: the file's mapping with the ensemble expanded (its parameters
+    listed even if the file took them ``from`` an uncertainty file, and the seed it ran with); None without."""
+    if sweep.ensemble is None or sweep.data is None:
+        return None
+    data = {**sweep.data, "ensemble": ensmod.to_plain(sweep.ensemble)}
+    if "name" not in data:
+        data = {"name": sweep.name, **data}
+    head = (
+        f"# dualmotor: the sweep file {sweep.path} as it ran, its ensemble expanded (seed {sweep.ensemble.seed},\n"
+        "# parameters listed); the members' values are in ensemble.csv.\n"
+    )
+    return head + cfgmod.dump_yaml(data)
 
 
 def _set_key(text: str) -> str:
@@ -308,22 +597,36 @@ def _set_key(text: str) -> str:
 
 
 def expand(sweep: Sweep, extra_sets: Sequence[str] = ()) -> list[RunSpec]:
-    """Every run of the sweep, in file order: block x strategy x variants x grid x repetition.
+    """Every run of the sweep, in file order: block x strategy x variants x grid x repetition x member.
 
     ``extra_sets`` (the command line's ``--set``) come last in every run, so they win.  Each run's ``varied``
-    keys are its block's grid keys and the keys of its block's ``sets``.
+    keys are its block's grid keys and the keys of its block's ``sets``, then the ensemble's keys; a member's
+    run has the column ``member`` and its drawn values as ``--set`` overrides after the repetition's (the same
+    values in every run of that member: paired comparisons).
     """
     runs = []
+    ens_keys = sweep.ensemble.keys if sweep.ensemble is not None else ()
+    member_sets = [ensmod.member_sets(row) for row in sweep.draws]
     for b in sweep.blocks:
         variant_axes = [[(dim, label, sets) for label, sets in items] for dim, items in b.variants]
         grid_axes = [[f"{key}={value}" for value in values] for key, values in b.grid]
-        varied = tuple(dict.fromkeys([*(_set_key(s) for s in b.sets), *(key for key, _ in b.grid)]))
-        for strat, vcombo, gsets, rep in itertools.product(
-            b.strategies, itertools.product(*variant_axes), itertools.product(*grid_axes), range(b.repetitions)
+        varied = tuple(dict.fromkeys([*(_set_key(s) for s in b.sets), *(key for key, _ in b.grid), *ens_keys]))
+        members: Sequence[int | None] = (
+            range(len(member_sets) if b.members is None else min(b.members, len(member_sets)))
+            if sweep.ensemble is not None
+            else (None,)
+        )
+        for strat, vcombo, gsets, rep, m in itertools.product(
+            b.strategies,
+            itertools.product(*variant_axes),
+            itertools.product(*grid_axes),
+            range(b.repetitions),
+            members,
         ):
             vsets = [s for _, _, sets in vcombo for s in sets]
             rsets = [f"{sweep.repetition_key}={rep}"] if b.repetitions > 1 else []
-            sets = (*sweep.sets, *b.sets, *sweep.strategies[strat], *vsets, *gsets, *rsets, *extra_sets)
+            msets = member_sets[m] if m is not None else ()
+            sets = (*sweep.sets, *b.sets, *sweep.strategies[strat], *vsets, *gsets, *rsets, *msets, *extra_sets)
             runs.append(
                 RunSpec(
                     experiment=b.experiment,
@@ -333,6 +636,7 @@ def expand(sweep: Sweep, extra_sets: Sequence[str] = ()) -> list[RunSpec]:
                     overrides=(*(f"{dim}={label}" for dim, label, _ in vcombo if dim not in ID_COLUMNS), *gsets),
                     repetition=rep,
                     varied=varied,
+                    columns=() if m is None else ((MEMBER_COLUMN, m),),
                 )
             )
     return runs

@@ -1,0 +1,224 @@
+"""Ensembles of racks: the unidentified parameters drawn from their distributions, one row per member.
+
+Identification fixes only part of the rack (gaps, friction curve, breakaway, b, top speed); the other parameters
+are known only within a plausible range (``experiments/uncertainty.yaml``).  An ensemble draws ``members`` values
+of every such parameter with a seeded sampler, so that member ``m`` is the same rack in every run that uses it:
+strategies, variants and grid cells are compared on the same racks (paired comparisons).
+
+This module is pure: it turns validated parameter specifications into a table of values.  The schema of the
+``ensemble:`` section of a sweep file and of ``uncertainty.yaml`` (frozen dataclasses, validated by
+:func:`dualmotor_cli.config.validate_section`) and the checks against the configuration (a key that exists, a
+range inside its valid values) are in :mod:`dualmotor_cli.sweep.spec`::
+
+    from dualmotor_cli import ensemble
+    p = ensemble.Parameter("rack.mesh_stiffness_n_per_um", "loguniform", low=10.0, high=100.0)
+    ens = ensemble.Ensemble(members=8, seed=1, sampler="sobol", parameters=(p,))
+    ensemble.draw(ens)  # [{"rack.mesh_stiffness_n_per_um": 23.1...}, ...], one mapping per member
+
+Samplers (:mod:`scipy.stats.qmc`): ``sobol`` (scrambled with the seed; balanced for powers of two), ``lhs``
+(Latin hypercube) and ``random`` (independent uniforms).  Each draws points of the unit hypercube, one
+dimension per parameter, which the distributions map to values by their inverse CDF:
+
+``uniform``
+    ``low + u (high - low)``;
+``loguniform``
+    ``exp(log low + u (log high - log low))``, for scale parameters spanning decades;
+``normal``
+    ``mean + sd Φ⁻¹(u)``, truncated to ``[low, high]`` if either is given (the inverse CDF of the truncated
+    normal, so no draw is rejected);
+``integer``
+    every integer of ``[low, high]`` equally likely (``low + floor(u (high - low + 1))``).
+
+A parameter may carry **derived** keys, each ``offset + scale * value``: the mass split, for instance, draws the
+motor mass and derives the cart's, so that the total mass fixed by the identified b3 holds in every member.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import warnings
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from enum import StrEnum
+
+import numpy as np
+
+__all__ = [
+    "MEMBER_COLUMN",
+    "Derived",
+    "Distribution",
+    "Ensemble",
+    "Parameter",
+    "Sampler",
+    "draw",
+    "member_sets",
+    "table_csv",
+    "to_plain",
+    "unit_sample",
+]
+
+#: The summary's and ``ensemble.csv``'s column of the member index (0 .. members - 1).
+MEMBER_COLUMN = "member"
+#: Drawn values are rounded to this many significant digits (readable run configurations; far below any effect).
+DRAW_DIGITS = 6
+#: Derived values to this many (removes the float noise of ``383 - 2 * 7.1``).
+DERIVED_DIGITS = 10
+
+
+class Sampler(StrEnum):
+    sobol = "sobol"
+    lhs = "lhs"
+    random = "random"
+
+
+class Distribution(StrEnum):
+    uniform = "uniform"
+    loguniform = "loguniform"
+    normal = "normal"
+    integer = "integer"
+
+
+@dataclass(frozen=True)
+class Derived:
+    """A key set from a drawn value: ``offset + scale * value``."""
+
+    key: str
+    scale: float = 1.0
+    offset: float = 0.0
+
+    def value(self, x: float) -> float:
+        return _round(self.offset + self.scale * x, DERIVED_DIGITS)
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One drawn configuration key and its distribution (checked by :mod:`dualmotor_cli.sweep.spec`)."""
+
+    key: str
+    dist: str = Distribution.uniform
+    low: float | None = None
+    high: float | None = None
+    mean: float | None = None
+    sd: float | None = None
+    derived: tuple[Derived, ...] = ()
+    source: str = ""
+
+    def value(self, u: float) -> float | int:
+        """The value at the unit-interval point ``u`` (the inverse CDF of the distribution)."""
+        dist = Distribution(self.dist)
+        if dist is Distribution.integer:
+            lo, hi = int(self.low), int(self.high)
+            return min(hi, lo + math.floor(u * (hi - lo + 1)))
+        if dist is Distribution.uniform:
+            x = self.low + u * (self.high - self.low)
+        elif dist is Distribution.loguniform:
+            x = math.exp(math.log(self.low) + u * (math.log(self.high) - math.log(self.low)))
+        else:
+            from scipy.stats import norm
+
+            a = 0.0 if self.low is None else float(norm.cdf((self.low - self.mean) / self.sd))
+            b = 1.0 if self.high is None else float(norm.cdf((self.high - self.mean) / self.sd))
+            q = min(max(a + u * (b - a), 1e-12), 1.0 - 1e-12)  # u = 0 exactly would be -inf
+            x = self.mean + self.sd * float(norm.ppf(q))
+        x = _round(x, DRAW_DIGITS)
+        if self.low is not None:  # rounding must not leave the range
+            x = max(x, self.low)
+        if self.high is not None:
+            x = min(x, self.high)
+        return x
+
+    @property
+    def keys(self) -> tuple[str, ...]:
+        """The drawn key and its derived keys."""
+        return (self.key, *(d.key for d in self.derived))
+
+
+@dataclass(frozen=True)
+class Ensemble:
+    """``members`` racks drawn with ``sampler`` seeded by ``seed`` over ``parameters``."""
+
+    members: int
+    seed: int
+    sampler: str = Sampler.sobol
+    parameters: tuple[Parameter, ...] = ()
+
+    @property
+    def keys(self) -> tuple[str, ...]:
+        """Every key a member sets: the drawn ones in order, then the derived ones."""
+        return (*(p.key for p in self.parameters), *(d.key for p in self.parameters for d in p.derived))
+
+
+def _round(x: float, digits: int) -> float:
+    return float(f"{x:.{digits}g}") if math.isfinite(x) else x
+
+
+def unit_sample(sampler: str, n: int, d: int, seed: int) -> np.ndarray:
+    """``n`` points of the unit hypercube ``[0, 1)^d`` from ``sampler`` seeded by ``seed`` (shape ``(n, d)``).
+
+    The same arguments give the same points (in any process); a scrambled Sobol' sequence's first ``n`` points
+    are the same whatever ``n`` is asked for beyond them.
+    """
+    from scipy.stats import qmc
+
+    if d == 0:
+        return np.zeros((n, 0))
+    kind = Sampler(sampler)
+    if kind is Sampler.random:
+        return np.random.default_rng(seed).random((n, d))
+    cls = qmc.Sobol if kind is Sampler.sobol else qmc.LatinHypercube
+    try:
+        engine = cls(d, rng=seed) if kind is Sampler.lhs else cls(d, scramble=True, rng=seed)
+    except TypeError:  # scipy < 1.15 names the argument seed
+        engine = cls(d, seed=seed) if kind is Sampler.lhs else cls(d, scramble=True, seed=seed)
+    with warnings.catch_warnings():  # Sobol' warns for n not a power of two: the balance property, not an error
+        warnings.simplefilter("ignore", UserWarning)
+        return engine.random(n)
+
+
+def draw(ens: Ensemble) -> list[dict[str, float | int]]:
+    """One mapping per member: every key of :attr:`Ensemble.keys` -> its value in that member."""
+    u = unit_sample(ens.sampler, ens.members, len(ens.parameters), ens.seed)
+    rows = []
+    for m in range(ens.members):
+        row: dict[str, float | int] = {}
+        derived: dict[str, float] = {}
+        for j, p in enumerate(ens.parameters):
+            x = p.value(float(u[m, j]))
+            row[p.key] = x
+            for d in p.derived:
+                derived[d.key] = d.value(x)
+        rows.append({**row, **derived})
+    return rows
+
+
+def member_sets(row: Mapping[str, float | int]) -> tuple[str, ...]:
+    """The ``--set`` overrides of one member (values written exactly, by ``repr``)."""
+    return tuple(f"{k}={v!r}" for k, v in row.items())
+
+
+def table_csv(rows: Sequence[Mapping[str, float | int]], keys: Sequence[str]) -> str:
+    """``ensemble.csv``: the column ``member`` and one column per key, one row per member."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow([MEMBER_COLUMN, *keys])
+    for m, row in enumerate(rows):
+        w.writerow([m, *(repr(row[k]) for k in keys)])
+    return buf.getvalue()
+
+
+def to_plain(ens: Ensemble) -> dict:
+    """The ensemble as the ``ensemble:`` section of a sweep file, its parameters expanded (``sweep.yaml``)."""
+    params = {}
+    for p in ens.parameters:
+        entry: dict = {"dist": str(p.dist)}
+        for name in ("low", "high", "mean", "sd"):
+            if getattr(p, name) is not None:
+                entry[name] = getattr(p, name)
+        if p.derived:
+            entry["derived"] = {d.key: {"scale": d.scale, "offset": d.offset} for d in p.derived}
+        if p.source:
+            entry["source"] = p.source
+        params[p.key] = entry
+    return {"members": ens.members, "seed": ens.seed, "sampler": str(ens.sampler), "parameters": params}

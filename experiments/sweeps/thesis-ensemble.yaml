@@ -1,0 +1,70 @@
+# The thesis suite (chapter 6) over an ensemble of 32 racks drawn from experiments/uncertainty.yaml: every
+# unidentified parameter varies, and each member runs every setting (paired comparisons).
+#   make reproduce   (= dualmotor sweep experiments/sweeps/thesis-ensemble.yaml --out results/reproduce --report)
+# Format: docs/sweeps.md. summary.csv has a `member` column and one column per drawn key; ensemble.csv the
+# members; sweep.yaml the ensemble expanded. The single-run suite is thesis.yaml (make reproduce-quick).
+#
+# What each member runs (kept small so the suite fits in ~90 s on 2 cores): the experiments of the five findings
+# on all 32 members -- limit-cycle, step, cosine and the weight with its 1 s edges in both cases, one repetition
+# (the members take the place of thesis.yaml's three repetitions) -- and the report's other material on the
+# first members only (a scrambled Sobol' sequence's first 2^k points are balanced too): the weight as a true
+# step on 8, the edge times, the pulses of several magnitudes and the stiffness ramp on 4.
+name: thesis-ensemble
+description: Thesis chapter 6 over 32 racks drawn from experiments/uncertainty.yaml -- limit cycles (fig. 6.1),
+  finite-jerk step (figs. 6.2-6.3), cosine (figs. 6.4-6.5), 140 N weight applied and removed with
+  sign(τ_m2(0)) = ±sign(F_D) (figs. 6.6-6.15) on every member; the weight as a true step on 8 members; edge
+  times, smooth pulses of several magnitudes and the stiffness ramp (section 8.1) on 4.
+
+ensemble:
+  members: 32
+  seed: 0                      # dualmotor sweep ... --seed N draws another ensemble
+  sampler: sobol
+  parameters: from uncertainty.yaml   # relative to the experiments directory
+
+# The four control settings of figures 6.2-6.7 (and 6.8-6.15), as in thesis.yaml.
+strategies:
+  none: [strategy.name=none]
+  lambda_v-av: [strategy.name=thesis, strategy.thesis.switching=v, strategy.thesis.sign=av]
+  lambda_s-av: [strategy.name=thesis, strategy.thesis.switching=s, strategy.thesis.sign=av]
+  lambda_s-s: [strategy.name=thesis, strategy.thesis.switching=s, strategy.thesis.sign=s]
+
+variants:
+  initial_sign: &cases
+    same: [scenario.force_sign_relative_to_motor2=same]
+    opposite: [scenario.force_sign_relative_to_motor2=opposite]
+
+experiments:
+  # Figure 6.1: regular control versus full torque control at p_ref = 0.
+  - experiment: limit-cycle
+    strategies: [none, lambda_v-av]
+    variants: {}
+  # Figures 6.2-6.5: no disturbance, all four settings.
+  - experiment: step
+    variants: {}
+  - experiment: cosine
+    variants: {}
+  # Figures 6.6-6.15: 4 settings x 2 cases with the experiment's default 1 s cosine edges, on every member ...
+  - experiment: weight
+  # ... as a true step (0 s edges) on the first 8 members,
+  - experiment: weight
+    sets: [scenario.rise_s=0, scenario.fall_s=0]
+    members: 8
+  # ... and, without compensation, at more edge times on the first 4.
+  - experiment: weight
+    strategies: [none]
+    members: 4
+    variants:
+      initial_sign: *cases
+      edges:
+        0.25 s: [scenario.rise_s=0.25, scenario.fall_s=0.25]
+        0.5 s: [scenario.rise_s=0.5, scenario.fall_s=0.5]
+        2 s: [scenario.rise_s=2.0, scenario.fall_s=2.0]
+  # Beyond the thesis (section 8.1), on the first 4 members.
+  - experiment: weight-sweep
+    strategies: [none, lambda_v-av, lambda_s-av]
+    members: 4
+    grid:
+      scenario.force_n: [20.0, 50.0, 140.0, 300.0]
+  - experiment: stiffness
+    strategies: [none, lambda_v-av, lambda_s-av]
+    members: 4
