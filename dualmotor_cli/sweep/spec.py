@@ -434,6 +434,8 @@ def _ensemble(section: EnsembleSection, check: _Checker, exp_dir, seed: int | No
             path = uncertainty_path(m["path"], exp_dir)
         except ConfigError as exc:
             raise check.fail("ensemble.parameters", exc.message) from None
+        if not path.is_file():
+            raise check.fail("ensemble.parameters", f"{section.parameters.strip()}: no such file {str(path)!r}")
         params = _uncertainty_parameters(path)
         where, prefix = _Checker(path), "parameters"
     else:
@@ -499,20 +501,29 @@ def _parameters(entries: Mapping[str, EnsembleParameter], check: _Checker, prefi
     return tuple(out)
 
 
-def _resolve_error(exc: ConfigError, param: ensmod.Parameter, check: _Checker, prefix: str, what: str):
-    """A member's or an end's ConfigError as the ensemble file's: ``source: prefix.KEY[.end]: message``."""
+def _resolve_error(exc: ConfigError, param: ensmod.Parameter, check: _Checker, prefix: str, what: str, x=None):
+    """A member's or an end's ConfigError as the ensemble file's: ``source: prefix.KEY[.end]: message``.
+
+    ``what`` is the end (``low``, ``high``, ``mean``; its value ``x``) or a note on the member that failed.
+    """
     pkey = f"{prefix}.{param.key}"
     message = exc.message
-    if message.startswith(("unknown key", "unknown section")):
+    end = what in ("low", "high", "mean")
+    unknown = message.startswith(("unknown key", "unknown section"))
+    if unknown:
         message = f"not a configuration key: {message}"
-    if exc.key == param.key:
-        key = f"{pkey}.{what}" if what in ("low", "high", "mean") else pkey
+    if unknown and exc.key is not None and param.key.startswith(exc.key):
+        key, note = pkey, ""
+    elif exc.key == param.key:
+        key = f"{pkey}.{what}" if end else pkey
+        note = "" if end else f" ({what})"
     elif exc.key in {d.key for d in param.derived}:
         key = f"{pkey}.derived.{exc.key}"
+        note = f" (at {what} = {x!r})" if end else f" ({what})"
     else:
         key = pkey if not exc.key else f"{pkey} ({exc.key})"
-    suffix = "" if what in ("low", "high", "mean") else f" ({what})"
-    return check.fail(key, f"{message}{suffix}")
+        note = f" (at {what} = {x!r})" if end else f" ({what})"
+    return check.fail(key, f"{message}{note}")
 
 
 def _member_sets(param: ensmod.Parameter, x: float | int) -> list[str]:
@@ -534,7 +545,7 @@ def _check_ranges(params, check: _Checker, prefix: str, experiment: str, exp_dir
             try:
                 resolver.resolve(experiment, _member_sets(p, x))
             except ConfigError as exc:
-                raise _resolve_error(exc, p, check, prefix, what) from None
+                raise _resolve_error(exc, p, check, prefix, what, x) from None
 
 
 def _checked_draws(ens: ensmod.Ensemble, check: _Checker, experiment: str, exp_dir):
