@@ -4,7 +4,7 @@ VENV    ?= .venv
 BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
 
-.PHONY: demo test lint format bench bench-large install clean clean-cache reproduce sweep ci-report
+.PHONY: demo test lint format bench bench-large install clean clean-cache reproduce reproduce-quick sweep ci-report
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -45,12 +45,22 @@ JOBS       ?=
 SWEEP_ARGS ?=
 JOBS_OPT   := $(if $(JOBS),--jobs $(JOBS))
 
-# The whole thesis suite (chapter 6) into results/reproduce/: run directories, summary.csv, report.md/.html and
-# the figures. Starts from scratch; RESUME=1 continues one that was killed.
-REPRODUCE_OUT ?= results/reproduce
+# The thesis suite (chapter 6) over an ensemble of 32 racks drawn from experiments/uncertainty.yaml, with its
+# report, into results/reproduce/: run directories, summary.csv (a member column and the drawn values),
+# ensemble.csv, report.md/.html and the figures (docs/sweeps.md, Ensembles). Starts from scratch; RESUME=1
+# continues one that was killed; SEED=N draws another ensemble.
+# reproduce-quick: today's single-run suite (experiments/sweeps/thesis.yaml, 78 runs) into results/reproduce-quick/.
+REPRODUCE_OUT       ?= results/reproduce
+REPRODUCE_QUICK_OUT ?= results/reproduce-quick
+SEED                ?=
 reproduce: $(STAMP)
 	$(if $(RESUME),,rm -rf $(REPRODUCE_OUT))
-	$(BIN)/dualmotor sweep experiments/sweeps/thesis.yaml --out $(REPRODUCE_OUT) $(if $(RESUME),--resume) \
+	$(BIN)/dualmotor sweep experiments/sweeps/thesis-ensemble.yaml --out $(REPRODUCE_OUT) --report \
+		$(if $(RESUME),--resume) $(if $(SEED),--seed $(SEED)) $(JOBS_OPT) $(SWEEP_ARGS)
+
+reproduce-quick: $(STAMP)
+	$(if $(RESUME),,rm -rf $(REPRODUCE_QUICK_OUT))
+	$(BIN)/dualmotor sweep experiments/sweeps/thesis.yaml --out $(REPRODUCE_QUICK_OUT) $(if $(RESUME),--resume) \
 		$(JOBS_OPT) $(SWEEP_ARGS)
 
 # Any sweep file: make sweep SWEEP=experiments/sweeps/example.yaml [SWEEP_ARGS='--resume'] -> results/sweeps/<name>/

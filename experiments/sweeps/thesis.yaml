@@ -1,5 +1,6 @@
 # The thesis suite (chapter 6): every experiment with the strategy combinations the thesis evaluated.
-#   make reproduce   (= dualmotor sweep experiments/sweeps/thesis.yaml --out results/reproduce, then the report)
+#   make reproduce-quick   (= dualmotor sweep experiments/sweeps/thesis.yaml --out results/reproduce-quick, then the
+#   report); make reproduce runs the same suite over an ensemble of racks (thesis-ensemble.yaml)
 # Format: docs/sweeps.md. One row per run in summary.csv; report.md/report.html from dualmotor_cli.report.
 name: thesis
 description: Thesis chapter 6 -- limit cycles (fig. 6.1), finite-jerk step (figs. 6.2-6.3), cosine (figs. 6.4-6.5),
