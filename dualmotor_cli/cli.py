@@ -62,6 +62,10 @@ LAZY_SUBAPPS: dict[str, tuple[str, str]] = {
         "dualmotor_cli.commands.rerun",
         "Simulate RUN_DIR's run again from its config.yaml and write its time series into RUN_DIR.",
     ),
+    "sensitivity": (
+        "dualmotor_cli.commands.sensitivity",
+        "Global sensitivity (SALib Morris or Sobol') of the step and weight metrics to the unidentified parameters.",
+    ),
 }
 
 #: Single commands imported only when they run: name -> (module, function, one-line help).

@@ -57,6 +57,7 @@ __all__ = [
     "table_csv",
     "to_plain",
     "unit_sample",
+    "values",
 ]
 
 #: The summary's and ``ensemble.csv``'s column of the member index (0 .. members - 1).
@@ -177,20 +178,23 @@ def unit_sample(sampler: str, n: int, d: int, seed: int) -> np.ndarray:
         return engine.random(n)
 
 
+def values(parameters: Sequence[Parameter], u: Sequence[float]) -> dict[str, float | int]:
+    """The values at one point ``u`` of the unit hypercube (one coordinate per parameter): the drawn keys in
+    order, then the derived ones."""
+    row: dict[str, float | int] = {}
+    derived: dict[str, float] = {}
+    for p, x_u in zip(parameters, u, strict=True):
+        x = p.value(float(x_u))
+        row[p.key] = x
+        for d in p.derived:
+            derived[d.key] = d.value(x)
+    return {**row, **derived}
+
+
 def draw(ens: Ensemble) -> list[dict[str, float | int]]:
     """One mapping per member: every key of :attr:`Ensemble.keys` -> its value in that member."""
     u = unit_sample(ens.sampler, ens.members, len(ens.parameters), ens.seed)
-    rows = []
-    for m in range(ens.members):
-        row: dict[str, float | int] = {}
-        derived: dict[str, float] = {}
-        for j, p in enumerate(ens.parameters):
-            x = p.value(float(u[m, j]))
-            row[p.key] = x
-            for d in p.derived:
-                derived[d.key] = d.value(x)
-        rows.append({**row, **derived})
-    return rows
+    return [values(ens.parameters, u[m]) for m in range(ens.members)]
 
 
 def member_sets(row: Mapping[str, float | int]) -> tuple[str, ...]:
