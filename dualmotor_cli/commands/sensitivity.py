@@ -60,7 +60,7 @@ def sensitivity(
         Path | None, typer.Option("--experiments", help="directory with the experiment YAML files")
     ] = None,
 ) -> None:
-    """Global sensitivity (SALib) of the step's and the weight's metrics to the unidentified rack parameters.
+    """Global sensitivity (SALib Morris or Sobol') of the step and weight metrics to the unidentified parameters.
 
     Samples the parameters of experiments/uncertainty.yaml across their ranges, runs the step (none, λ_v, λ_s
     with sign/av) and the weight (none, λ_s; sign(τ_m2(0)) = sign(F_D)) at every point through the sweep engine,
