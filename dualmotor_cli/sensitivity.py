@@ -215,6 +215,7 @@ class Result:
     n: int
     points: int
     parameters: tuple[ensmod.Parameter, ...]
+    cases: tuple[Case, ...] = CASES
     indices: list[dict] = field(default_factory=list)
     outcome: object = None  # the sweep's SweepOutcome
     wall_s: float = 0.0
@@ -270,7 +271,7 @@ def run(
         files={SAMPLES_FILE: samples_text},
         **sweep_kwargs,
     )
-    res = Result(out, str(method), n, len(unit), params, outcome=outcome)
+    res = Result(out, str(method), n, len(unit), params, tuple(cases), outcome=outcome)
     ys = outputs(outcome.rows, len(unit), cases)
     case_of = {(c.experiment, c.name): c for c in cases}
     for (exp, name, col), y in ys.items():
@@ -312,6 +313,7 @@ def _short(key: str) -> str:
 
 def _report(res: Result) -> str:
     outs, params, m = _matrix(res)
+    index = "μ*" if res.main_index == "mu_star" else res.main_index
     what = (
         "μ* (Morris: mean absolute elementary effect, in the metric's unit per full range of the parameter)"
         if res.method == Method.morris
@@ -322,7 +324,7 @@ def _report(res: Result) -> str:
     lines = [
         "# Sensitivity of the chapter-6 metrics to the unidentified parameters",
         "",
-        f"Method {res.method}, n = {res.n}: {res.points} sample points x {len(outs) and len(CASES)} settings = "
+        f"Method {res.method}, n = {res.n}: {res.points} sample points x {len(res.cases)} settings = "
         f"{o.total if o else 0} runs ({failed} not ok), {res.wall_s:.0f} s. Parameters and ranges: "
         "`experiments/uncertainty.yaml`; each index measures the effect of moving a parameter across its range "
         "(a log-uniform one on its logarithm). A settling time that never settled counts as the run's duration.",
@@ -343,7 +345,7 @@ def _report(res: Result) -> str:
         lines.append(f"| {out} | {means[out]:.3g} | " + " | ".join(cells) + " |")
     lines += [
         "",
-        f"## {res.main_index} of every parameter, as a fraction of the metric's strongest",
+        f"## {index} of every parameter, as a fraction of the metric's strongest",
         "",
         "| parameter | " + " | ".join(outs) + " |",
         "| --- |" + " --- |" * len(outs),
