@@ -568,6 +568,15 @@ def _checked_draws(ens: ensmod.Ensemble, check: _Checker, experiment: str, exp_d
             if "expected int" in exc.message and param.dist != Distribution.integer:
                 hint = "; an int key needs dist: integer"
             raise _resolve_error(exc, param, check, prefix, f"member {m} draws {row[param.key]!r}{hint}") from None
+    seen: dict[tuple, int] = {}
+    for m, row in enumerate(rows):  # a member is a run's identity only through its configuration
+        first = seen.setdefault(tuple(row.items()), m)
+        if first != m:
+            raise check.fail(
+                "ensemble.members",
+                f"members {first} and {m} draw the same values (too few distinct values of discrete parameters for "
+                f"{ens.members} members); their runs would be one run",
+            )
     return rows
 
 

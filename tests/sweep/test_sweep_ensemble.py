@@ -188,6 +188,10 @@ def test_the_copy_of_the_sweep_file_lists_the_ensemble_and_draws_the_same_member
             "parameters.rack.motor1_mass_kg.derived.rack.cart_mass_kg: must be > 0, got -217.0 (at high = 300.0)",
         ),
         ({"members": 2, "parameters": "from nothere.yaml"}, "ensemble.parameters: from nothere.yaml: no such file"),
+        (
+            {"members": 3, "parameters": {"rack.command_delay_samples": {"dist": "integer", "low": 1, "high": 2}}},
+            "ensemble.members: members 1 and 2 draw the same values",
+        ),
         ({"members": 2, "parameters": {}}, "ensemble.parameters: expected at least one parameter"),
         ({"members": 2}, "ensemble.parameters: missing required key"),
     ],
