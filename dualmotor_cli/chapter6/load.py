@@ -301,13 +301,13 @@ def _sweep_repetition_key(root: Path) -> str | None:
 
 
 def _sweep_ensemble_keys(root: Path) -> tuple[str, ...]:
-    """The keys a sweep's ensemble draws and derives (``ensemble.parameters`` of its ``sweep.yaml``, which the
-    sweep writes with the parameters expanded)."""
+    """The keys a sweep's ensemble sets: its ``member_key`` and the keys it draws and derives
+    (``ensemble.parameters`` of its ``sweep.yaml``, which the sweep writes with the parameters expanded)."""
     ens = _sweep_copy(root).get("ensemble")
     params = ens.get("parameters") if isinstance(ens, dict) else None
     if not isinstance(params, dict):
         return ()
-    keys: list[str] = []
+    keys: list[str] = [str(ens["member_key"])] if ens.get("member_key") else []
     for key, entry in params.items():
         keys.append(str(key))
         derived = entry.get("derived") if isinstance(entry, dict) else None

@@ -85,6 +85,7 @@ class EnsembleSection:
     )
     seed: int = _f(0, "the sampler's seed (dualmotor sweep --seed overrides it)", min=0)
     sampler: Sampler = _f(Sampler.sobol, "sobol (scrambled), lhs or random")
+    member_key: str | None = _f(None, "a key each member's index m is set to (e.g. scenario.seed: its own jitter)")
 
 
 @dataclass(frozen=True)
@@ -142,6 +143,7 @@ class Sweep:
     path: Path | None = None
     ensemble: ensmod.Ensemble | None = None
     draws: tuple[Mapping[str, float | int], ...] = ()  # ensemble.draw(ensemble): member m -> its values
+    member_key: str | None = None  # the ensemble's member_key: --set KEY=m in every run of member m
     data: Mapping | None = field(default=None, compare=False, repr=False)  # the file's mapping (sweep.yaml)
 
 
@@ -349,10 +351,11 @@ def parse_sweep(
             )
         )
     top_sets = check.sets(f.sets, "sets")
-    ens, draws = None, ()
+    ens, draws, member_key = None, (), None
     if f.ensemble is not None:
         ens = _ensemble(f.ensemble, check, exp_dir, seed)
-        _check_drawn_keys_not_set(ens, check, top_sets, strategies, entries, blocks)
+        member_key = _member_key(f.ensemble.member_key, ens, check, repetition_key, entries, blocks, exp_dir)
+        _check_drawn_keys_not_set(ens, check, top_sets, strategies, entries, blocks, member_key)
         for (key, _), b in zip(entries, blocks, strict=True):
             if b.members is not None and b.members > ens.members:
                 raise check.fail(f"{key}.members", f"must be <= ensemble.members ({ens.members}), got {b.members}")
@@ -373,6 +376,7 @@ def parse_sweep(
         path=None if path is None else Path(path),
         ensemble=ens,
         draws=draws,
+        member_key=member_key,
         data=data,
     )
 
@@ -580,9 +584,34 @@ def _checked_draws(ens: ensmod.Ensemble, check: _Checker, experiment: str, exp_d
     return rows
 
 
-def _check_drawn_keys_not_set(ens, check: _Checker, top_sets, strategies, entries, blocks) -> None:
+def _member_key(key, ens, check: _Checker, repetition_key: str, entries, blocks, exp_dir) -> str | None:
+    """``ensemble.member_key``: a configuration key (checked by resolving it at the last member's index), not
+    drawn, not the key of a block's repetitions."""
+    if key is None:
+        return None
+    key = check.config_key(key, "ensemble.member_key")
+    if key in ens.keys:
+        raise check.fail("ensemble.member_key", f"{key} is drawn by the ensemble")
+    for (where, _), b in zip(entries, blocks, strict=True):
+        if b.repetitions > 1 and key == repetition_key:
+            raise check.fail(
+                "ensemble.member_key", f"{key} is also the repetition_key of {where}'s {b.repetitions} repetitions"
+            )
+    from .plan import Resolver
+
+    try:
+        Resolver(exp_dir).resolve(blocks[0].experiment, [f"{key}={ens.members - 1}"])
+    except ConfigError as exc:
+        message = exc.message
+        if message.startswith(("unknown key", "unknown section")):
+            message = f"not a configuration key: {message}"
+        raise check.fail("ensemble.member_key", f"{key}: {message}") from None
+    return key
+
+
+def _check_drawn_keys_not_set(ens, check: _Checker, top_sets, strategies, entries, blocks, member_key=None) -> None:
     """A key the ensemble draws is set by nothing else in the file: a member is the same rack in every run."""
-    drawn = set(ens.keys)
+    drawn = set(ens.keys) | ({member_key} if member_key else set())
     places = [("sets", top_sets)]
     places += [(f"strategies.{k}", v) for k, v in strategies.items()]
     for (key, _), b in zip(entries, blocks, strict=True):
@@ -594,7 +623,7 @@ def _check_drawn_keys_not_set(ens, check: _Checker, top_sets, strategies, entrie
         for text in sets:
             k = _set_key(text)
             if k in drawn:
-                raise check.fail(where, f"{k} is drawn by the ensemble; nothing else in the sweep may set it")
+                raise check.fail(where, f"{k} is set by the ensemble; nothing else in the sweep may set it")
 
 
 def sweep_copy_text(sweep: Sweep) -> str | None:
@@ -602,7 +631,10 @@ def sweep_copy_text(sweep: Sweep) -> str | None:
     listed even if the file took them ``from`` an uncertainty file, and the seed it ran with); None without."""
     if sweep.ensemble is None or sweep.data is None:
         return None
-    data = {**sweep.data, "ensemble": ensmod.to_plain(sweep.ensemble)}
+    ens = ensmod.to_plain(sweep.ensemble)
+    if sweep.member_key is not None:
+        ens["member_key"] = sweep.member_key
+    data = {**sweep.data, "ensemble": ens}
     if "name" not in data:
         data = {"name": sweep.name, **data}
     head = (
@@ -630,7 +662,10 @@ def expand(sweep: Sweep, extra_sets: Sequence[str] = ()) -> list[RunSpec]:
     for b in sweep.blocks:
         variant_axes = [[(dim, label, sets) for label, sets in items] for dim, items in b.variants]
         grid_axes = [[f"{key}={value}" for value in values] for key, values in b.grid]
-        varied = tuple(dict.fromkeys([*(_set_key(s) for s in b.sets), *(key for key, _ in b.grid), *ens_keys]))
+        member_keys = (sweep.member_key,) if sweep.member_key else ()
+        varied = tuple(
+            dict.fromkeys([*(_set_key(s) for s in b.sets), *(key for key, _ in b.grid), *ens_keys, *member_keys])
+        )
         members: Sequence[int | None] = (
             range(len(member_sets) if b.members is None else min(b.members, len(member_sets)))
             if sweep.ensemble is not None
@@ -646,6 +681,8 @@ def expand(sweep: Sweep, extra_sets: Sequence[str] = ()) -> list[RunSpec]:
             vsets = [s for _, _, sets in vcombo for s in sets]
             rsets = [f"{sweep.repetition_key}={rep}"] if b.repetitions > 1 else []
             msets = member_sets[m] if m is not None else ()
+            if m is not None and sweep.member_key is not None:
+                msets = (*msets, f"{sweep.member_key}={m}")
             sets = (*sweep.sets, *b.sets, *sweep.strategies[strat], *vsets, *gsets, *rsets, *msets, *extra_sets)
             runs.append(
                 RunSpec(

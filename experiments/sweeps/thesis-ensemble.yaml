@@ -5,8 +5,8 @@
 # members; sweep.yaml the ensemble expanded. The single-run suite is thesis.yaml (make reproduce-quick).
 #
 # What each member runs (kept small so the suite fits in ~90 s on 2 cores): the experiments of the five findings
-# on all 32 members -- limit-cycle, step, cosine and the weight with its 1 s edges in both cases, one repetition
-# (the members take the place of thesis.yaml's three repetitions) -- and the report's other material on the
+# on all 32 members -- limit-cycle, step, cosine and the weight with its 1 s edges in both cases, one run each
+# (the members, each with its own scenario.seed, take the place of thesis.yaml's three repetitions) -- and the report's other material on the
 # first members only (a scrambled Sobol' sequence's first 2^k points are balanced too): the weight as a true
 # step on 8, the edge times, the pulses of several magnitudes and the stiffness ramp on 4.
 name: thesis-ensemble
@@ -20,6 +20,9 @@ ensemble:
   seed: 0                      # dualmotor sweep ... --seed N draws another ensemble
   sampler: sobol
   parameters: from uncertainty.yaml   # relative to the experiments directory
+  # member m also jitters the weight's hanging with scenario.seed = m, as thesis.yaml's repetitions k = 0, 1, 2 do
+  # (the thesis repeated each case by hand, with poor repeatability): members are repetitions too.
+  member_key: scenario.seed
 
 # The four control settings of figures 6.2-6.7 (and 6.8-6.15), as in thesis.yaml.
 strategies:

@@ -210,7 +210,7 @@ def test_bad_ensembles_exit_2_with_one_line_and_write_nothing(tmp_path, ensemble
     ("more", "needle"),
     [
         ({"grid": {"rack.mesh_damping_ratio": [0.3]}}, "experiments[0].grid.rack.mesh_damping_ratio: rack.mesh_dam"),
-        ({"sets": ["rack.friction_rail_fraction=0.9"]}, "sets: rack.friction_rail_fraction is drawn by the ensemble"),
+        ({"sets": ["rack.friction_rail_fraction=0.9"]}, "sets: rack.friction_rail_fraction is set by the ensemble"),
         ({"variants": {"member": {"a": []}}}, "variants.member: 'member' is a column of summary.csv"),
     ],
 )
@@ -302,3 +302,30 @@ def test_an_ensemble_sweep_killed_midway_resumes_to_the_same_summary(tmp_path):
     assert [{k: v for k, v in r.items() if k not in strip} for r in again] == [
         {k: v for k, v in r.items() if k not in strip} for r in full
     ]
+
+
+def test_a_member_key_gives_each_member_its_own_value_of_that_key(tmp_path):
+    data = ens_sweep(members=3)
+    data["ensemble"]["member_key"] = "scenario.seed"
+    spec = sw.load_sweep(write_sweep(tmp_path, data))
+    runs = sw.expand(spec)
+    for r in runs:
+        assert r.sets[-1] == f"scenario.seed={dict(r.columns)['member']}" and "scenario.seed" in r.varied
+    assert yaml.safe_load(sw.sweep_copy_text(spec))["ensemble"]["member_key"] == "scenario.seed"
+
+
+@pytest.mark.parametrize(
+    ("member_key", "more", "needle"),
+    [
+        ("scenario.nope", {}, "ensemble.member_key: scenario.nope: not a configuration key"),
+        ("scenario.seed", {"repetitions": 2}, "ensemble.member_key: scenario.seed is also the repetition_key"),
+        ("rack.mesh_stiffness_n_per_um", {}, "ensemble.member_key: rack.mesh_stiffness_n_per_um is drawn"),
+        ("scenario.seed", {"sets": ["scenario.seed=4"]}, "sets: scenario.seed is set by the ensemble"),
+    ],
+)
+def test_bad_member_keys_exit_2(tmp_path, member_key, more, needle):
+    data = ens_sweep(members=2, **more)
+    data["ensemble"]["member_key"] = member_key
+    res = invoke(write_sweep(tmp_path, data), "--out", tmp_path / "out")
+    assert res.exit_code == 2 and needle in res.output and len(res.output.strip().splitlines()) == 1, res.output
+    assert not (tmp_path / "out").exists()

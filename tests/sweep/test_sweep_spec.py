@@ -93,7 +93,7 @@ def test_parse_errors_are_config_errors_with_the_source():
 # --- the repository's sweep files ----------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("name", ["example", "ci", "thesis"])
+@pytest.mark.parametrize("name", ["example", "ci", "thesis", "thesis-ensemble"])
 def test_repository_sweep_files_are_valid(name):
     path = REPO_SWEEPS / f"{name}.yaml"
     try:
