@@ -7,6 +7,12 @@
 # its ensemble members from this file with `ensemble: {parameters: from uncertainty.yaml}` (docs/sweeps.md); the
 # calibration and the sensitivity analysis search these ranges.
 #
+# Checked 2026-12-15: `dualmotor identify all --set KEY=END` at each end of each range below, one key at a time,
+# keeps every identification target of the table (gaps, friction curve, static friction, b3, top speed) within
+# tolerance. Combinations are not guaranteed: mesh 10 N/um with damping ratio 0.2 moves the friction curve to
+# 10.9 % (tolerance 10 %). The behaviour checks of `identify all` (step, limit cycles, weight) do move: a rail
+# fraction of 0.8 fails its no-compensation step and weight checks -- that is what the ensemble is for.
+#
 # Format: parameters: {<dotted configuration key>: {dist, low/high (or mean/sd), derived, source}}, validated by
 # dualmotor_cli.sweep.spec.UncertaintyFile; `dualmotor list parameters rack` lists the keys with their units.
 # dist: uniform | loguniform (for scale parameters over decades) | normal | integer (every whole number of
@@ -55,8 +61,9 @@ parameters:
     high: 2.5
     source: >-
       The identified friction curve (velocity steps from 0.5 mm/s, eq. 4.7's polynomial 1 below 4.2 mm/s) pins
-      the Stribeck decay to about 1.5-2.5 mm/s around the default 2.0; 0.5-5 mm/s is plausible for a rail guide
-      alone but moves polynomial 1's fit (research of issue 10). Narrow, so the identification still holds.
+      the Stribeck decay near the default 2.0 mm/s: `dualmotor identify all` finds the curve within 7.8 % of
+      eq. 4.7 at 1.5 mm/s and 4.0 % at 2.5 (tolerance 10 %), but 19 % at 0.5 and 20 % at 5 mm/s (FAIL), though
+      0.5-5 mm/s is plausible for a rail guide alone. Narrow, so the identification still holds.
   rack.friction_rail_fraction:
     dist: uniform
     low: 0.8
