@@ -66,6 +66,10 @@ LAZY_SUBAPPS: dict[str, tuple[str, str]] = {
         "dualmotor_cli.commands.tune",
         "Tune STRATEGY's parameters declared `tunable:` in experiments/strategy.yaml (optuna, multi-objective).",
     ),
+    "sensitivity": (
+        "dualmotor_cli.commands.sensitivity",
+        "Global sensitivity (SALib Morris or Sobol') of the step and weight metrics to the unidentified parameters.",
+    ),
 }
 
 #: Single commands imported only when they run: name -> (module, function, one-line help).
