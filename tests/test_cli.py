@@ -306,7 +306,7 @@ def test_readme_gives_one_command_per_line_and_they_resolve():
         if argv[1] == "list":
             res = cli.invoke(app, argv[1:])
             assert res.exit_code == 0, (argv, res.output)
-        elif argv[1] == "run" and not any(a.startswith("my-") for a in argv):  # my-rack(.yaml): the user's files
+        elif argv[1] == "run" and not any(a.startswith(("my-", "results/")) for a in argv):  # user files, outputs
             assert argv[2] in registry()
             params = {k: v for k, v in _parse_run(argv[2:]).items() if k not in ("out", "raw_log", "timeseries")}
             assert resolve_run(**params).experiment == argv[2], argv
