@@ -39,14 +39,17 @@ __all__ = [
     "backlash_traversal_metrics",
     "disturbance_metrics",
     "gap_crossings",
+    "high_frequency_error_rms_mm",
     "iae_mm_s",
     "limit_cycle_metrics",
     "mechanical_work_j",
     "overshoot_mm",
+    "pushback_mm",
     "require_columns",
     "settling_time_s",
     "stiffness_metrics",
     "switching_region_mask",
+    "torque_reversals",
 ]
 
 #: Columns :func:`compute_metrics` reads.
@@ -389,7 +392,10 @@ def limit_cycle_metrics(ts: pd.DataFrame, t_from_s: float | None = None) -> dict
         frequency of the largest non-DC bin of ``|rfft(w · detrend(p_mm))|`` with a Hann window ``w``
         and a least-squares linear detrend, on a uniform grid of step (last − first ``t_s``)/(n − 1)
         (resolution one bin, 1/(n·step)); None if the detrended signal is constant (e.g. all zero or a
-        pure ramp) or fewer than 4 samples are used.  No samples after ``t_from_s`` raises ValueError.
+        pure ramp) or fewer than 4 samples are used.  ``line_power_fraction``: the share of the windowed
+        spectrum's non-DC power within ±2 bins of that dominant bin (the Hann main lobe), 1 for a pure sine,
+        about 5/(n/2) for white noise; None when the frequency is.  No samples after ``t_from_s`` raises
+        ValueError.
     """
     require_columns(ts, ("t_s", "p_mm"))
     t = _time(ts)
@@ -407,6 +413,7 @@ def limit_cycle_metrics(ts: pd.DataFrame, t_from_s: float | None = None) -> dict
         "p_mean_mm": _num(np.mean(p)),
         "p_rms_mm": _num(np.sqrt(np.mean((p - np.mean(p)) ** 2))),
         "dominant_frequency_hz": None,
+        "line_power_fraction": None,
     }
     n = t.size
     span = t[-1] - t[0]
@@ -420,7 +427,75 @@ def limit_cycle_metrics(ts: pd.DataFrame, t_from_s: float | None = None) -> dict
     freqs = np.fft.rfftfreq(n, d=span / (n - 1))
     k = 1 + int(np.argmax(spec[1:]))
     out["dominant_frequency_hz"] = _num(freqs[k])
+    power = spec[1:] ** 2  # bin j + 1 at index j
+    total = float(np.sum(power))
+    if total > 0:
+        # a sine's Hann-windowed power falls within ±2 bins of its peak whatever its offset from the bin grid
+        out["line_power_fraction"] = _num(np.sum(power[max(0, k - 3) : k + 2]) / total)
     return out
+
+
+def torque_reversals(tau: Sequence[float] | np.ndarray | pd.Series, deadband: float = 0.0) -> int:
+    """Number of sign changes of a torque, values within ``±deadband`` dropped (as :func:`gap_crossings`).
+
+    Applied to the feedforward torque ``tau_ff_permille`` (eqs. 4.7, 4.12: what the trajectory itself needs,
+    without feedback), it counts the torque reversals the trajectory demands: each one takes the pinions of
+    a regular-controlled rack once through their gaps.
+    """
+    s = np.asarray(tau, dtype=float)
+    s = np.sign(s[np.isfinite(s) & (np.abs(s) > deadband)])
+    if s.size < 2:
+        return 0
+    return int(np.count_nonzero(s[1:] != s[:-1]))
+
+
+def high_frequency_error_rms_mm(ts: pd.DataFrame, window_s: float = 0.05) -> float | None:
+    """RMS of ``p_error_mm`` minus its centred moving average over ``window_s`` [mm]: the error's oscillation.
+
+    The moving average (a boxcar of ``round(window_s / step)`` samples, odd) passes what the trajectory and
+    the slow loop do and takes out the content above ~1/window_s (20 Hz for 50 ms, half of 10 Hz), where a
+    rattling pinion or an oscillating loop shows.  The half-window at each end is left out.  None with fewer
+    than three windows of samples.
+    """
+    require_columns(ts, ("t_s", "p_error_mm"))
+    t = _time(ts)
+    e = _col(ts, "p_error_mm")
+    if t.size < 2 or not (t[-1] > t[0]):
+        return None
+    w = max(3, int(round(window_s / ((t[-1] - t[0]) / (t.size - 1)))) | 1)
+    if e.size < 3 * w:
+        return None
+    ma = np.convolve(e, np.ones(w) / w, mode="valid")
+    h = w // 2
+    return _num(np.sqrt(np.mean((e[h : e.size - h] - ma) ** 2)))
+
+
+def pushback_mm(ts: pd.DataFrame, window_s: float, *, delta_v_mm_s: float = 1e-10) -> float | None:
+    """How far the cart is pushed back when torque control starts [mm] (thesis section 6.1, figure 6.2).
+
+    Torque control starts at the first sample with ``lambda > 0`` after the trajectory has moved
+    (``|v_traj_mm_s| >= delta_v_mm_s`` at an earlier sample); ``d`` is the sign of ``v_traj_mm_s`` at the
+    last moving sample before it.  Over ``t0 <= t_s <= t0 + window_s`` the push-back is the largest retreat
+    of the measured position against ``d`` from its furthest point so far:
+    ``max_t (max_{t0<=s<=t} d·p_mm(s) - d·p_mm(t))``, 0.0 if the cart never moves backwards.  None if torque
+    control never starts after a motion.
+    """
+    require_columns(ts, ("t_s", "v_traj_mm_s", "p_mm", "lambda"))
+    t = _time(ts)
+    v = _col(ts, "v_traj_mm_s")
+    moving = np.abs(v) >= delta_v_mm_s
+    if not moving.any():
+        return None
+    first_move = int(np.argmax(moving))
+    on = np.flatnonzero(_col(ts, "lambda")[first_move:] > 0)
+    if on.size == 0:
+        return None
+    k0 = first_move + int(on[0])
+    before = np.flatnonzero(moving[: k0 + 1])
+    d = float(np.sign(v[before[-1]]))
+    sel = (t >= t[k0]) & (t <= t[k0] + window_s)
+    x = d * _col(ts, "p_mm")[sel]
+    return _num(np.max(np.maximum.accumulate(x) - x)) if x.size else None
 
 
 def disturbance_metrics(

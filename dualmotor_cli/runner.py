@@ -189,6 +189,12 @@ class RunConfig:
 
 #: Files under ``experiments/`` every run starts from (:data:`experiments.BASE_FILES`).
 BASE_FILES = expmod.BASE_FILES
+
+#: Feedforward torques within ±1 permille count as zero when counting the trajectory's torque reversals.
+TORQUE_REVERSAL_DEADBAND_PERMILLE = 1.0
+#: How long after torque control starts the push-back of figure 6.2 is looked for [s] ("very quickly pushed
+#: back as torque control started", section 6.1).
+PUSHBACK_WINDOW_S = 0.5
 experiments_dir = expmod.experiments_dir
 
 
@@ -395,8 +401,10 @@ def analysis_metrics(ts: pd.DataFrame, cfg: RunConfig, info: ForceInfo | None = 
     Keys (all runs): ``region_iae_mm_s`` (∫|p_error| dt over :func:`metrics.switching_region_mask`, None if the
     region is empty), ``region_start_s``, ``region_duration_s``, ``lambda_iae_mm_s`` and ``lambda_active_s``
     (the same over this run's own samples with λ > 0), ``scenario_*`` (the effective force: signed
-    ``force_n``, ``t_on_s``, ``t_off_s``, ``rise_s``, ``fall_s``, ``profile``, ``seed``), ``disturbance_case``.
-    With a force applied and removed: :func:`metrics.disturbance_metrics` and
+    ``force_n``, ``t_on_s``, ``t_off_s``, ``rise_s``, ``fall_s``, ``profile``, ``seed``), ``disturbance_case``,
+    ``torque_reversals_demanded`` (:func:`metrics.torque_reversals` of ``tau_ff_permille``), ``hf_error_rms_mm``
+    (:func:`metrics.high_frequency_error_rms_mm`) and ``pushback_mm`` (:func:`metrics.pushback_mm` over
+    :data:`PUSHBACK_WINDOW_S`).  With a force applied and removed: :func:`metrics.disturbance_metrics` and
     :func:`metrics.backlash_traversal_metrics`.  With ``analysis.limit_cycle_from_s``: ``lc_*`` from
     :func:`metrics.limit_cycle_metrics` and ``lc_p_peak_to_peak_ticks``.  With ``analysis.stiffness``:
     :func:`metrics.stiffness_metrics` over ``t_on_s .. t_on_s + rise_s``.
@@ -436,6 +444,11 @@ def analysis_metrics(ts: pd.DataFrame, cfg: RunConfig, info: ForceInfo | None = 
         "disturbance_case": info.case if sc.force_n != 0 else None,
         "tau_m1_at_t_on_permille": info.tau_m1_at_on_permille,
         "tau_m2_at_t_on_permille": info.tau_m2_at_on_permille,
+        # what the claims of docs/calibration.md need: the trajectory's own torque reversals, the error's
+        # oscillation and the push-back as torque control starts
+        "torque_reversals_demanded": metmod.torque_reversals(ts["tau_ff_permille"], TORQUE_REVERSAL_DEADBAND_PERMILLE),
+        "hf_error_rms_mm": metmod.high_frequency_error_rms_mm(ts),
+        "pushback_mm": metmod.pushback_mm(ts, PUSHBACK_WINDOW_S, delta_v_mm_s=cfg.trajectory.delta_v_mm_s),
     }
     if sc.force_n != 0 and sc.t_on_s <= t[-1]:
         if info.tau_m2_at_on_permille is None:
