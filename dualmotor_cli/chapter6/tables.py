@@ -19,6 +19,7 @@ import numpy as np
 from ..constants import LIN_ENCODER_MM_PER_TICK
 from ..setting import THESIS_SETTINGS, label, order
 from .load import Results, Run, context_text, thesis_values
+from .members import MEMBER_KEY, member_of
 
 __all__ = [
     "CASES",
@@ -48,32 +49,46 @@ Context = tuple[tuple[str, Any], ...]
 TICK_UM = LIN_ENCODER_MM_PER_TICK * 1e3
 
 
+#: The range a table gives beside each median: the 5th and 95th percentiles of the pooled runs.
+RANGE_PERCENTILES = (5.0, 95.0)
+
+
 @dataclass(frozen=True)
 class Stat:
-    """Mean and spread of a metric over repetitions; unsettled (None) values are counted, not averaged."""
+    """Median and [5 %, 95 %] range of a metric over pooled runs; unsettled (None) values are counted, not used.
+
+    The percentiles interpolate linearly between the sorted values (numpy's default), so with two runs the
+    range lies inside their span and with one it is that value.
+    """
 
     n: int
-    mean: float | None
-    lo: float | None
-    hi: float | None
-    missing: int = 0  # repetitions whose value was None (e.g. not settled inside the window)
+    median: float | None
+    lo: float | None  # 5th percentile
+    hi: float | None  # 95th percentile
+    missing: int = 0  # runs whose value was None (e.g. not settled inside the window)
 
     @classmethod
     def of(cls, values: Iterable[float | None]) -> Stat:
         vals = list(values)
-        good = [v for v in vals if v is not None]
+        good = [float(v) for v in vals if v is not None]
         if not good:
             return cls(len(vals), None, None, None, len(vals))
-        return cls(len(vals), float(np.mean(good)), float(min(good)), float(max(good)), len(vals) - len(good))
+        lo, med, hi = np.percentile(good, [RANGE_PERCENTILES[0], 50.0, RANGE_PERCENTILES[1]])
+        return cls(len(vals), float(med), float(lo), float(hi), len(vals) - len(good))
 
-    def text(self, scale: float = 1.0, fmt: str = "{:.3g}") -> str:
-        if self.mean is None:
-            return "not settled" if self.n else "–"
-        s = fmt.format(self.mean * scale)
+    def scaled(self, k: float) -> Stat:
+        """The same statistic in other units (``k`` > 0)."""
+        return Stat(self.n, scaled(self.median, k), scaled(self.lo, k), scaled(self.hi, k), self.missing)
+
+    def text(self, scale: float = 1.0, fmt: str = "{:.3g}", missing: str = "not settled") -> str:
+        """``median [5 %, 95 %]`` (the range only when it is not one value), and how many runs had no value."""
+        if self.median is None:
+            return missing if self.n and missing != "–" else "–"
+        s = fmt.format(self.median * scale)
         if self.n > 1 and self.hi is not None and self.lo is not None and self.hi > self.lo:
             s += f" [{fmt.format(self.lo * scale)}, {fmt.format(self.hi * scale)}]"
         if self.missing:
-            s += f" ({self.missing}/{self.n} not settled)"
+            s += f" ({self.missing}/{self.n} {missing if missing != '–' else 'without a value'})"
         return s
 
 
@@ -164,15 +179,42 @@ def context_label(context: Context, runs: Sequence[Run] = (), *, profile: bool =
 
 
 def pooled_text(runs: Sequence[Run]) -> str:
-    """What a row of ``runs`` pooled: e.g. ``3 runs, scenario.seed = 0, 1, 2`` (empty for one run)."""
+    """What a row of ``runs`` pooled, e.g. ``6 runs: 2 ensemble members x 3 repetitions (scenario.seed = 0, 1, 2)``.
+
+    Ensemble members are counted by :func:`.members.member_of`; the pooled keys whose value is fixed by the
+    member (the drawn parameters) are theirs, the others (``scenario.seed``, a sweep's repetition key) tell
+    repetitions apart.  Empty for one run.
+    """
     if len(runs) < 2:
         return ""
-    keys = list(dict.fromkeys(k for r in runs for k, _ in r.pooled))
-    parts = []
+    member = {id(r): member_of(r) for r in runs}
+    n_members = len({m for m in member.values() if m is not None})
+    keys = [k for k in dict.fromkeys(k for r in runs for k, _ in r.pooled) if k != MEMBER_KEY]
+    if n_members:
+        by_member: dict = {}
+        for r in runs:
+            for k, v in r.pooled:
+                by_member.setdefault((member[id(r)], k), set()).add(_hashable(v))
+        keys = [k for k in keys if any(len(by_member.get((m, k), ())) > 1 for m in set(member.values()))]
+    parts = [f"{n_members} ensemble members"] if n_members else []
+    reps = []
     for k in keys:
         values = sorted({v for r in runs for kk, v in r.pooled if kk == k}, key=lambda v: (str(type(v)), v))
-        parts.append(f"{k} = {', '.join(str(v) for v in values)}")
-    return f"{len(runs)} runs" + (", " + "; ".join(parts) if parts else " with identical configurations")
+        reps.append(f"{k} = {', '.join(str(v) for v in values)}")
+    n_rep = len({tuple((k, v) for k, v in r.pooled if k in keys) for r in runs})
+    if n_rep > 1:
+        parts.append(f"{n_rep} repetitions" + (f" ({'; '.join(reps)})" if reps else ""))
+    if not parts:
+        return f"{len(runs)} runs with identical configurations"
+    return f"{len(runs)} runs: " + " x ".join(parts)
+
+
+def _hashable(v: Any) -> Any:
+    try:
+        hash(v)
+    except TypeError:
+        return repr(v)
+    return v
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -181,25 +223,39 @@ def pooled_text(runs: Sequence[Run]) -> str:
 
 
 def limit_cycle_table(res: Results) -> list[dict]:
-    """Figure 6.1: per run, peak-to-peak [um and ticks], RMS and dominant frequency of p_mm in the window."""
+    """Figure 6.1: per context and setting, peak-to-peak [um and ticks], RMS and dominant frequency of p_mm.
+
+    Each row pools its runs (repetitions, ensemble members): the numbers are medians, ``stats`` holds each
+    metric's :class:`Stat` (median and [5 %, 95 %] range) and ``run`` is the first run (for the figure).
+    """
     rows = []
-    for r in sorted(res.of("limit-cycle"), key=lambda r: _setting_rank(r.key)):
-        rows.append(
-            {
-                "run": r,
-                "key": r.key,
-                "setting": r.label,
-                "context": r.context,
-                "mode": "regular control" if r.key == "none" else "torque control",
-                "ptp_um": scaled(r.m("lc_p_peak_to_peak_mm"), 1e3),
-                "ticks": r.m("lc_p_peak_to_peak_ticks"),
-                "rms_um": scaled(r.m("lc_p_rms_mm"), 1e3),
-                "freq_hz": r.m("lc_dominant_frequency_hz"),
-                "from_s": _float_of((r.config.get("analysis") or {}).get("limit_cycle_from_s")),
-                "lambda_min": r.m("lambda_min_applied"),
+    runs = res.of("limit-cycle")
+    for ctx in contexts(runs):
+        for key in order(r.key for r in runs if r.context == ctx):
+            group = [r for r in runs if r.context == ctx and r.key == key]
+            stats = {
+                "ptp_um": Stat.of(r.m("lc_p_peak_to_peak_mm") for r in group).scaled(1e3),
+                "ticks": Stat.of(r.m("lc_p_peak_to_peak_ticks") for r in group),
+                "rms_um": Stat.of(r.m("lc_p_rms_mm") for r in group).scaled(1e3),
+                "freq_hz": Stat.of(r.m("lc_dominant_frequency_hz") for r in group),
+                "line_power": Stat.of(r.m("lc_line_power_fraction") for r in group),
             }
-        )
-    return rows
+            rows.append(
+                {
+                    "run": group[0],
+                    "runs": group,
+                    "n": len(group),
+                    "key": key,
+                    "setting": label(key),
+                    "context": ctx,
+                    "mode": "regular control" if key == "none" else "torque control",
+                    **{k: st.median for k, st in stats.items()},
+                    "stats": stats,
+                    "from_s": _float_of((group[0].config.get("analysis") or {}).get("limit_cycle_from_s")),
+                    "lambda_min": Stat.of(r.m("lambda_min_applied") for r in group).median,
+                }
+            )
+    return sorted(rows, key=lambda r: (contexts(runs).index(r["context"]), _setting_rank(r["key"])))
 
 
 def _float_of(x: Any) -> float | None:
@@ -212,9 +268,10 @@ def _float_of(x: Any) -> float | None:
 def iae_table(res: Results, experiment: str, context: Context | None = None) -> list[dict]:
     """Figures 6.3/6.5: per context and control setting, the region IAE normalised against no compensation.
 
-    Each run is normalised by the no-compensation run of the same context and repetition; the row gives the
-    mean of those ratios, and the mean (over its repetitions) of the whole-run IAE, overshoot, settling time
-    and maximum error.  ``context``: that context's rows only.
+    Each run is normalised by the no-compensation run of the same context and the same pooled values
+    (repetition, ensemble member): paired.  A row gives the medians over its runs of that ratio, of the
+    whole-run IAE, overshoot, settling time and maximum error; ``stats`` holds each metric's :class:`Stat`
+    (median and [5 %, 95 %] range).  ``context``: that context's rows only.
     """
     runs = [r for r in res.of(experiment) if context is None or r.context == context]
     base = {(r.context, r.pooled): r.m("region_iae_mm_s") for r in runs if r.key == "none"}
@@ -223,11 +280,23 @@ def iae_table(res: Results, experiment: str, context: Context | None = None) -> 
         in_ctx = [r for r in runs if r.context == ctx]
         for key in order(r.key for r in in_ctx):
             group = [r for r in in_ctx if r.key == key]
-            norm = [
-                r.m("region_iae_mm_s") / base[(r.context, r.pooled)]
-                for r in group
-                if r.m("region_iae_mm_s") is not None and base.get((r.context, r.pooled))
-            ]
+
+            def ratio(r: Run) -> float | None:
+                v, b = r.m("region_iae_mm_s"), base.get((r.context, r.pooled))
+                return v / b if v is not None and b else None
+
+            stats = {
+                "region_iae_mm_s": Stat.of(r.m("region_iae_mm_s") for r in group),
+                "normalised": Stat.of(ratio(r) for r in group),
+                "iae_mm_s": Stat.of(r.m("iae_mm_s") for r in group),
+                "overshoot_um": Stat.of(r.m("overshoot_mm") for r in group).scaled(1e3),
+                "settling_s": Stat.of(r.m("settling_time_s") for r in group),
+                "max_error_um": Stat.of(r.m("max_abs_error_mm") for r in group).scaled(1e3),
+                "crossings_m1": Stat.of(r.m("gap_crossings_m1") for r in group),
+                "crossings_m2": Stat.of(r.m("gap_crossings_m2") for r in group),
+                "hf_error_rms_um": Stat.of(r.m("hf_error_rms_mm") for r in group).scaled(1e3),
+                "pushback_um": Stat.of(r.m("pushback_mm") for r in group).scaled(1e3),
+            }
             rows.append(
                 {
                     "key": key,
@@ -235,18 +304,16 @@ def iae_table(res: Results, experiment: str, context: Context | None = None) -> 
                     "context": ctx,
                     "runs": group,
                     "n": len(group),
-                    "region_iae_mm_s": Stat.of(r.m("region_iae_mm_s") for r in group).mean,
-                    "normalised": float(np.mean(norm)) if norm else None,
-                    "iae_mm_s": Stat.of(r.m("iae_mm_s") for r in group).mean,
-                    "overshoot_um": scaled(Stat.of(r.m("overshoot_mm") for r in group).mean, 1e3),
-                    "settling_s": Stat.of(r.m("settling_time_s") for r in group),
-                    "max_error_um": scaled(Stat.of(r.m("max_abs_error_mm") for r in group).mean, 1e3),
-                    "region_start_s": Stat.of(r.m("region_start_s") for r in group).mean,
-                    "region_duration_s": Stat.of(r.m("region_duration_s") for r in group).mean,
-                    "crossings": (
-                        Stat.of(r.m("gap_crossings_m1") for r in group).mean,
-                        Stat.of(r.m("gap_crossings_m2") for r in group).mean,
-                    ),
+                    "region_iae_mm_s": stats["region_iae_mm_s"].median,
+                    "normalised": stats["normalised"].median,
+                    "iae_mm_s": stats["iae_mm_s"].median,
+                    "overshoot_um": stats["overshoot_um"].median,
+                    "settling_s": stats["settling_s"],
+                    "max_error_um": stats["max_error_um"].median,
+                    "region_start_s": Stat.of(r.m("region_start_s") for r in group).median,
+                    "region_duration_s": Stat.of(r.m("region_duration_s") for r in group).median,
+                    "crossings": (stats["crossings_m1"].median, stats["crossings_m2"].median),
+                    "stats": stats,
                 }
             )
     return rows
@@ -315,7 +382,7 @@ def rise_time_table(res: Results, experiment: str = "weight") -> list[dict]:
     for ctx, group in _group(runs, lambda r: r.context).items():
         cells = {}
         for event, case in CASES:
-            cells[(event, case)] = Stat.of(r.m(f"{event}_max_abs_error_mm") for r in group if r.case == case).mean
+            cells[(event, case)] = Stat.of(r.m(f"{event}_max_abs_error_mm") for r in group if r.case == case).median
         vals = [v for v in cells.values() if v is not None]
         rows.append(
             {
@@ -349,8 +416,8 @@ def weight_sweep_table(res: Results) -> list[dict]:
                 "force_n": mag,
                 "runs": group,
                 "n": len(group),
-                "applied_um": scaled(Stat.of(r.m("applied_max_abs_error_mm") for r in group).mean, 1e3),
-                "removed_um": scaled(Stat.of(r.m("removed_max_abs_error_mm") for r in group).mean, 1e3),
+                "applied_um": scaled(Stat.of(r.m("applied_max_abs_error_mm") for r in group).median, 1e3),
+                "removed_um": scaled(Stat.of(r.m("removed_max_abs_error_mm") for r in group).median, 1e3),
                 "applied_settling": Stat.of(r.m("applied_settling_time_s") for r in group),
                 "removed_settling": Stat.of(r.m("removed_settling_time_s") for r in group),
                 "traversed_m1": any(r.flag("applied_traversed_m1") or r.flag("removed_traversed_m1") for r in group),
@@ -386,15 +453,15 @@ def stiffness_table(res: Results) -> list[dict]:
                         "case": case,
                         "context": ctx,
                         "n": len(group),
-                        "force_n": Stat.of(r.m("scenario_force_n") for r in group).mean,
-                        "rate": Stat.of(r.m("stiffness_ramp_rate_n_per_s") for r in group).mean,
-                        "k": Stat.of(r.m("stiffness_n_per_um") for r in group).mean,
-                        "k_secant": Stat.of(r.m("stiffness_secant_n_per_um") for r in group).mean,
-                        "max_def": Stat.of(r.m("stiffness_max_deflection_um") for r in group).mean,
-                        "end_def": Stat.of(r.m("stiffness_end_deflection_um") for r in group).mean,
+                        "force_n": Stat.of(r.m("scenario_force_n") for r in group).median,
+                        "rate": Stat.of(r.m("stiffness_ramp_rate_n_per_s") for r in group).median,
+                        "k": Stat.of(r.m("stiffness_n_per_um") for r in group).median,
+                        "k_secant": Stat.of(r.m("stiffness_secant_n_per_um") for r in group).median,
+                        "max_def": Stat.of(r.m("stiffness_max_deflection_um") for r in group).median,
+                        "end_def": Stat.of(r.m("stiffness_end_deflection_um") for r in group).median,
                         "crossings": (
-                            Stat.of(r.m("stiffness_gap_crossings_m1") for r in group).mean,
-                            Stat.of(r.m("stiffness_gap_crossings_m2") for r in group).mean,
+                            Stat.of(r.m("stiffness_gap_crossings_m1") for r in group).median,
+                            Stat.of(r.m("stiffness_gap_crossings_m2") for r in group).median,
                         ),
                         "runs": group,
                     }

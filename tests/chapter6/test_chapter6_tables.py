@@ -22,10 +22,13 @@ def step_metrics(iae, overshoot_mm=0.0, settling=1.0, **more):
     }
 
 
-def test_stat_counts_unsettled_repetitions():
+def test_stat_is_the_median_and_5_to_95_percent_range_and_counts_unsettled_repetitions():
     s = Stat.of([1.0, None, 3.0])
-    assert (s.n, s.mean, s.lo, s.hi, s.missing) == (3, 2.0, 1.0, 3.0, 1)
-    assert s.text() == "2 [1, 3] (1/3 not settled)"
+    # numpy's linear percentiles of (1, 3): 1 + 0.05 * 2 = 1.1 and 1 + 0.95 * 2 = 2.9
+    assert (s.n, s.median, s.lo, s.hi, s.missing) == (3, 2.0, pytest.approx(1.1), pytest.approx(2.9), 1)
+    assert s.text() == "2 [1.1, 2.9] (1/3 not settled)"
+    s = Stat.of([5.0, 1.0, 2.0, 100.0])  # a median, not a mean: one outlier does not move it
+    assert s.median == 3.5 and s.hi == pytest.approx(85.75) and s.text(missing="–").startswith("3.5 [1.15, 85.")
     assert Stat.of([None]).text() == "not settled" and Stat.of([]).text() == "–"
 
 
@@ -53,10 +56,10 @@ def test_iae_is_normalised_run_by_run_against_no_compensation_of_the_same_contex
     assert [r["normalised"] for r in rows] == pytest.approx([1.0, 2.75, 1.0, 3.0])
     ls = rows[1]
     assert ls["region_iae_mm_s"] == pytest.approx(8.0) and ls["iae_mm_s"] == pytest.approx(80.0)
-    assert ls["overshoot_um"] == pytest.approx(0.15)  # mean of 0.1 and 0.2 um
+    assert ls["overshoot_um"] == pytest.approx(0.15)  # median of 0.1 and 0.2 um
     assert ls["settling_s"].text() == "4 (1/2 not settled)"
     assert ls["crossings"] == (0.0, 1.0)
-    assert tables.pooled_text(ls["runs"]) == "2 runs, scenario.seed = 0, 1"
+    assert tables.pooled_text(ls["runs"]) == "2 runs: 2 repetitions (scenario.seed = 0, 1)"
 
 
 def weight_metrics(applied_mm, removed_mm, *, sign, settled=(1.0, 2.0), traversed=False):
@@ -90,16 +93,16 @@ def test_weight_table_pools_repetitions_per_setting_case_and_event(tmp_path, bui
     assert set(cells) == {("none", "applied", "same"), ("none", "removed", "same"), ("ls_av", "applied", "opposite"),
                           ("ls_av", "removed", "opposite")}  # fmt: skip
     applied = cells[("none", "applied", "same")]
-    assert (applied["n"], applied["max_error"].mean, applied["max_error"].lo, applied["max_error"].hi) == (
+    assert (applied["n"], applied["max_error"].median, applied["max_error"].lo, applied["max_error"].hi) == (
         3,
         pytest.approx(0.020),
-        0.010,
-        0.030,
+        pytest.approx(0.011),  # 5 % of the way from 0.010 to 0.020
+        pytest.approx(0.029),
     )
     assert applied["traversed_m1"] == 1 and applied["window_s"] == 7.0  # t_off - t_on
     assert cells[("none", "removed", "same")]["window_s"] == 6.0  # duration - t_off
     assert cells[("ls_av", "removed", "opposite")]["settling"].text() == "not settled"
-    assert applied["max_error"].text(1e3, "{:.1f}") == "20.0 [10.0, 30.0]"
+    assert applied["max_error"].text(1e3, "{:.1f}") == "20.0 [11.0, 29.0]"
 
 
 def test_rise_time_table_one_row_per_edge_time_and_the_mean_of_the_four_cases(tmp_path, build):
