@@ -27,12 +27,23 @@ from typing import Any
 
 from .chapter6.findings import findings
 from .chapter6.load import Results, load_results
+from .chapter6.members import pool_members
 from .chapter6.sections import findings_section
+from .chapter6.verdicts import Evaluation, evaluate, findings_json
 from .document import Document
 
-__all__ = ["FIGURE_DIR", "REPORT_HTML", "REPORT_MD", "build_report", "report_sections", "write_report"]
+__all__ = [
+    "FIGURE_DIR",
+    "FINDINGS_JSON",
+    "REPORT_HTML",
+    "REPORT_MD",
+    "build_report",
+    "report_sections",
+    "write_report",
+]
 
 REPORT_MD = "report.md"
+FINDINGS_JSON = "findings.json"
 REPORT_HTML = "report.html"
 FIGURE_DIR = "report-figures"
 TITLE = "dualmotor: thesis chapter 6"
@@ -59,8 +70,15 @@ def report_sections(exp_dir: str | os.PathLike | None = None) -> list[tuple[Any,
     return [(e, _import(e.report_section)) for e in _registry(exp_dir).values() if e.report_section]
 
 
-def build_report(res: Results, exp_dir: str | os.PathLike | None = None) -> Document:
-    """The report of ``res`` as a :class:`~dualmotor_cli.document.Document` (figures still to be drawn)."""
+def build_report(
+    res: Results, exp_dir: str | os.PathLike | None = None, evaluation: Evaluation | None = None
+) -> Document:
+    """The report of ``res`` as a :class:`~dualmotor_cli.document.Document` (figures still to be drawn).
+
+    ``evaluation``: the verdicts over the members (:func:`.chapter6.verdicts.evaluate`), made here if None.
+    """
+    pool_members(res)  # ensemble members pool like repetitions: the tables' rows are per setting and context
+    ev = evaluation if evaluation is not None else evaluate(res)
     doc = Document(TITLE)
     counts = {e: len(res.of(e)) for e in res.experiments}
     source = "" if res.has_summary else " (run directories, no summary.csv)"
@@ -73,7 +91,7 @@ def build_report(res: Results, exp_dir: str | os.PathLike | None = None) -> Docu
         + ". Control settings: no compensation (both motors τ_totref), λ_v/λ_s (eqs. 5.3/5.4, λ = 1 at stationary "
         "points) with sign_trqctrl/av (eq. 5.5) or /s (eq. 5.6). Definitions: docs/chapter6.md and docs/metrics.md."
     )
-    findings_section(doc, findings(res))
+    findings_section(doc, findings(res, ev), ev)
     sections = report_sections(exp_dir)
     for exp, section in sections:
         section(doc, res, exp)
@@ -97,7 +115,9 @@ def build_report(res: Results, exp_dir: str | os.PathLike | None = None) -> Docu
 def write_report(
     results_dir: str | os.PathLike, *, jobs: int | None = None, exp_dir: str | os.PathLike | None = None
 ) -> tuple[Path, Path]:
-    """Write ``report.md`` (+ ``report-figures/*.png``) and ``report.html`` into ``results_dir``.
+    """Write ``report.md`` (+ ``report-figures/*.png``), ``report.html`` and ``findings.json`` into ``results_dir``.
+
+    ``findings.json`` is :func:`.chapter6.verdicts.findings_json` of the verdicts the report shows.
 
     ``jobs``: processes that draw the figures (None: one per core).
 
@@ -108,9 +128,13 @@ def write_report(
     """
     t0 = time.perf_counter()
     root = Path(results_dir)
-    res = load_results(root)
-    doc = build_report(res, exp_dir)
+    from .fileio import atomic_write_json
+
+    res = pool_members(load_results(root))
+    ev = evaluate(res)
+    doc = build_report(res, exp_dir, ev)
     doc.render_figures(jobs)
     doc.paragraph(f"Report generated in {time.perf_counter() - t0:.1f} s.")
     md, html = doc.write(root, markdown=REPORT_MD, html=REPORT_HTML, figure_dir=FIGURE_DIR)
+    atomic_write_json(root / FINDINGS_JSON, findings_json(ev))
     return md, html

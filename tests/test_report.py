@@ -113,9 +113,10 @@ def test_report_with_weight_runs_draws_the_backlash_traversal_and_says_what_it_p
     assert "Figure 6.8 regenerated" in md and "Figure 6.12 regenerated" in md
     assert "fig-6-6-1-s-cosine-edges.png" in md and "sign(τ_m2(0)) = sign(F_D)" in md
     assert "no weight runs with a true step force" in md  # the other variant is missing
-    assert "pools repetitions that differ only in their seed: 2 runs, scenario.seed = 0, 1" in md
+    assert "Pooled: 2 runs: 2 repetitions (scenario.seed = 0, 1)." in md
     assert "| no compensation | sign(τ_m2(0)) = sign(F_D) | applied | 2 |" in md
-    assert html_path.read_text().count("data:image/png;base64,") == 4  # 6.6, 6.7, 6.8, 6.12
+    # 6.6, 6.7, the distribution of the pooled repetitions, 6.8, 6.12
+    assert html_path.read_text().count("data:image/png;base64,") == 5
 
 
 def test_report_uses_the_summary_row_when_a_run_directory_is_gone(tmp_path):

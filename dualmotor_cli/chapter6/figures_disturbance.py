@@ -66,7 +66,10 @@ MOTOR_COLOURS = ("tab:blue", "tab:orange")
 
 
 def figure_weight_bars(res: Results, context: Context | None, what: str) -> Figure | None:
-    """Figures 6.6 (``what='max_error'``) and 6.7 (``'settling'``): per setting, the four cases' mean [min, max]."""
+    """Figures 6.6 (``what='max_error'``) and 6.7 (``'settling'``): per setting, the four cases' median.
+
+    The error bars are the [5 %, 95 %] range over the pooled runs.
+    """
     rows = weight_table(res, context)
     if not rows:
         return None
@@ -85,7 +88,7 @@ def figure_weight_bars(res: Results, context: Context | None, what: str) -> Figu
                 continue
             st = c[what]
             x = i + (j - 1.5) * width
-            if st.mean is None:
+            if st.median is None:
                 xs.append(x)
                 hs.append((c["window_s"] or 0.0) if what == "settling" else 0.0)
                 lo.append(0.0)
@@ -93,9 +96,9 @@ def figure_weight_bars(res: Results, context: Context | None, what: str) -> Figu
                 hatch.append(True)
                 continue
             xs.append(x)
-            hs.append(st.mean * scale)
-            lo.append(st.mean * scale - st.lo * scale)
-            hi.append(st.hi * scale - st.mean * scale)
+            hs.append(st.median * scale)
+            lo.append(st.median * scale - st.lo * scale)
+            hi.append(st.hi * scale - st.median * scale)
             hatch.append(st.missing > 0)
         if not xs:
             continue

@@ -17,7 +17,7 @@ from typing import Any
 
 from ..document import Claim, Document
 from ..document import Finding as DocFinding
-from . import figures
+from . import figures, figures_ensemble
 from .findings import Finding
 from .load import Results, context_text
 from .tables import TICK_UM, fmt, iae_table, limit_cycle_table, pooled_text, reference_context
@@ -45,19 +45,30 @@ def context_cell(ctx, hide: Sequence[str] = ()) -> str:
     return context_text((k, v) for k, v in ctx if k not in hide) or "–"
 
 
+def _st(row: dict, key: str, spec: str = "{:.3g}") -> str:
+    """A table cell: the row's median of ``key`` with its [5 %, 95 %] range (``–`` without a value)."""
+    return row["stats"][key].text(fmt=spec, missing="–")
+
+
 def varied_keys(res: Results, experiment: str, hide: Sequence[str] = ()) -> list[str]:
     return [k for k in res.varied.get(experiment, ()) if k not in hide]
 
 
 def pooled_note(doc: Document, rows: Iterable[dict]) -> None:
-    """Say what the rows of a table pooled (nothing when every row is one run)."""
+    """Say what the rows of a table pooled (nothing when every row is one run).
+
+    Rows pool only repetitions and ensemble members; runs that differ in a grid or variant value are other
+    rows.  Each number of a pooled row is the median, with the [5 %, 95 %] range of its runs in brackets.
+    """
     texts = list(dict.fromkeys(pooled_text(r["runs"]) for r in rows if r["n"] > 1))
     if not texts:
         return
-    if len(texts) == 1:
-        doc.paragraph(f"Each row of more than one run pools repetitions that differ only in their seed: {texts[0]}.")
-    else:
-        doc.paragraph("Rows of more than one run pool repetitions that differ only in their seed: " + "; ".join(texts))
+    doc.paragraph(
+        "Each row of more than one run pools only repetitions and ensemble members (runs that differ in a grid or "
+        "variant value are other rows); its numbers are medians with the [5 %, 95 %] range in brackets. Pooled: "
+        + "; ".join(texts)
+        + "."
+    )
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -66,15 +77,30 @@ def pooled_note(doc: Document, rows: Iterable[dict]) -> None:
 
 
 def _doc_finding(f: Finding) -> DocFinding:
-    return DocFinding(f.key, f.thesis, f.ours, f.verdict, tuple(Claim(text, ok) for text, ok in f.checks))
+    name = f"{f.key} ({f.set})" if f.set else f.key
+    return DocFinding(name, f.thesis, f.ours, f.verdict, tuple(Claim(text, ok) for text, ok in f.checks))
 
 
-def findings_section(doc: Document, found: list[Finding]) -> None:
+def findings_section(doc: Document, found: list[Finding], evaluation=None) -> None:
     doc.heading(2, "The thesis's findings beside ours")
+    n = len(evaluation.members) if evaluation is not None else 1
+    over = (
+        f"Every claim is evaluated on each of the {n} ensemble members"
+        + (f" (seed {evaluation.seed})" if evaluation is not None and evaluation.seed is not None else "")
+        + " and reported as the fraction of members in which it holds, with its 95 % Wilson interval."
+        if n > 1
+        else "This results directory has no ensemble: it is one member, so each claim holds or not."
+    )
     doc.paragraph(
-        "Each finding as `thesis_values.yaml` records it (thesis chapter 6), what our simulation shows, and whether "
-        "the two agree: **agrees** when every checked claim holds, **partly agrees** when some do, **disagrees** when "
-        "none does, **not run** without the runs to check it. The claims and our numbers are listed below the table."
+        "Each finding as `thesis_values.yaml` records it (thesis chapters 4 and 6), what our simulation shows "
+        "(medians, with the [5 %, 95 %] range over the pooled runs), and whether the two agree. Each finding is "
+        "made of quantitative claims (docs/calibration.md; thresholds in `thesis_values.yaml`, `claims:`). "
+        + over
+        + " A claim holds when it does in at least 80 % of the members; a finding **agrees** when each of its "
+        "claims holds, **partly agrees** when some do, **disagrees** when none does, **not run** without the runs "
+        "to check it. The *calibration* set (step, limit cycles, tuning) is what a fit may use; the *validation* "
+        "set (cosine, weight, conclusion) is held out. The claims and our numbers are listed below the table; "
+        "`findings.json` beside this report has them as data."
     )
     doc.findings(_doc_finding(f) for f in found)
 
@@ -98,7 +124,8 @@ def limit_cycle(doc: Document, res: Results, exp: Any) -> None:
         "spectrum (Hann window, linear detrend)."
     )
     varied = varied_keys(res, exp.name)
-    header = ["setting", "mode", "window from [s]", "peak to peak [um]", "ticks", "RMS [um]", "dominant frequency [Hz]"]
+    header = ["setting", "mode", "runs", "window from [s]", "peak to peak [um]", "ticks", "RMS [um]"]
+    header += ["dominant frequency [Hz]", "power in that line"]
     doc.table(
         (["context"] if varied else []) + header,
         [
@@ -106,15 +133,18 @@ def limit_cycle(doc: Document, res: Results, exp: Any) -> None:
             + [
                 r["setting"],
                 r["mode"],
+                str(r["n"]),
                 fmt(r["from_s"], "{:g}"),
-                fmt(r["ptp_um"]),
-                fmt(r["ticks"], "{:.0f}"),
-                fmt(r["rms_um"]),
-                fmt(r["freq_hz"]),
+                _st(r, "ptp_um"),
+                _st(r, "ticks", "{:.0f}"),
+                _st(r, "rms_um"),
+                _st(r, "freq_hz"),
+                _st(r, "line_power", "{:.2f}"),
             ]
             for r in rows
         ],
     )
+    pooled_note(doc, rows)
     if not any(r["mode"] == "regular control" for r in rows):
         missing(doc, res, "no regular-control (strategy none) limit-cycle run", "dualmotor run limit-cycle --out DIR")
     if not any(r["mode"] == "torque control" for r in rows):
@@ -182,13 +212,13 @@ def _iae_section(doc: Document, res: Results, exp: Any, numbers: tuple[str, str]
             + [
                 r["setting"],
                 str(r["n"]),
-                fmt(r["region_iae_mm_s"]),
-                fmt(r["normalised"]),
-                fmt(r["overshoot_um"]),
+                _st(r, "region_iae_mm_s"),
+                _st(r, "normalised"),
+                _st(r, "overshoot_um"),
                 r["settling_s"].text(fmt="{:.3g}") if experiment == "step" else "–",
-                fmt(r["max_error_um"]),
-                fmt(r["iae_mm_s"]),
-                f"{fmt(r['crossings'][0], '{:.0f}')}/{fmt(r['crossings'][1], '{:.0f}')}",
+                _st(r, "max_error_um"),
+                _st(r, "iae_mm_s"),
+                f"{_st(r, 'crossings_m1', '{:.0f}')}/{_st(r, 'crossings_m2', '{:.0f}')}",
             ]
             for r in rows
         ],
@@ -220,6 +250,14 @@ def _iae_section(doc: Document, res: Results, exp: Any, numbers: tuple[str, str]
         lambda: figures.figure_iae_bars(res, experiment, numbers[1], ctx),
         f"Figure {numbers[1]} regenerated{where}: normalised IAE in the switching region.",
     )
+    if any(r["n"] > 1 for r in rows if r["context"] == ctx):
+        doc.figure(
+            f"fig-dist-{experiment}",
+            lambda: figures_ensemble.figure_distributions(res, experiment, ctx),
+            f"Distributions{where} over the pooled runs: normalised IAE"
+            + (", settling time" if experiment == "step" else "")
+            + " and maximum error per setting, beside the thesis's values (◆) and the ranges the claims accept.",
+        )
 
 
 def step(doc: Document, res: Results, exp: Any) -> None:

@@ -12,6 +12,7 @@ import numpy as np
 
 from ..document import Document
 from . import figures_disturbance as figs
+from . import figures_ensemble as figs_ens
 from .figures_disturbance import CASE_TEXT, TRAVERSAL_FIGURES
 from .load import Results
 from .sections import at, context_cell, missing, no_runs, pooled_note, varied_keys
@@ -163,8 +164,15 @@ def weight(doc: Document, res: Results, exp: Any) -> None:
         doc.figure(
             f"fig-6-6-{tag}",
             lambda ctx=ctx: figs.figure_weight_bars(res, ctx, "max_error"),
-            f"Figure 6.6 regenerated ({name}): maximum position error, mean with [min, max].",
+            f"Figure 6.6 regenerated ({name}): maximum position error, median with [5 %, 95 %].",
         )
+        if any(r["n"] > 1 for r in rows):
+            doc.figure(
+                f"fig-dist-weight-{tag}",
+                lambda ctx=ctx: figs_ens.figure_weight_distributions(res, ctx),
+                f"Distributions ({name}): maximum error per setting and case over the pooled runs, beside the "
+                "thesis's ~1e-1 of the gap.",
+            )
         doc.figure(
             f"fig-6-7-{tag}",
             lambda ctx=ctx: figs.figure_weight_bars(res, ctx, "settling"),

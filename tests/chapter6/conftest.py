@@ -84,7 +84,44 @@ def traversal_frame(t_on: float = 1.0, t_off: float = 3.0, force_n: float = 140.
     )
 
 
+#: The drawn key of the hand-made ensembles (any rack key; its value tells the members apart).
+DRAWN = "rack.friction_presliding_stiffness_n_per_um"
+
+
+def write_ensemble(root: Path, runs: list[tuple], *, seed: int = 7, member_column: bool = True) -> Path:
+    """An ensemble sweep's results: run directories, summary.csv with ``member`` and the drawn key, sweep.yaml.
+
+    ``runs``: ``(experiment, setting, metrics, member)`` or ``(..., member, rack)`` tuples; member ``m`` gets
+    the drawn value ``1 + m`` in its rack section (paired: the same for every run of the member).
+    """
+    rows = []
+    members = sorted({r[3] for r in runs})
+    for experiment, setting, metrics, member, *more in runs:
+        rack = {**(more[0] if more else {}), DRAWN.split(".")[1]: 1.0 + member}
+        path = write_run(root, experiment, setting, metrics, rack=rack)
+        row = {"experiment": experiment, "status": "ok", "run_dir": path.name, DRAWN: 1.0 + member}
+        if member_column:
+            row["member"] = member
+        rows.append(row)
+    write_summary(root, rows)
+    ensemble = {
+        "members": len(members),
+        "seed": seed,
+        "sampler": "sobol",
+        "parameters": {DRAWN: {"dist": "loguniform", "low": 1.0, "high": 100.0}},
+    }
+    (root / "sweep.yaml").write_text(yaml.safe_dump({"name": "hand-made", "ensemble": ensemble}))
+    return root
+
+
 @pytest.fixture
 def build():
     """The helpers above, for the tests: ``build.run(root, ...)``, ``build.summary(root, rows)``, ..."""
-    return SimpleNamespace(run=write_run, summary=write_summary, traversal_frame=traversal_frame, GAPS=GAPS)
+    return SimpleNamespace(
+        run=write_run,
+        summary=write_summary,
+        ensemble=write_ensemble,
+        traversal_frame=traversal_frame,
+        GAPS=GAPS,
+        DRAWN=DRAWN,
+    )
