@@ -406,6 +406,57 @@ def test_limit_cycle_no_samples_after_t_from():
         limit_cycle_metrics(frame(1.0), t_from_s=2.0)
 
 
+def test_limit_cycle_line_power_of_a_sine_is_one_and_of_noise_small():
+    # a sine off the bin grid (3.1 Hz over 4 s = 12.4 bins): its Hann main lobe stays within ±2 bins
+    m = limit_cycle_metrics(frame(4.0, p_mm=lambda t: 2e-4 * np.sin(2 * np.pi * 3.1 * t)))
+    assert m["line_power_fraction"] == pytest.approx(1.0, abs=2e-3)
+    # white noise spreads over the n/2 = 2000 bins: 5 of them hold ~5/2000 of its power (a peak bin a bit more)
+    rng = np.random.default_rng(0)
+    m = limit_cycle_metrics(frame(4.0, p_mm=rng.normal(0.0, 1e-4, 4001)))
+    assert m["line_power_fraction"] < 0.02
+    # two lines of equal power: neither holds most of it
+    m = limit_cycle_metrics(frame(4.0, p_mm=lambda t: np.sin(2 * np.pi * 3.0 * t) + np.sin(2 * np.pi * 11.0 * t)))
+    assert m["line_power_fraction"] == pytest.approx(0.5, abs=0.01)
+    assert limit_cycle_metrics(frame(1.0, p_mm=3.0))["line_power_fraction"] is None
+
+
+def test_torque_reversals_count_sign_changes_outside_the_deadband():
+    assert metrics.torque_reversals([5.0, 3.0, -2.0, -4.0, 6.0]) == 2
+    assert metrics.torque_reversals([5.0, 0.5, -0.5, 4.0], deadband=1.0) == 0  # a dip through zero is no reversal
+    assert metrics.torque_reversals([5.0, 0.0, 0.0, -5.0], deadband=1.0) == 1
+    assert metrics.torque_reversals([np.nan, 1.0]) == 0 and metrics.torque_reversals([]) == 0
+
+
+def test_high_frequency_error_rms_passes_a_rattle_and_not_a_slow_error():
+    # a 100 Hz oscillation of amplitude A: a 51 ms moving average keeps ~nothing of it, the RMS is ~A/sqrt(2)
+    ts = frame(2.0, p_error_mm=lambda t: 1e-2 * np.sin(2 * np.pi * 100.0 * t))
+    assert metrics.high_frequency_error_rms_mm(ts) == pytest.approx(1e-2 / math.sqrt(2), rel=0.03)
+    # a 0.5 Hz error of the same amplitude is the loop following, not an oscillation: nearly all of it removed
+    ts = frame(2.0, p_error_mm=lambda t: 1e-2 * np.sin(2 * np.pi * 0.5 * t))
+    assert metrics.high_frequency_error_rms_mm(ts) < 1e-2 * 0.01
+    ramp = frame(2.0, p_error_mm=lambda t: 3.0 * t)  # a straight line: the moving average is exact
+    assert metrics.high_frequency_error_rms_mm(ramp) == pytest.approx(0.0, abs=1e-12)
+    assert metrics.high_frequency_error_rms_mm(frame(0.1)) is None  # shorter than three windows
+
+
+def test_pushback_is_the_largest_retreat_against_the_motion_after_torque_control_starts():
+    # moves forwards until t = 1, lambda rises at t = 1.2; the cart creeps on to +5 um then falls back to +2 um
+    def v(t):
+        return np.where(t < 1.0, 10.0, 0.0)
+
+    def p(t):
+        return 10.0 + np.where(
+            t < 1.5, 5e-3 * np.clip(t - 1.2, 0, None) / 0.3, 5e-3 - 3e-3 * np.clip(t - 1.5, 0, 0.1) / 0.1
+        )
+
+    ts = frame(3.0, v_traj_mm_s=v, p_mm=p, **{"lambda": lambda t: (t >= 1.2).astype(float)})
+    assert metrics.pushback_mm(ts, 0.5) == pytest.approx(3e-3, rel=1e-6)
+    assert metrics.pushback_mm(ts, 0.2) == 0.0  # within 0.2 s of the switch it only moved on
+    backwards = frame(3.0, v_traj_mm_s=lambda t: -v(t), p_mm=lambda t: -p(t), **{"lambda": lambda t: (t >= 1.2) * 1.0})
+    assert metrics.pushback_mm(backwards, 0.5) == pytest.approx(3e-3, rel=1e-6)  # the motion's sign is taken
+    assert metrics.pushback_mm(frame(3.0, v_traj_mm_s=v), 0.5) is None  # torque control never starts
+
+
 # --------------------------------------------------------------------------------------- disturbance
 
 

@@ -524,7 +524,7 @@ def _claims() -> tuple[Claim, ...]:
             f"following the step without compensation, no motor crosses its gap more than "
             f"{tu['max_extra_gap_crossings']:g} times beyond the torque reversals the trajectory demands",
             _crossings("step"),
-            "crossings",
+            "extra crossings",
         ),
         Claim(
             "tuning.step_oscillation",
@@ -542,7 +542,7 @@ def _claims() -> tuple[Claim, ...]:
             f"following the cosine without compensation, no motor crosses its gap more than "
             f"{tu['max_extra_gap_crossings']:g} times beyond the torque reversals the trajectory demands",
             _crossings("cosine"),
-            "crossings",
+            "extra crossings",
         ),
         Claim(
             "tuning.cosine_oscillation",

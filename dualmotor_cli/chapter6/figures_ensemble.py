@@ -86,8 +86,9 @@ def figure_distributions(res: Results, experiment: str, context: Context | None 
             if unsettled:
                 ax.annotate(f"{unsettled} not\nsettled", (x, 1.0), xycoords=("data", "axes fraction"), ha="center",
                             va="top", fontsize="x-small")  # fmt: skip
-        if name == "settling_time_s":
-            ax.set_yscale("log")
+        flat = [v for d in data for v in d if v > 0]
+        if name == "settling_time_s" or (flat and max(flat) > 20 * min(flat)):
+            ax.set_yscale("log")  # settling times and IAE ratios span decades
         ax.set_xticks(xs, labels, fontsize="x-small")
         handles, names = ax.get_legend_handles_labels()
         style(ax, ylabel=ylabel, legend=False, loc="upper left")

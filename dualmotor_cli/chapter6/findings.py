@@ -190,7 +190,10 @@ def _claim_text(c) -> str:
     if c.n == 1:
         return f"{c.claim.text} (ours {c.ours})"
     lo, hi = c.ci95
-    return f"{c.claim.text}: {c.fraction:.2f} of {c.n} members, 95 % CI [{lo:.2f}, {hi:.2f}] (ours: {c.ours})"
+    return (
+        f"{c.claim.text}: holds in {c.k} of {c.n} members, {c.fraction:.2f} (95 % CI [{lo:.2f}, {hi:.2f}]); "
+        f"ours: {c.ours}"
+    )
 
 
 def findings(res: Results, evaluation=None) -> list[Finding]:

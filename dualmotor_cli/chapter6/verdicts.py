@@ -86,14 +86,14 @@ def _ours(claim: Claim, outcomes: Sequence[Outcome], k: int, n: int) -> str:
         return checked[0].text
     vals = [o.value for o in checked if o.value is not None and math.isfinite(o.value)]
     unit = f" {claim.unit}" if claim.unit else ""
-    text = f"holds in {k} of {n} members"
+    parts = []
     if vals:
         lo, med, hi = np.percentile(vals, [5, 50, 95])
-        text += f"; median {med:.3g}{unit} [5 %: {lo:.3g}, 95 %: {hi:.3g}]"
-    missing = len(checked) - len(vals)
+        parts.append(f"median {med:.3g}{unit} [5 %: {lo:.3g}, 95 %: {hi:.3g}] over {len(vals)} members")
+    missing = [o for o in checked if o.value is None or not math.isfinite(o.value)]
     if missing:
-        text += f"; {missing} without a value ({checked[[o.value for o in checked].index(None)].text})"
-    return text
+        parts.append(f"{len(missing)} without a value ({missing[0].text})")
+    return "; ".join(parts)
 
 
 def _result(claim: Claim, outcomes: Sequence[Outcome], agree: float, confidence: float) -> ClaimResult:
