@@ -53,6 +53,10 @@ LAZY_SUBAPPS: dict[str, tuple[str, str]] = {
         "dualmotor_cli.commands.sweep",
         "Run a sweep file (experiments x strategies x variants x grids x repetitions) in parallel.",
     ),
+    "calibrate": (
+        "dualmotor_cli.commands.calibrate",
+        "Fit the unidentified rack parameters to the calibration-set claims over a small ensemble (optuna).",
+    ),
     "identify": (
         "dualmotor_cli.commands.identify",
         "Identify the rack's backlash, friction, static friction, dynamics and top speed (thesis 2.2-4.4), on "

@@ -1,0 +1,444 @@
+"""Calibration of the unidentified rack parameters to the thesis's calibration set (``dualmotor calibrate``).
+
+The search (optuna, TPE by default) proposes a candidate rack inside the ranges of a calibration file
+(``experiments/calibration/thesis.yaml``).  Each candidate is judged over a small ensemble around it, never on one
+run: member ``m`` perturbs every parameter by the same standard-normal draw ``z[m]`` for every candidate (paired;
+member 0 is the candidate itself).  The members run the calibration experiments -- limit cycles (figure 6.1), the
+step (figures 6.2, 6.3) and the cosine without compensation (the chapter-4 tuning claims) -- through
+:func:`dualmotor_cli.sweep.engine.run_specs`, so any sweep executor works, into
+``<out>/trials/<number>/`` with the ensemble layout the report reads (``member`` column, ``sweep.yaml`` with an
+``ensemble:`` section).  The objective is the mean over the calibration-set claims (:mod:`.chapter6.claims`) of
+the fraction of members in which each holds; the validation set is never in it.
+
+The study lives in SQLite storage (``<out>/study.db`` unless ``storage`` says otherwise) under its name, so a
+killed calibration resumes where it stopped.  At the end the best candidates are checked, in order, against the
+identification targets (``dualmotor identify all``, quick) and the first that meets every target is written out
+as a rack profile with a short report; its validation-set verdicts (cosine with compensation, weight, conclusion)
+are evaluated on the same members and reported apart.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from .config import ConfigError
+
+__all__ = [
+    "CALIBRATION_EXPERIMENTS",
+    "VALIDATION_EXPERIMENTS",
+    "CalibrationSpec",
+    "Parameter",
+    "calibrate",
+    "candidate_specs",
+    "load_spec",
+    "member_values",
+]
+
+#: The thesis's control settings (experiments/sweeps/thesis.yaml), by their sweep labels.
+STRATEGIES: dict[str, tuple[str, ...]] = {
+    "none": ("strategy.name=none",),
+    "lambda_v-av": ("strategy.name=thesis", "strategy.thesis.switching=v", "strategy.thesis.sign=av"),
+    "lambda_s-av": ("strategy.name=thesis", "strategy.thesis.switching=s", "strategy.thesis.sign=av"),
+}
+
+#: What the objective runs: the calibration set's experiments and settings.
+CALIBRATION_EXPERIMENTS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ("limit-cycle", ("none", "lambda_v-av")),
+    ("step", ("none", "lambda_v-av", "lambda_s-av")),
+    ("cosine", ("none",)),
+)
+
+#: What only the held-out report runs: the rest of the validation set's experiments.
+VALIDATION_EXPERIMENTS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ("cosine", ("lambda_v-av", "lambda_s-av")),
+    ("weight", ("none", "lambda_v-av", "lambda_s-av")),
+)
+
+WEIGHT_CASES = ("same", "opposite")
+DEFAULT_SPEC = "calibration/thesis.yaml"
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One fitted parameter: a configuration key (or the motor mass of the mass split) and its range."""
+
+    key: str
+    low: float
+    high: float
+    log: bool = False
+
+    def perturb(self, x: float, z: float, perturbation: float) -> float:
+        """``x`` moved by ``z`` standard deviations of the member spread, clipped to the range."""
+        y = x * math.exp(perturbation * z) if self.log else x + perturbation * (self.high - self.low) * z
+        return float(min(self.high, max(self.low, y)))
+
+
+MOTOR_MASS = "motor_mass_kg"
+
+
+@dataclass(frozen=True)
+class CalibrationSpec:
+    """A calibration file: the parameters, the mass split, the ensemble around each candidate."""
+
+    parameters: tuple[Parameter, ...]
+    total_mass_kg: float | None = None  # with a mass split: motors get MOTOR_MASS each, the cart the rest
+    members: int = 4
+    perturbation: float = 0.1
+    seed: int = 0
+    source: str = ""
+
+    def sets(self, values: Mapping[str, float]) -> list[str]:
+        """The ``--set`` overrides of a parameter point."""
+        out = []
+        for p in self.parameters:
+            v = values[p.key]
+            if p.key == MOTOR_MASS:
+                out += [f"rack.motor1_mass_kg={v!r}", f"rack.motor2_mass_kg={v!r}"]
+                out.append(f"rack.cart_mass_kg={self.total_mass_kg - 2 * v!r}")
+            else:
+                out.append(f"{p.key}={v!r}")
+        return out
+
+
+def _number(x: Any, where: str) -> float:
+    if isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x):
+        raise ConfigError(f"{where}: expected a finite number, got {x!r}")
+    return float(x)
+
+
+def _parameter(key: str, entry: Any, where: str) -> Parameter:
+    if not isinstance(entry, Mapping):
+        raise ConfigError(f"{where}: expected {{low, high, log}}, got {entry!r}")
+    unknown = set(entry) - {"low", "high", "log"}
+    if unknown:
+        raise ConfigError(f"{where}.{sorted(unknown)[0]}: unknown key (known: low, high, log)")
+    low, high = _number(entry.get("low"), f"{where}.low"), _number(entry.get("high"), f"{where}.high")
+    log = entry.get("log", False)
+    if not isinstance(log, bool):
+        raise ConfigError(f"{where}.log: expected true or false, got {log!r}")
+    if not low < high:
+        raise ConfigError(f"{where}: low ({low:g}) must be below high ({high:g})")
+    if log and low <= 0:
+        raise ConfigError(f"{where}: a log range needs low > 0, got {low:g}")
+    return Parameter(key, low, high, log)
+
+
+def load_spec(path: str | os.PathLike | None = None, *, exp_dir: str | os.PathLike | None = None) -> CalibrationSpec:
+    """Read and validate a calibration file (default ``experiments/calibration/thesis.yaml``).
+
+    Every key must be a configuration key whose range ends are valid values of it (checked by resolving the
+    step experiment with each end, the one validator of :func:`dualmotor_cli.runner.resolve`).
+
+    Raises
+    ------
+    ConfigError
+        One line naming the key and the file.
+    """
+    from . import experiments, runner
+
+    p = Path(path) if path is not None else experiments.experiments_dir(exp_dir) / DEFAULT_SPEC
+    try:
+        data = yaml.safe_load(p.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ConfigError(f"{p}: cannot read the calibration file ({exc.strerror or exc})") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{p}: not valid YAML ({' '.join(str(exc).split())})") from None
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{p}: expected a mapping with parameters, members, perturbation, seed")
+    unknown = set(data) - {"parameters", "mass_split", "members", "perturbation", "seed"}
+    if unknown:
+        raise ConfigError(f"{sorted(unknown)[0]}: unknown key in {p}")
+    params_in = data.get("parameters") or {}
+    if not isinstance(params_in, Mapping) or not (params_in or data.get("mass_split")):
+        raise ConfigError(f"parameters: expected a mapping of configuration keys to ranges in {p}")
+    params = [_parameter(str(k), v, f"parameters.{k}") for k, v in params_in.items()]
+    total = None
+    if data.get("mass_split") is not None:
+        ms = data["mass_split"]
+        if not isinstance(ms, Mapping) or set(ms) != {"total_kg", MOTOR_MASS}:
+            raise ConfigError(f"mass_split: expected total_kg and {MOTOR_MASS} in {p}")
+        total = _number(ms["total_kg"], "mass_split.total_kg")
+        mp = _parameter(MOTOR_MASS, ms[MOTOR_MASS], f"mass_split.{MOTOR_MASS}")
+        if 2 * mp.high >= total:
+            raise ConfigError(f"mass_split.{MOTOR_MASS}.high: two motors of {mp.high:g} kg leave no cart of {total:g}")
+        params.append(mp)
+    members = data.get("members", 4)
+    if isinstance(members, bool) or not isinstance(members, int) or members < 1:
+        raise ConfigError(f"members: expected an integer >= 1, got {members!r} in {p}")
+    perturbation = _number(data.get("perturbation", 0.1), "perturbation")
+    if perturbation < 0:
+        raise ConfigError(f"perturbation: expected >= 0, got {perturbation:g} in {p}")
+    seed = data.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int):
+        raise ConfigError(f"seed: expected an integer, got {seed!r} in {p}")
+    spec = CalibrationSpec(tuple(params), total, members, perturbation, seed, str(p))
+    for end in ("low", "high"):
+        point = {q.key: getattr(q, end) for q in spec.parameters}
+        try:
+            runner.resolve("step", sets=spec.sets(point), exp_dir=exp_dir)
+        except ConfigError as exc:
+            raise ConfigError(f"{exc} (the {end} end of a range in {p})") from None
+    return spec
+
+
+def member_values(spec: CalibrationSpec, candidate: Mapping[str, float], members: int | None = None) -> list[dict]:
+    """The parameter values of each member around ``candidate`` (member 0 is the candidate itself).
+
+    The draws ``z`` come from ``spec.seed`` alone, so every candidate gets the same perturbations.
+    """
+    n = spec.members if members is None else members
+    z = np.random.default_rng(spec.seed).standard_normal((n, len(spec.parameters)))
+    z[0] = 0.0
+    return [
+        {
+            p.key: p.perturb(float(candidate[p.key]), float(z[m, j]), spec.perturbation)
+            for j, p in enumerate(spec.parameters)
+        }
+        for m in range(n)
+    ]
+
+
+def candidate_specs(spec: CalibrationSpec, candidate: Mapping[str, float], experiments=CALIBRATION_EXPERIMENTS):
+    """The :class:`~dualmotor_cli.sweep.spec.RunSpec` of every member's runs of ``experiments``."""
+    from .sweep.spec import RunSpec
+
+    out = []
+    for m, values in enumerate(member_values(spec, candidate)):
+        member_sets = tuple(spec.sets(values))
+        columns = (("member", m), *((p.key, values[p.key]) for p in spec.parameters))
+        for experiment, strategies in experiments:
+            cases = WEIGHT_CASES if experiment == "weight" else (None,)
+            for label in strategies:
+                for case in cases:
+                    case_sets = (f"scenario.force_sign_relative_to_motor2={case}",) if case else ()
+                    variants = (("initial_sign", case),) if case else ()
+                    sets = (*STRATEGIES[label], *case_sets, *member_sets)
+                    out.append(RunSpec(experiment, label, sets, variants, member_sets, 0, (), columns))
+    return out
+
+
+def _ensemble_yaml(spec: CalibrationSpec, candidate: Mapping[str, float]) -> dict:
+    params = {}
+    for p in spec.parameters:
+        dist = "lognormal" if p.log else "normal"
+        params[p.key] = {"dist": dist, "centre": float(candidate[p.key]), "spread": spec.perturbation, "low": p.low}
+        params[p.key]["high"] = p.high
+    return {
+        "name": "calibration candidate",
+        "ensemble": {"members": spec.members, "seed": spec.seed, "sampler": "random", "parameters": params},
+    }
+
+
+def run_candidate(
+    spec: CalibrationSpec,
+    candidate: Mapping[str, float],
+    out_dir: Path,
+    *,
+    executor: Any = "process",
+    jobs: int | None = None,
+    experiments=CALIBRATION_EXPERIMENTS,
+):
+    """Run the members of ``candidate`` into ``out_dir`` and evaluate every claim: a :class:`.verdicts.Evaluation`."""
+    from .chapter6.load import load_results
+    from .chapter6.verdicts import evaluate
+    from .fileio import atomic_write_text
+    from .sweep.engine import run_specs
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    run_specs(candidate_specs(spec, candidate, experiments), out_dir, executor=executor, jobs=jobs,
+              timeseries="none", resume=True)  # fmt: skip
+    atomic_write_text(out_dir / "sweep.yaml", yaml.safe_dump(_ensemble_yaml(spec, candidate), sort_keys=False))
+    return evaluate(load_results(out_dir))
+
+
+def claim_fractions(ev, set_name: str) -> dict[str, float | None]:
+    """``{claim id: fraction of members}`` of one claim set of an evaluation."""
+    return {c.claim.id: c.fraction for f in ev.findings.values() if f.set == set_name for c in f.claims}
+
+
+def objective_value(fractions: Mapping[str, float | None]) -> float:
+    """The mean fraction over the claims (a claim no member could check counts as 0)."""
+    vals = [0.0 if f is None else f for f in fractions.values()]
+    return float(np.mean(vals)) if vals else 0.0
+
+
+@dataclass
+class CalibrationResult:
+    """What a calibration found: the study's best candidates, the chosen one and its verdicts."""
+
+    study_name: str
+    storage: str
+    trials: int
+    best: dict[str, float] | None
+    score: float | None
+    calibration: dict[str, float | None] = field(default_factory=dict)
+    validation: dict[str, float | None] = field(default_factory=dict)
+    identification: list[dict] = field(default_factory=list)
+    identification_pass: bool | None = None
+    rack_path: Path | None = None
+    report_path: Path | None = None
+
+
+def _identification(spec: CalibrationSpec, values: Mapping[str, float]) -> tuple[bool, list[dict]]:
+    from .identify.report import identify_simulated
+
+    res = identify_simulated(sets=spec.sets(values), quick=True, behaviour=False)
+    checks = [
+        {"quantity": c["quantity"], "identified": c["identified"], "thesis": c["thesis"], "pass": c["pass"]}
+        for c in res.checks
+        if c.get("pass") is not None
+    ]
+    return res.all_pass, checks
+
+
+def _rack_yaml(spec: CalibrationSpec, values: Mapping[str, float], score: float, study: str) -> str:
+    rack: dict[str, float] = {}
+    for s in spec.sets(values):
+        key, _, v = s.partition("=")
+        rack[key.split(".", 1)[1]] = float(v)
+    head = (
+        "# Rack fitted by `dualmotor calibrate` to the calibration-set claims (docs/calibration.md)\n"
+        f"# study {study!r}: mean fraction of members per calibration claim {score:.3f}; only the unidentified\n"
+        "# parameters are set here, everything else is experiments/rack.yaml's.\n"
+    )
+    return head + yaml.safe_dump({"rack": rack}, sort_keys=False)
+
+
+def calibrate(
+    out_dir: str | os.PathLike,
+    *,
+    spec: CalibrationSpec,
+    trials: int = 20,
+    storage: str | None = None,
+    study_name: str = "calibrate",
+    sampler: str = "tpe",
+    executor: str = "process",
+    jobs: int | None = None,
+    validate: bool = True,
+    identification_tries: int = 3,
+    on_trial: Callable[[int, float, dict], None] | None = None,
+) -> CalibrationResult:
+    """Run (or resume) the study, then write the best identification-keeping candidate (see the module doc).
+
+    Writes ``<out>/study.db`` (unless ``storage``), ``<out>/trials/<n>/``, ``<out>/thesis-calibrated.yaml``,
+    ``<out>/calibration.md`` and ``<out>/calibration.json``.
+    """
+    import optuna
+
+    from .fileio import atomic_write_json, atomic_write_text
+    from .sweep.executors import make_executor
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    url = storage or f"sqlite:///{(out / 'study.db').resolve()}"
+    samplers = {
+        "tpe": lambda: optuna.samplers.TPESampler(seed=spec.seed),
+        "random": lambda: optuna.samplers.RandomSampler(seed=spec.seed),
+    }
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study = optuna.create_study(
+        study_name=study_name, storage=url, direction="maximize", sampler=samplers[sampler](), load_if_exists=True
+    )
+    ex = make_executor(executor, jobs=jobs or os.cpu_count() or 1)
+    ex.start()
+    try:
+
+        def objective(trial) -> float:
+            values = {p.key: trial.suggest_float(p.key, p.low, p.high, log=p.log) for p in spec.parameters}
+            ev = run_candidate(spec, values, out / "trials" / f"{trial.number:04d}", executor=ex)
+            fr = claim_fractions(ev, "calibration")
+            trial.set_user_attr("fractions", fr)
+            score = objective_value(fr)
+            if on_trial is not None:
+                on_trial(trial.number, score, values)
+            return score
+
+        done = sum(t.state == optuna.trial.TrialState.COMPLETE for t in study.trials)
+        if trials > done:
+            study.optimize(objective, n_trials=trials - done)
+        complete = sorted(
+            (t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE), key=lambda t: -t.value
+        )
+        result = CalibrationResult(study_name, url, len(complete), None, None)
+        for t in complete[: max(1, identification_tries)]:
+            ok, checks = _identification(spec, t.params)
+            if ok or result.best is None:
+                result.best, result.score = dict(t.params), float(t.value)
+                result.calibration = dict(t.user_attrs.get("fractions", {}))
+                result.identification, result.identification_pass = checks, ok
+            if ok:
+                break
+        if result.best is not None and validate:
+            ev = run_candidate(spec, result.best, out / "validation", executor=ex,
+                               experiments=CALIBRATION_EXPERIMENTS + VALIDATION_EXPERIMENTS)  # fmt: skip
+            result.validation = claim_fractions(ev, "validation")
+    finally:
+        ex.close()
+    if result.best is not None:
+        result.rack_path = out / "thesis-calibrated.yaml"
+        atomic_write_text(result.rack_path, _rack_yaml(spec, result.best, result.score, study_name))
+    result.report_path = out / "calibration.md"
+    atomic_write_text(result.report_path, report_text(result, spec))
+    atomic_write_json(out / "calibration.json", {
+        "study": study_name, "storage": url, "trials": result.trials, "best": result.best, "score": result.score,
+        "calibration": result.calibration, "validation": result.validation,
+        "identification_pass": result.identification_pass, "identification": result.identification,
+    })  # fmt: skip
+    return result
+
+
+def report_text(result: CalibrationResult, spec: CalibrationSpec) -> str:
+    """The short Markdown report of a calibration: the fit, the claims (calibration, then validation apart)."""
+    from .chapter6.claims import CLAIMS
+
+    text = {c.id: c.text for c in CLAIMS}
+    lines = [
+        "# Calibration to the thesis's calibration set",
+        "",
+        f"Study `{result.study_name}` ({result.storage}): {result.trials} complete trials; each candidate judged over "
+        f"{spec.members} members (perturbation {spec.perturbation:g}, seed {spec.seed}); calibration file "
+        f"`{spec.source}`.",
+        "",
+    ]
+    if result.best is None:
+        return "\n".join([*lines, "No complete trial.", ""])
+    ident = {True: "meets every identification target", False: "misses an identification target", None: "unchecked"}
+    lines += [
+        f"Best candidate: mean fraction {result.score:.3f}; {ident[result.identification_pass]}.",
+        "",
+        "| parameter | value |",
+        "| --- | --- |",
+        *(f"| {k} | {v:.4g} |" for k, v in result.best.items()),
+        "",
+        "## Calibration set (the objective)",
+        "",
+        "| claim | fraction of members |",
+        "| --- | --- |",
+        *(f"| {text.get(k, k)} | {'–' if v is None else f'{v:.2f}'} |" for k, v in result.calibration.items()),
+        "",
+        "## Validation set (held out, never in the objective)",
+        "",
+    ]
+    if result.validation:
+        lines += ["| claim | fraction of members |", "| --- | --- |"]
+        lines += [f"| {text.get(k, k)} | {'–' if v is None else f'{v:.2f}'} |" for k, v in result.validation.items()]
+    else:
+        lines.append("Not evaluated (--no-validate).")
+    lines += ["", "## Identification targets (quick `identify all`)", ""]
+    lines += [f"- {c['quantity']}: {c['identified']:.4g} (thesis {c['thesis']:.4g}): "
+              f"{'pass' if c['pass'] else 'FAIL'}" for c in result.identification]  # fmt: skip
+    return "\n".join(lines) + "\n"
+
+
+def dump(result: CalibrationResult) -> str:
+    """One JSON line of the result (for logs)."""
+    return json.dumps({"best": result.best, "score": result.score, "identification_pass": result.identification_pass})

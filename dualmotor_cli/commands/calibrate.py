@@ -1,0 +1,99 @@
+"""``dualmotor calibrate``: fit the unidentified rack parameters to the thesis's calibration-set claims.
+
+A thin layer over :func:`dualmotor_cli.calibrate.calibrate` (the library a notebook calls the same way).
+
+Exit codes: 0 written; 2 bad input (calibration file, options), one line on stderr and nothing written.
+"""
+
+from __future__ import annotations
+
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ._common import console, one_line_errors
+
+app = typer.Typer(
+    help="Fit the unidentified rack parameters to the calibration-set claims over a small ensemble (optuna).",
+    invoke_without_command=True,
+    context_settings={"allow_interspersed_args": True},
+)
+
+
+class Sampler(StrEnum):
+    tpe = "tpe"
+    random = "random"
+
+
+class ExecutorName(StrEnum):
+    process = "process"
+    dask = "dask"
+
+
+@app.callback(invoke_without_command=True)
+def calibrate(
+    out: Annotated[
+        Path, typer.Option("--out", "-o", help="directory of the study, trials, rack profile, report")
+    ] = Path("results/calibration"),
+    spec: Annotated[
+        Path | None,
+        typer.Option("--spec", help="calibration file (default: experiments/calibration/thesis.yaml)"),
+    ] = None,
+    trials: Annotated[int, typer.Option("--trials", "-n", min=1, help="complete trials the study should have")] = 20,
+    members: Annotated[
+        int | None, typer.Option("--members", min=1, help="ensemble members per candidate (default: the file's)")
+    ] = None,
+    storage: Annotated[
+        str | None, typer.Option("--storage", help="optuna storage URL (default: sqlite:///OUT/study.db)")
+    ] = None,
+    study: Annotated[str, typer.Option("--study", help="study name: the same name resumes it")] = "calibrate",
+    sampler: Annotated[Sampler, typer.Option("--sampler", help="optuna sampler")] = Sampler.tpe,
+    executor: Annotated[ExecutorName, typer.Option("--executor", help="how the members' runs run")] = (
+        ExecutorName.process
+    ),
+    jobs: Annotated[int | None, typer.Option("--jobs", "-j", min=1, help="runs at a time (default: all cores)")] = None,
+    seed: Annotated[
+        int | None, typer.Option("--seed", help="the members' draws and the sampler (default: the file's)")
+    ] = None,
+    validate: Annotated[
+        bool, typer.Option("--validate/--no-validate", help="evaluate the held-out validation set on the best")
+    ] = True,
+) -> None:
+    """Search the ranges of the calibration file; write the best rack that keeps the identification targets."""
+    import dataclasses
+
+    from dualmotor_cli import calibrate as cal
+
+    with one_line_errors("; nothing was written"):
+        s = cal.load_spec(spec)
+        if members is not None:
+            s = dataclasses.replace(s, members=members)
+        if seed is not None:
+            s = dataclasses.replace(s, seed=seed)
+    if out.exists() and not out.is_dir():
+        from ._common import fail
+
+        raise fail(f"{out}: exists and is not a directory; nothing was written")
+
+    def progress(n: int, score: float, values: dict) -> None:
+        console.print(f"trial {n}: mean fraction {score:.3f}", highlight=False)
+
+    res = cal.calibrate(
+        out,
+        spec=s,
+        trials=trials,
+        storage=storage,
+        study_name=study,
+        sampler=sampler.value,
+        executor=executor.value,
+        jobs=jobs,
+        validate=validate,
+        on_trial=progress,
+    )
+    console.print(
+        f"calibrate: {res.trials} trials, best mean fraction {res.score if res.score is not None else float('nan'):.3f}"
+        f" -> [bold]{res.rack_path}[/bold], [bold]{res.report_path}[/bold]",
+        highlight=False,
+    )

@@ -1,0 +1,25 @@
+# What `dualmotor calibrate` fits, and how (docs/calibration.md). Ranges: the plausible ones of the feasibility
+# map (../shared/design/calibration-feasibility.md, 300 racks) -- physical arguments beside each key.
+# Only parameters the identification does not fix (gaps, friction curve, breakaway, b3, top speed are fixed;
+# `dualmotor identify all` is checked on the best candidates before one is written out).
+parameters:
+  rack.friction_presliding_stiffness_n_per_um: {low: 0.3, high: 30.0, log: true}  # rail pre-sliding (LuGre σ0)
+  rack.friction_presliding_damping_ratio: {low: 0.1, high: 2.0}                  # σ1 relative to critical
+  rack.friction_presliding_elastic_fraction: {low: 0.3, high: 0.95}              # share of the bristle that springs back
+  rack.friction_stribeck_velocity_mm_s: {low: 0.2, high: 10.0, log: true}        # not resolved by eq. 4.7 below 4.65 mm/s
+  rack.friction_rail_fraction: {low: 0.6, high: 1.0}                             # the rest is in motors and gearboxes
+  rack.mesh_stiffness_n_per_um: {low: 10.0, high: 100.0, log: true}              # steel flank contact
+  rack.mesh_damping_ratio: {low: 0.2, high: 1.0}
+  rack.current_loop_time_constant_ms: {low: 0.1, high: 1.0}                      # servo drives: 0.1-1 ms current loops
+# The mass split: b3 (eq. 4.12) fixes only the total, so each motor's reflected mass is drawn and the cart takes the
+# rest. Rotor plus planetary gear (~1e-5 kg m^2 through 0.81655 mm/rad) reflect to ~15-20 kg: the light end is likely.
+mass_split:
+  total_kg: 383.0
+  motor_mass_kg: {low: 9.0, high: 70.0, log: true}
+# The small ensemble around each candidate: every member multiplies each parameter by exp(perturbation * z) (log
+# ones) or adds perturbation * (high - low) * z (the others), z ~ N(0, 1) drawn once from `seed` and the same for every
+# candidate (paired: candidates are compared on the same perturbations), clipped to the range. Member 0 is the
+# candidate itself.
+members: 4
+perturbation: 0.1
+seed: 0

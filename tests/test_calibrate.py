@@ -1,0 +1,116 @@
+"""calibrate.py: the calibration file's validation, the paired members around a candidate, the objective, the CLI."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from typer.testing import CliRunner
+
+from dualmotor_cli import calibrate as cal
+from dualmotor_cli.cli import app
+from dualmotor_cli.config import ConfigError
+
+cli = CliRunner()
+
+
+def write(tmp_path, text: str):
+    p = tmp_path / "cal.yaml"
+    p.write_text(text)
+    return p
+
+
+def test_the_projects_calibration_file_is_valid_and_keeps_the_total_mass():
+    spec = cal.load_spec()
+    keys = [p.key for p in spec.parameters]
+    assert "rack.friction_presliding_stiffness_n_per_um" in keys and keys[-1] == cal.MOTOR_MASS
+    assert spec.members >= 1 and spec.total_mass_kg == 383.0
+    sets = spec.sets({p.key: p.low for p in spec.parameters})
+    masses = {s.split("=")[0]: float(s.split("=")[1]) for s in sets if "mass_kg" in s}
+    assert sum(masses.values()) == pytest.approx(383.0)  # b3 fixes the total: the cart takes the rest
+
+
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        ("parameters:\n  rack.nope: {low: 1, high: 2}\n", "rack.nope: unknown key"),
+        ("parameters:\n  rack.mesh_damping_ratio: {low: -1.0, high: 2}\n", "mesh_damping_ratio: must be >= 0"),
+        ("parameters:\n  rack.mesh_damping_ratio: {low: 0.5, high: 0.2}\n", "low .0.5. must be below high"),
+        ("parameters:\n  rack.mesh_damping_ratio: {low: 0.2, high: 0.5}\nmembers: 0\n", "members: expected an int"),
+        ("parameters:\n  rack.mesh_damping_ratio: {low: 0.2, high: 0.5, dist: x}\n", "dist: unknown key"),
+        ("parameters:\n  rack.mesh_damping_ratio: {low: 0.0, high: 0.5, log: true}\n", "log range needs low > 0"),
+        ("parameters: {}\nsampler: x\n", "sampler: unknown key"),
+        ("parameters:\n  rack.mesh_damping_ratio: [1, 2]\n", "expected {low, high, log}"),
+    ],
+)
+def test_bad_calibration_files_are_one_line_errors_naming_the_key(tmp_path, text, match):
+    with pytest.raises(ConfigError, match=match) as exc:
+        cal.load_spec(write(tmp_path, text))
+    assert "\n" not in str(exc.value)
+
+
+def test_members_are_paired_across_candidates_and_member_0_is_the_candidate():
+    spec = cal.CalibrationSpec(
+        (cal.Parameter("a", 1.0, 100.0, log=True), cal.Parameter("b", 0.0, 1.0)), members=5, perturbation=0.1, seed=3
+    )
+    one = cal.member_values(spec, {"a": 10.0, "b": 0.5})
+    two = cal.member_values(spec, {"a": 20.0, "b": 0.2})
+    assert one[0] == {"a": 10.0, "b": 0.5} and two[0] == {"a": 20.0, "b": 0.2}
+    for m in range(1, 5):
+        # the same z for both candidates: log parameters scale by the same factor, linear ones shift by the same step
+        assert one[m]["a"] / 10.0 == pytest.approx(two[m]["a"] / 20.0)
+        assert one[m]["b"] - 0.5 == pytest.approx(two[m]["b"] - 0.2)
+    # clipped to the range
+    edge = cal.member_values(cal.CalibrationSpec(spec.parameters, members=50, perturbation=10.0), {"a": 99.0, "b": 1})
+    assert all(1.0 <= v["a"] <= 100.0 and 0.0 <= v["b"] <= 1.0 for v in edge)
+
+
+def test_each_member_runs_every_calibration_experiment_with_its_own_values_and_columns():
+    spec = cal.CalibrationSpec((cal.Parameter("rack.mesh_damping_ratio", 0.2, 1.0),), members=3, seed=1)
+    specs = cal.candidate_specs(spec, {"rack.mesh_damping_ratio": 0.7})
+    per_member = sum(len(s) for _, s in cal.CALIBRATION_EXPERIMENTS)
+    assert len(specs) == 3 * per_member
+    members = [dict(s.columns)["member"] for s in specs]
+    assert members == sorted(members) and set(members) == {0, 1, 2}
+    first = specs[0]
+    assert first.sets[-1] == "rack.mesh_damping_ratio=0.7" and dict(first.columns)["rack.mesh_damping_ratio"] == 0.7
+    weight = cal.candidate_specs(spec, {"rack.mesh_damping_ratio": 0.7}, cal.VALIDATION_EXPERIMENTS)
+    assert {s.variants for s in weight if s.experiment == "weight"} == {
+        (("initial_sign", "same"),),
+        (("initial_sign", "opposite"),),
+    }
+
+
+def test_the_objective_is_the_mean_fraction_with_unchecked_claims_as_zero():
+    assert cal.objective_value({"a": 1.0, "b": 0.5, "c": None}) == pytest.approx(0.5)
+    assert cal.objective_value({}) == 0.0
+    assert not math.isnan(cal.objective_value({"a": 0.0}))
+
+
+def test_cli_bad_input_is_one_line_exit_2_and_nothing_written(tmp_path):
+    out = tmp_path / "out"
+    r = cli.invoke(app, ["calibrate", "--spec", str(write(tmp_path, "parameters:\n  rack.x: {low: 1, high: 2}\n")),
+                         "--out", str(out)])  # fmt: skip
+    assert r.exit_code == 2 and "rack.x: unknown key" in r.output and not out.exists()
+    r = cli.invoke(app, ["calibrate", "--spec", str(tmp_path / "missing.yaml"), "--out", str(out)])
+    assert r.exit_code == 2 and "cannot read the calibration file" in r.output and not out.exists()
+
+
+@pytest.mark.slow
+def test_a_study_writes_the_rack_and_report_and_resumes_by_name(tmp_path):
+    spec = cal.CalibrationSpec((cal.Parameter("rack.friction_presliding_stiffness_n_per_um", 1.0, 30.0, log=True),),
+                               members=1, seed=0)  # fmt: skip
+    res = cal.calibrate(tmp_path, spec=spec, trials=1, jobs=1, validate=False, identification_tries=1)
+    assert res.trials == 1 and (tmp_path / "study.db").is_file()
+    assert res.rack_path.read_text().startswith("# Rack fitted by `dualmotor calibrate`")
+    assert "## Validation set (held out, never in the objective)" in res.report_path.read_text()
+    assert set(res.calibration) == {c.id for c in cal_claims() if c.set == "calibration"}
+    again = cal.calibrate(tmp_path, spec=spec, trials=2, jobs=1, validate=False, identification_tries=1)
+    assert again.trials == 2  # the stored trial counted, one more run
+    assert sorted(p.name for p in (tmp_path / "trials").iterdir()) == ["0000", "0001"]
+
+
+def cal_claims():
+    from dualmotor_cli.chapter6.claims import CLAIMS
+
+    return CLAIMS
