@@ -96,7 +96,7 @@ def test_each_claim_is_evaluated_per_member_and_reported_as_a_fraction(tmp_path,
     settle = claims["step.none_settling"]  # 0.3 s is outside 0.5-2 s: 4 of 5
     assert (settle.k, settle.n, settle.fraction, settle.holds) == (4, 5, 0.8, True)
     assert [o.holds for o in settle.outcomes] == [True, True, False, True, True]
-    assert settle.ours == "holds in 4 of 5 members; median 1 s [5 %: 0.42, 95 %: 1.44]"
+    assert settle.ours == "median 1 s [5 %: 0.42, 95 %: 1.44] over 5 members"
     assert {o.holds for o in claims["step.iae_ranking"].outcomes} == {None}  # no λ_v: not checkable
     rows = tables.iae_table(res, "step")
     assert [(r["key"], r["n"]) for r in rows] == [("none", 5), ("ls_av", 5)]
