@@ -13,7 +13,8 @@ the fraction of members in which each holds; the validation set is never in it.
 The study lives in SQLite storage (``<out>/study.db`` unless ``storage`` says otherwise) under its name, so a
 killed calibration resumes where it stopped.  At the end the best candidates are checked, in order, against the
 identification targets (``dualmotor identify all``, quick) and the first that meets every target is written out
-as a rack profile with a short report; its validation-set verdicts (cosine with compensation, weight, conclusion)
+as a rack profile with a short report (if none of them does, the best is written with a header naming what it
+misses); its validation-set verdicts (cosine with compensation, weight, conclusion)
 are evaluated on the same members and reported apart.
 """
 
@@ -300,7 +301,9 @@ def _identification(spec: CalibrationSpec, values: Mapping[str, float]) -> tuple
     return res.all_pass, checks
 
 
-def _rack_yaml(spec: CalibrationSpec, values: Mapping[str, float], score: float, study: str) -> str:
+def _rack_yaml(
+    spec: CalibrationSpec, values: Mapping[str, float], score: float, study: str, ident: list[dict] | None = None
+) -> str:
     rack: dict[str, float] = {}
     for s in spec.sets(values):
         key, _, v = s.partition("=")
@@ -310,6 +313,9 @@ def _rack_yaml(spec: CalibrationSpec, values: Mapping[str, float], score: float,
         f"# study {study!r}: mean fraction of members per calibration claim {score:.3f}; only the unidentified\n"
         "# parameters are set here, everything else is experiments/rack.yaml's.\n"
     )
+    missed = [c["quantity"] for c in ident or () if c["pass"] is False]
+    if missed:
+        head += "# NOT an identification-keeping rack: it misses " + "; ".join(missed) + ".\n"
     return head + yaml.safe_dump({"rack": rack}, sort_keys=False)
 
 
@@ -324,7 +330,7 @@ def calibrate(
     executor: str = "process",
     jobs: int | None = None,
     validate: bool = True,
-    identification_tries: int = 3,
+    identification_tries: int = 10,
     on_trial: Callable[[int, float, dict], None] | None = None,
 ) -> CalibrationResult:
     """Run (or resume) the study, then write the best identification-keeping candidate (see the module doc).
@@ -385,7 +391,9 @@ def calibrate(
         ex.close()
     if result.best is not None:
         result.rack_path = out / "thesis-calibrated.yaml"
-        atomic_write_text(result.rack_path, _rack_yaml(spec, result.best, result.score, study_name))
+        atomic_write_text(
+            result.rack_path, _rack_yaml(spec, result.best, result.score, study_name, result.identification)
+        )
     result.report_path = out / "calibration.md"
     atomic_write_text(result.report_path, report_text(result, spec))
     atomic_write_json(out / "calibration.json", {

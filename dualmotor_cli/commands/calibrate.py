@@ -57,6 +57,10 @@ def calibrate(
     seed: Annotated[
         int | None, typer.Option("--seed", help="the members' draws and the sampler (default: the file's)")
     ] = None,
+    identification_tries: Annotated[
+        int,
+        typer.Option("--identification-tries", min=1, help="best candidates checked against identify all, in order"),
+    ] = 10,
     validate: Annotated[
         bool, typer.Option("--validate/--no-validate", help="evaluate the held-out validation set on the best")
     ] = True,
@@ -90,6 +94,7 @@ def calibrate(
         executor=executor.value,
         jobs=jobs,
         validate=validate,
+        identification_tries=identification_tries,
         on_trial=progress,
     )
     console.print(
