@@ -97,17 +97,21 @@ class CalibrationSpec:
     seed: int = 0
     source: str = ""
 
+    def config_values(self, values: Mapping[str, float]) -> dict[str, float]:
+        """The configuration keys and values of a parameter point (the mass split expanded to its three keys)."""
+        out: dict[str, float] = {}
+        for p in self.parameters:
+            v = float(values[p.key])
+            if p.key == MOTOR_MASS:
+                out.update({"rack.motor1_mass_kg": v, "rack.motor2_mass_kg": v})
+                out["rack.cart_mass_kg"] = float(self.total_mass_kg - 2 * v)
+            else:
+                out[p.key] = v
+        return out
+
     def sets(self, values: Mapping[str, float]) -> list[str]:
         """The ``--set`` overrides of a parameter point."""
-        out = []
-        for p in self.parameters:
-            v = values[p.key]
-            if p.key == MOTOR_MASS:
-                out += [f"rack.motor1_mass_kg={v!r}", f"rack.motor2_mass_kg={v!r}"]
-                out.append(f"rack.cart_mass_kg={self.total_mass_kg - 2 * v!r}")
-            else:
-                out.append(f"{p.key}={v!r}")
-        return out
+        return [f"{k}={v!r}" for k, v in self.config_values(values).items()]
 
 
 def _number(x: Any, where: str) -> float:
@@ -215,7 +219,7 @@ def candidate_specs(spec: CalibrationSpec, candidate: Mapping[str, float], exper
     out = []
     for m, values in enumerate(member_values(spec, candidate)):
         member_sets = tuple(spec.sets(values))
-        columns = (("member", m), *((p.key, values[p.key]) for p in spec.parameters))
+        columns = (("member", m), *spec.config_values(values).items())
         for experiment, strategies in experiments:
             cases = WEIGHT_CASES if experiment == "weight" else (None,)
             for label in strategies:
@@ -228,11 +232,14 @@ def candidate_specs(spec: CalibrationSpec, candidate: Mapping[str, float], exper
 
 
 def _ensemble_yaml(spec: CalibrationSpec, candidate: Mapping[str, float]) -> dict:
+    """The ``sweep.yaml`` of a candidate's members: every drawn configuration key is an ensemble parameter (the
+    report and the verdicts pool them, so the members are one row and one reference context)."""
     params = {}
     for p in spec.parameters:
-        dist = "lognormal" if p.log else "normal"
-        params[p.key] = {"dist": dist, "centre": float(candidate[p.key]), "spread": spec.perturbation, "low": p.low}
-        params[p.key]["high"] = p.high
+        keys = ["rack.motor1_mass_kg", "rack.motor2_mass_kg", "rack.cart_mass_kg"] if p.key == MOTOR_MASS else [p.key]
+        for k in keys:
+            dist = "lognormal" if p.log else "normal"
+            params[k] = {"dist": dist, "around": float(candidate[p.key]), "spread": spec.perturbation}
     return {
         "name": "calibration candidate",
         "ensemble": {"members": spec.members, "seed": spec.seed, "sampler": "random", "parameters": params},

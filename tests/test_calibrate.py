@@ -114,3 +114,14 @@ def cal_claims():
     from dualmotor_cli.chapter6.claims import CLAIMS
 
     return CLAIMS
+
+
+def test_every_drawn_configuration_key_is_an_ensemble_parameter_so_members_pool_into_one_context():
+    # the mass split sets three keys; were any of them not in sweep.yaml's ensemble, each member would be its own
+    # context and the claims would judge one member (the bug this guards against)
+    spec = cal.load_spec()
+    point = {p.key: p.low for p in spec.parameters}
+    drawn = set(cal._ensemble_yaml(spec, point)["ensemble"]["parameters"])
+    assert drawn == set(spec.config_values(point)) and "rack.cart_mass_kg" in drawn
+    (first, *_) = cal.candidate_specs(spec, point)
+    assert {k for k, _ in first.columns} == {"member", *drawn}
