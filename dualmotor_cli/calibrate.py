@@ -40,6 +40,7 @@ __all__ = [
     "Parameter",
     "calibrate",
     "candidate_specs",
+    "default_point",
     "load_spec",
     "member_values",
 ]
@@ -193,6 +194,18 @@ def load_spec(path: str | os.PathLike | None = None, *, exp_dir: str | os.PathLi
         except ConfigError as exc:
             raise ConfigError(f"{exc} (the {end} end of a range in {p})") from None
     return spec
+
+
+def default_point(spec: CalibrationSpec, *, rack: str | None = None, exp_dir=None) -> dict[str, float]:
+    """The parameters' values in the rack as the YAML composes it (``rack``: a profile): the ensemble's centre
+    for "the verdicts around the default rack"."""
+    from . import runner
+
+    cfg = runner.resolve("step", exp_dir=exp_dir, rack=rack)
+    return {
+        p.key: float(cfg.rack.motor1_mass_kg if p.key == MOTOR_MASS else getattr(cfg.rack, p.key.split(".", 1)[1]))
+        for p in spec.parameters
+    }
 
 
 def member_values(spec: CalibrationSpec, candidate: Mapping[str, float], members: int | None = None) -> list[dict]:
