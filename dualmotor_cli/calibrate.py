@@ -351,9 +351,15 @@ def calibrate(
     jobs: int | None = None,
     validate: bool = True,
     identification_tries: int = 10,
+    constrain: bool = True,
     on_trial: Callable[[int, float, dict], None] | None = None,
 ) -> CalibrationResult:
     """Run (or resume) the study, then write the best identification-keeping candidate (see the module doc).
+
+    ``constrain``: check every trial against the identification targets (quick ``identify all``, a few seconds)
+    and give TPE the number of targets missed as its constraint, so the search keeps to racks identification
+    still accepts; the chosen candidate is the best feasible one.  Without it only the best
+    ``identification_tries`` candidates are checked at the end.
 
     Writes ``<out>/study.db`` (unless ``storage``), ``<out>/trials/<n>/``, ``<out>/thesis-calibrated.yaml``,
     ``<out>/calibration.md`` and ``<out>/calibration.json``.
@@ -366,8 +372,21 @@ def calibrate(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     url = storage or f"sqlite:///{(out / 'study.db').resolve()}"
+
+    def constraints(trial) -> list[float]:
+        return list(trial.user_attrs.get("constraint", [0.0]))
+
+    kw = {"constraints_func": constraints} if constrain else {}
+
+    def tpe():
+        import warnings
+
+        with warnings.catch_warnings():  # optuna 5 deprecates constraints_func for Trial.set_constraint (not in 3.x)
+            warnings.simplefilter("ignore", FutureWarning)
+            return optuna.samplers.TPESampler(seed=spec.seed, **kw)
+
     samplers = {
-        "tpe": lambda: optuna.samplers.TPESampler(seed=spec.seed),
+        "tpe": tpe,
         "random": lambda: optuna.samplers.RandomSampler(seed=spec.seed),
     }
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -384,6 +403,12 @@ def calibrate(
             fr = claim_fractions(ev, "calibration")
             trial.set_user_attr("fractions", fr)
             score = objective_value(fr)
+            if constrain:
+                # the identification targets as a constraint the sampler sees (optuna's constraints_func):
+                # <= 0 feasible; the number of targets missed otherwise
+                ok, checks = _identification(spec, values)
+                trial.set_user_attr("identification", checks)
+                trial.set_user_attr("constraint", [float(sum(c["pass"] is False for c in checks))])
             if on_trial is not None:
                 on_trial(trial.number, score, values)
             return score
@@ -395,7 +420,9 @@ def calibrate(
             (t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE), key=lambda t: -t.value
         )
         result = CalibrationResult(study_name, url, len(complete), None, None)
-        for t in complete[: max(1, identification_tries)]:
+        feasible = [t for t in complete if t.user_attrs.get("constraint", [1.0])[0] <= 0]
+        unchecked = [t for t in complete if "constraint" not in t.user_attrs]
+        for t in feasible[:1] or unchecked[: max(1, identification_tries)] or complete[:1]:
             ok, checks = _identification(spec, t.params)
             if ok or result.best is None:
                 result.best, result.score = dict(t.params), float(t.value)

@@ -61,6 +61,10 @@ def calibrate(
         int,
         typer.Option("--identification-tries", min=1, help="best candidates checked against identify all, in order"),
     ] = 10,
+    constrain: Annotated[
+        bool,
+        typer.Option("--constrain/--no-constrain", help="identification targets as a constraint on every trial"),
+    ] = True,
     validate: Annotated[
         bool, typer.Option("--validate/--no-validate", help="evaluate the held-out validation set on the best")
     ] = True,
@@ -95,6 +99,7 @@ def calibrate(
         jobs=jobs,
         validate=validate,
         identification_tries=identification_tries,
+        constrain=constrain,
         on_trial=progress,
     )
     console.print(
