@@ -164,7 +164,7 @@ def test_list_parameters_with_a_rack_profile(tmp_path):
     from pathlib import Path
 
     d = tmp_path / "experiments"
-    shutil.copytree(Path(__file__).resolve().parents[1] / "experiments", d)
+    shutil.copytree(Path(__file__).resolve().parents[1] / "experiments", d, ignore=shutil.ignore_patterns("racks"))
     (d / "racks").mkdir(exist_ok=True)
     (d / "racks" / "wide.yaml").write_text("# Wider gaps.\nrack:\n  gap_motor1_um: 300.0\n")
     args = ["list", "parameters", "rack", "--experiments", str(d)]

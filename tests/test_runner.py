@@ -239,7 +239,7 @@ REPO_EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
 @pytest.fixture
 def exp_dir_with_rack(tmp_path):
     d = tmp_path / "experiments"
-    shutil.copytree(REPO_EXPERIMENTS, d, ignore=shutil.ignore_patterns("sweeps"))
+    shutil.copytree(REPO_EXPERIMENTS, d, ignore=shutil.ignore_patterns("sweeps", "racks"))  # only the profile below
     (d / "racks").mkdir(exist_ok=True)
     # the profile sets a rack key (over rack.yaml) and a key the step experiment sets too (the experiment wins)
     (d / "racks" / "wide.yaml").write_text(
