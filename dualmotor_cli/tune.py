@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from . import config as cfgmod
+from .chapter6.verdicts import wilson
 
 __all__ = [
     "CASES",
@@ -579,20 +580,9 @@ COMPARISONS = (
 TARGET_CASES = (*CASES, ("limit-cycle", "limit-cycle", ()))
 
 
-def wilson_interval(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """95 % Wilson score interval of a fraction k/n."""
-    if n == 0:
-        return (math.nan, math.nan)
-    p = k / n
-    den = 1 + z * z / n
-    mid = (p + z * z / (2 * n)) / den
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return (max(0.0, mid - half), min(1.0, mid + half))
-
-
 def _frac(flags: Sequence[bool]) -> str:
     k, n = sum(flags), len(flags)
-    lo, hi = wilson_interval(k, n)
+    lo, hi = wilson(k, n)
     return f"{k}/{n} = {k / n:.0%} [{lo:.0%}, {hi:.0%}]" if n else "n/a"
 
 

@@ -127,14 +127,3 @@ def test_tiny_tune_writes_its_files_and_resumes_from_sqlite(tmp_path):
     res = cli.invoke(app, ["run", "step", "--config", str(out / "best.yaml"), "--duration", "0.05", "--out",
                            str(tmp_path / "run")])  # fmt: skip
     assert res.exit_code == 0, res.output
-
-
-def test_wilson_interval_closed_forms():
-    """All or none of n: the interval's far end is n/(n+z²) (or z²/(n+z²)); k = n/2 is symmetric about 1/2."""
-    z2 = 1.96**2
-    lo, hi = tune.wilson_interval(0, 32)
-    assert lo == 0.0 and hi == pytest.approx(z2 / (32 + z2))
-    lo, hi = tune.wilson_interval(32, 32)
-    assert hi == 1.0 and lo == pytest.approx(32 / (32 + z2))
-    lo, hi = tune.wilson_interval(16, 32)
-    assert lo + hi == pytest.approx(1.0) and lo < 0.5 < hi
