@@ -4,7 +4,7 @@ VENV    ?= .venv
 BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
 
-.PHONY: demo test lint format bench bench-large install clean clean-cache reproduce sweep ci-report
+.PHONY: demo test test-fast lint format bench bench-large install clean clean-cache reproduce sweep ci-report
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -21,6 +21,11 @@ test: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/pytest -q
+
+# The quick loop while editing: every test except those marked slow (whole runs, CLI round trips, sweeps,
+# figures, subprocesses); about 15 s on 2 cores. `make test` runs everything.
+test-fast: $(STAMP)
+	$(BIN)/pytest -q -m "not slow"
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

@@ -201,6 +201,7 @@ def test_bad_choices_are_one_line_and_exit_code_2(tmp_path, args, needle):
 # ---------------------------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_a_duration_shorter_than_the_trajectory_warns_on_one_line(tmp_path):
     res = cli.invoke(app, ["run", "step", "--duration", "2", "--out", str(tmp_path)])
     assert res.exit_code == 0, res.output
@@ -210,6 +211,7 @@ def test_a_duration_shorter_than_the_trajectory_warns_on_one_line(tmp_path):
     assert res.exit_code == 0 and res.stderr == ""
 
 
+@pytest.mark.slow
 def test_verbose_and_log_file_are_global_options(tmp_path):
     log = tmp_path / "dualmotor.log"
     res = cli.invoke(
@@ -236,11 +238,15 @@ HEAVY = ("numpy", "pandas", "numba", "scipy", "matplotlib", "dualmotor_cli.sim",
     ("argv", "allowed"),
     [
         (["--help"], ()),
-        (["run", "--help"], ()),
+        pytest.param(["run", "--help"], (), marks=pytest.mark.slow),  # a subprocess each: a few stay fast
         (["list", "experiments"], ()),
-        (["list", "racks"], ()),
+        pytest.param(["list", "racks"], (), marks=pytest.mark.slow),
         (["list", "parameters", "rack"], ("dualmotor_cli.runner", "yaml")),
-        (["list", "parameters", "simulation", "-e", "weight"], ("dualmotor_cli.runner", "yaml")),
+        pytest.param(
+            ["list", "parameters", "simulation", "-e", "weight"],
+            ("dualmotor_cli.runner", "yaml"),
+            marks=pytest.mark.slow,
+        ),
     ],
 )
 def test_help_and_listings_import_nothing_heavy(argv, allowed):
@@ -339,6 +345,7 @@ def _main(*args, cwd=None):
     return subprocess.run([sys.executable, "-m", "dualmotor_cli.cli", *args], capture_output=True, text=True, cwd=cwd)
 
 
+@pytest.mark.slow
 def test_the_entry_point_keeps_exit_codes_and_flushes_its_output():
     res = _main("list", "experiments")
     assert res.returncode == 0 and res.stdout.splitlines()[-1].startswith("stiffness ")

@@ -121,6 +121,7 @@ def _run_params(args: list[str]) -> dict:
     return dict(ctx.params)
 
 
+@pytest.mark.slow
 def test_every_builtin_has_hints_that_resolve_and_write_to_the_given_directory(tmp_path):
     out = tmp_path / "my results"
     for rec in E.BUILTIN:

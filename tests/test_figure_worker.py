@@ -17,7 +17,7 @@ from dualmotor_cli.figure_worker import FigureWorker
 pytestmark = pytest.mark.skipif(not hasattr(os, "fork"), reason="the worker forks")
 
 
-def _frame(n: int = 3000) -> pd.DataFrame:
+def _frame(n: int = 500) -> pd.DataFrame:  # short: the worker protocol, not the drawing, is tested
     t = np.arange(n) * 1e-3
     cols = {c: np.sin(t * (i + 1)) for i, c in enumerate(plotting.FIGURE_RUN_COLUMNS)}
     cols["t_s"] = t
@@ -44,6 +44,7 @@ def test_the_workers_figure_is_the_one_drawn_in_process(monkeypatch, tmp_path):
     assert (tmp_path / "figure.png").read_bytes() == _in_process(ts)
 
 
+@pytest.mark.slow
 def test_a_dead_worker_falls_back_to_drawing_here(monkeypatch, tmp_path):
     ts = _frame()
     worker = _start(monkeypatch)
@@ -53,6 +54,7 @@ def test_a_dead_worker_falls_back_to_drawing_here(monkeypatch, tmp_path):
     assert (tmp_path / "figure.png").read_bytes() == _in_process(ts)
 
 
+@pytest.mark.slow
 def test_a_worker_that_does_not_answer_in_time_falls_back(monkeypatch, tmp_path):
     ts = _frame()
     worker = _start(monkeypatch)

@@ -118,6 +118,7 @@ def test_report_with_weight_runs_draws_the_backlash_traversal_and_says_what_it_p
     assert html_path.read_text().count("data:image/png;base64,") == 4  # 6.6, 6.7, 6.8, 6.12
 
 
+@pytest.mark.slow
 def test_report_uses_the_summary_row_when_a_run_directory_is_gone(tmp_path):
     make_results(tmp_path, [("step", "none", ["strategy.name=none", "simulation.duration_s=4"])])
     for d in tmp_path.glob("step-*"):

@@ -82,7 +82,7 @@ def test_timeseries_none_keeps_metrics_and_config_and_regenerates_on_read(tmp_pa
     assert rundir.read_metrics(d) == json.loads(json.dumps(rundir.read_metrics(d)))
 
 
-@pytest.mark.parametrize("fmt", ["csv", "parquet"])
+@pytest.mark.parametrize("fmt", [pytest.param("csv", marks=pytest.mark.slow), "parquet"])
 def test_rerun_rewrites_the_time_series_byte_for_byte(tmp_path, fmt):
     res = cli.invoke(
         app, ["run", "cosine", "--out", str(tmp_path), "--timeseries", fmt, *sum((["--set", s] for s in SHORT), [])]
@@ -103,6 +103,7 @@ def test_rerun_rewrites_the_time_series_byte_for_byte(tmp_path, fmt):
     np.testing.assert_array_equal(bits(a(f, None)), bits(b(d / rundir.TIMESERIES_FILES[other], None)))
 
 
+@pytest.mark.slow
 def test_rerun_of_a_run_kept_without_time_series_writes_what_run_would_have(tmp_path):
     sets = sum((["--set", s] for s in SHORT), [])
     assert cli.invoke(app, ["run", "step", "--out", str(tmp_path / "a"), "--timeseries", "none", *sets]).exit_code == 0
@@ -143,6 +144,7 @@ def test_a_changed_metric_is_reported_by_rerun(tmp_path, weight_result):
         rundir.check_timeseries_format("hdf5")
 
 
+@pytest.mark.slow
 def test_config_yaml_by_cached_sections_is_dump_yaml_of_the_whole(tmp_path):
     from pathlib import Path
 

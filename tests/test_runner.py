@@ -315,6 +315,7 @@ def test_a_run_that_ends_mid_motion_warns_once(caplog):
     assert short.timeseries["v_traj_mm_s"].iloc[-1] > 1.0 and full.timeseries["v_traj_mm_s"].iloc[-1] == 0.0
 
 
+@pytest.mark.slow
 def test_the_run_figure_draws_the_runs_settling_band(tmp_path, monkeypatch):
     from dualmotor_cli import plotting
 

@@ -44,6 +44,7 @@ def test_every_setting_has_its_own_colour_in_the_figures(tmp_path, build):
     assert [to_hex(b.get_facecolor()) for b in bars] == [to_hex(res.colour(k)) for k in keys]
 
 
+@pytest.mark.slow
 def test_a_reused_traversal_figure_draws_what_a_fresh_one_draws(tmp_path, build):
     metrics = {"scenario_t_on_s": 1.0, "scenario_t_off_s": 3.0, "scenario_rise_s": 0.0, "scenario_fall_s": 0.0,
                "motor2_relative_sign": 1.0, "scenario_force_n": 140.0}  # fmt: skip

@@ -8,6 +8,7 @@ import sys
 import types
 from pathlib import Path
 
+import pytest
 from sweep_helpers import GRID_SWEEP, SHORT, invoke, read_rows, write_sweep
 
 from dualmotor_cli import sweep as sw
@@ -45,6 +46,7 @@ def test_parallel_sweep_writes_run_dirs_and_one_summary_row_per_run(tmp_path):
     assert (out / "sweep.yaml").is_file()
 
 
+@pytest.mark.slow
 def test_failed_and_diverging_runs_are_reported_and_the_others_complete(tmp_path):
     data = {
         "experiments": ["step"],
@@ -72,6 +74,7 @@ def test_failed_and_diverging_runs_are_reported_and_the_others_complete(tmp_path
     assert f"[traceback: {div['log']}]" in res.output
 
 
+@pytest.mark.slow
 def test_only_divergence_exits_3(tmp_path):
     data = {"experiments": ["step"], "grid": {"rack.mesh_stiffness_n_per_um": [30.0, 1e5]}}
     path = write_sweep(tmp_path, {**data, "sets": [*SHORT, "simulation.substeps=1"]})
@@ -79,6 +82,7 @@ def test_only_divergence_exits_3(tmp_path):
     assert res.exit_code == 3, res.output
 
 
+@pytest.mark.slow
 def test_resume_after_a_kill_runs_only_what_is_missing(tmp_path):
     data = {"experiments": ["step"], "grid": {"rack.gap_motor1_um": [150.0, 200.0, 256.9]}, "sets": SHORT}
     path, out = write_sweep(tmp_path, data), tmp_path / "out"
@@ -225,6 +229,7 @@ def test_summary_is_written_from_the_log_in_plan_order_whatever_the_finish_order
     assert [rec["i"] for _, rec in sw.read_log(log_path)] == [2, 1, 0, 2, 0]
 
 
+@pytest.mark.slow
 def test_timeseries_none_sweep_keeps_metrics_and_config_and_reruns_bit_for_bit(tmp_path):
     from dualmotor_cli import rundir
 
@@ -248,6 +253,7 @@ def _drop(rows):
     return [{k: v for k, v in r.items() if k != "elapsed_s"} for r in rows]
 
 
+@pytest.mark.slow
 def test_run_specs_and_evaluate_take_runs_built_in_code(tmp_path):
     specs = [
         sw.RunSpec("step", "none", ("simulation.duration_s=1", f"rack.gap_motor1_um={g}"), columns=(("member", m),))

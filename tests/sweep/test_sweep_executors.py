@@ -117,7 +117,11 @@ def _free_port() -> int:
         (["--executor", "ray"], "--executor: must be one of process, dask, got 'ray'"),
         (["--scheduler", "tcp://127.0.0.1:1"], "--scheduler: needs --executor dask"),
         (["--timeseries", "hdf5"], "'hdf5' is not one of 'csv', 'parquet', 'none'"),
-        (["--executor", "dask", "--scheduler", "tcp://127.0.0.1:{port}"], "cannot reach the Dask scheduler"),
+        pytest.param(
+            ["--executor", "dask", "--scheduler", "tcp://127.0.0.1:{port}"],
+            "cannot reach the Dask scheduler",
+            marks=pytest.mark.slow,  # imports distributed and waits for the connection to fail
+        ),
     ],
 )
 def test_bad_executor_options_are_one_line_exit_2_and_nothing_written(tmp_path, monkeypatch, args, needle):

@@ -69,6 +69,7 @@ def test_thesis_suite_has_the_chapter_6_combinations_and_every_run_resolves(tmp_
     assert edges == {0.0, 0.25, 0.5, 1.0, 2.0}  # the report's argument for the default edge time
 
 
+@pytest.mark.slow
 def test_the_cached_resolver_gives_runner_resolves_configuration_run_by_run(tmp_path):
     spec = sw.load_sweep(REPO_SWEEPS / "thesis.yaml")
     resolver = sw.Resolver(cache_size=4)  # small: entries are evicted and validated again
