@@ -283,7 +283,11 @@ def test_sub_apps_load_on_use_and_their_one_line_help_is_theirs():
 def test_shell_completion_completes_experiments_and_choices():
     env = {"_DUALMOTOR_COMPLETE": "complete_bash", "COMP_WORDS": "dualmotor run st", "COMP_CWORD": "2"}
     res = cli.invoke(app, [], env=env, prog_name="dualmotor")
-    assert res.output.split() == ["step", "step-infinite-jerk", "stiffness"]
+    from dualmotor_cli.experiments import registry
+
+    # every experiment starting with "st", in the registry's order: a YAML-only one dropped into experiments/ too
+    assert res.output.split() == [n for n in registry() if n.startswith("st")]
+    assert {"step", "step-infinite-jerk", "stiffness"} <= set(res.output.split())
     env.update(COMP_WORDS="dualmotor run step --lambda ", COMP_CWORD="4")
     assert cli.invoke(app, [], env=env, prog_name="dualmotor").output.split() == ["none", "v", "s"]
     assert "--install-completion" in cli.invoke(app, ["--help"]).output
@@ -347,8 +351,10 @@ def _main(*args, cwd=None):
 
 @pytest.mark.slow
 def test_the_entry_point_keeps_exit_codes_and_flushes_its_output():
+    from dualmotor_cli.experiments import registry
+
     res = _main("list", "experiments")
-    assert res.returncode == 0 and res.stdout.splitlines()[-1].startswith("stiffness ")
+    assert res.returncode == 0 and res.stdout.splitlines()[-1].startswith(f"{list(registry())[-1]} ")  # all flushed
     res = _main("run", "nope")
     assert res.returncode == 2 and res.stderr.startswith("error: unknown experiment 'nope'") and res.stdout == ""
     res = _main("run", "step", "--lambda", "x")

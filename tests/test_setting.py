@@ -38,8 +38,13 @@ def test_other_strategies_are_their_own_setting_and_thesis_without_switching_is_
 
 def test_every_registered_strategy_and_thesis_setting_has_its_own_colour():
     known = set(setting.THESIS_SETTINGS) | (set(REGISTRY) - {"thesis"})
-    assert known <= set(setting.COLOURS)
+    # all of them in one report: one colour each (a strategy the table lacks gets a spare one, so adding a
+    # strategy needs no edit here; docs/ARCHITECTURE.md, recipe)
+    got = setting.colours(known)
+    assert len(set(got.values())) == len(known)
+    assert all(got[k] == c for k, c in setting.COLOURS.items() if k in known)  # the table's colours are kept
     assert len(set(setting.COLOURS.values())) == len(setting.COLOURS)
+    assert set(setting.COLOURS.values()).isdisjoint(setting.SPARE_COLOURS)
     # a strategy added later gets a spare colour no other setting of the report has
     got = setting.colours(["ls_av", "new-one", "constant-preload", "another"])
     assert len(set(got.values())) == 4 and got["ls_av"] != got["constant-preload"]
