@@ -41,6 +41,10 @@ log = logging.getLogger(__name__)
 #: Sub-apps imported only when their command runs (or its help is asked for): name -> (module, the one-line
 #: help ``dualmotor --help`` lists; the sub-app's own help says more).
 LAZY_SUBAPPS: dict[str, tuple[str, str]] = {
+    "list": (
+        "dualmotor_cli.commands.listing",
+        "List what can be configured: experiments, rack profiles, strategies, parameters.",
+    ),
     "trajectory": (
         "dualmotor_cli.commands.trajectory",
         "Generate the trajectories of thesis chapter 3 (steps, cosine), sampled at 1 ms, as CSV.",
@@ -132,8 +136,6 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
     rich_markup_mode=None,
 )
-list_app = typer.Typer(help="List what can be configured: experiments, rack profiles, strategies, parameters.")
-app.add_typer(list_app, name="list", no_args_is_help=True)
 
 
 @app.callback()
@@ -189,18 +191,6 @@ class InitialSign(StrEnum):
 
     same = "same"
     opposite = "opposite"
-
-
-class Section(StrEnum):
-    """The sections of a run's configuration (:data:`dualmotor_cli.runner.SCHEMA`)."""
-
-    rack = "rack"
-    controller = "controller"
-    trajectory = "trajectory"
-    strategy = "strategy"
-    scenario = "scenario"
-    simulation = "simulation"
-    analysis = "analysis"
 
 
 def _complete_experiments(ctx: typer.Context, incomplete: str) -> list[tuple[str, str]]:
@@ -261,16 +251,6 @@ InitialSignOpt = Annotated[
 RawLogOpt = Annotated[
     bool,
     typer.Option("--raw-log", help="also write raw_log.csv: the rack's I/O in table 2.1 units (identify --from-log)"),
-]
-ExperimentOpt = Annotated[
-    str | None,
-    typer.Option(
-        "--experiment",
-        "-e",
-        metavar="NAME",
-        help="compose this experiment's YAML too (default: the base files only)",
-        autocompletion=_complete_experiments,
-    ),
 ]
 
 
@@ -463,128 +443,13 @@ def resolve_run(
     return cfg
 
 
-# ---------------------------------------------------------------------------------------------------------
-# dualmotor list ...
-# ---------------------------------------------------------------------------------------------------------
+def __getattr__(name: str):
+    """``Section`` lives with the listings (:mod:`.commands.listing`); importable from here as before."""
+    if name == "Section":
+        from .commands.listing import Section
 
-
-def _yaml(value) -> str:
-    """``value`` as YAML, as ``--set key=VALUE`` reads it back: null, false, 1.0e-10, [1.0, 2.0]."""
-    from .config import dump_yaml
-
-    text = dump_yaml({"v": value})
-    return text[len("v: ") :].rstrip("\n") if text.startswith("v: ") else text.strip()
-
-
-def _print_fields(prefix: str, params, cls=None) -> None:
-    """One line per field: ``prefix.key = value [unit]  doc``, value in effect as YAML, printed literally."""
-    from .config import field_docs
-
-    for fd in field_docs(cls or type(params)):
-        value = params
-        for part in fd.key.split("."):
-            value = getattr(value, part)
-        unit = f" [{fd.unit}]" if fd.unit else ""
-        doc = f"  {fd.doc}" if fd.doc else ""
-        console.print(f"{prefix}.{fd.key} = {_yaml(value)}{unit}{doc}", markup=False, highlight=False, soft_wrap=True)
-
-
-def _print_strategies(active: str, params: dict) -> None:
-    from .strategies import REGISTRY
-
-    for name, s in REGISTRY.items():
-        mark = "  (active)" if name == active else ""
-        source = f"  ({s.source})" if s.source else ""
-        console.print(f"{name}: {s.doc}{source}{mark}", markup=False, highlight=False, soft_wrap=True, style="bold")
-        _print_fields(f"strategy.{name}", params[name])
-
-
-@list_app.command("experiments")
-def list_experiments(experiments: ExpDirOpt = None) -> None:
-    """The experiments `dualmotor run` knows, with their docs.
-
-    Every experiments/NAME.yaml other than the base files is one (or in --experiments DIR); its doc is the
-    first comment line of its file.
-    """
-    from .experiments import registry
-
-    with one_line_errors():
-        reg = registry(experiments)
-    width = max((len(n) for n in reg), default=0)
-    for name, rec in reg.items():
-        console.print(f"{name:<{width}}  {rec.doc}", markup=False, highlight=False, soft_wrap=True)
-
-
-@list_app.command("racks")
-def list_racks(experiments: ExpDirOpt = None) -> None:
-    """The rack profiles that --rack NAME selects.
-
-    A profile is experiments/racks/NAME.yaml, composed right after the base files; its doc is the first comment
-    line of its file.
-    """
-    from .experiments import RACKS_SUBDIR, experiments_dir, racks
-
-    with one_line_errors():
-        profiles = racks(experiments)
-        where = experiments_dir(experiments) / RACKS_SUBDIR
-    if not profiles:
-        err_console.print(f"no rack profiles in {where}", markup=False)
-        return
-    width = max(len(n) for n in profiles)
-    for name, prof in profiles.items():
-        console.print(f"{name:<{width}}  {prof.doc}", markup=False, highlight=False, soft_wrap=True)
-
-
-@list_app.command("strategies")
-def list_strategies(
-    experiment: ExperimentOpt = None,
-    config: ConfigOpt = None,
-    set_: SetOpt = None,
-    rack: RackOpt = None,
-    experiments: ExpDirOpt = None,
-) -> None:
-    """The strategies and their parameters in effect.
-
-    Values are those of the composed YAML (the base files, --rack, --experiment, --config, --set), as YAML.
-    """
-    with one_line_errors():
-        from . import runner
-
-        active, params = runner.strategies_in_effect(
-            experiment, config or [], list(set_ or []), rack=rack, exp_dir=experiments
-        )
-    _print_strategies(active, params)
-
-
-@list_app.command("parameters")
-def list_parameters(
-    section: Annotated[
-        Section, typer.Argument(help="the configuration section", show_default=False, metavar="SECTION")
-    ],
-    experiment: ExperimentOpt = None,
-    config: ConfigOpt = None,
-    set_: SetOpt = None,
-    rack: RackOpt = None,
-    experiments: ExpDirOpt = None,
-) -> None:
-    """One section's parameters: value in effect, unit, meaning.
-
-    The value is the one the composed YAML gives (the base files, --rack, --experiment, --config, --set), not a
-    built-in default, written as YAML so that a line pastes into --set KEY=VALUE.
-    """
-    with one_line_errors():
-        from . import runner
-
-        args = (experiment, config or [], list(set_ or []))
-        if section is Section.strategy:
-            active, params = runner.strategies_in_effect(*args, rack=rack, exp_dir=experiments)
-        else:
-            values = runner.resolve_section(section.value, *args, rack=rack, exp_dir=experiments)
-    if section is Section.strategy:
-        console.print(f"strategy.name = {_yaml(active)}", markup=False, highlight=False, soft_wrap=True)
-        _print_strategies(active, params)
-    else:
-        _print_fields(section.value, values)
+        return Section
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def main() -> None:
