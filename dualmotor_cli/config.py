@@ -29,6 +29,10 @@ accepted for a float (or, if integral, an int) field.  Booleans are never accept
 The resolved configuration is written beside each result with :func:`to_plain` and :func:`dump_yaml`
 (floats are written so that they read back bit-for-bit) and identified by :func:`config_hash`, so that
 ``validate(load(dump(to_plain(x)))) == x``.
+
+(One module on purpose, ~900 lines: the one validator and what it reports on -- the sources and their
+provenance, ``--set`` parsing, coercion, the YAML written back -- share one error format and one provenance
+map; split, each part would import the others' internals.)
 """
 
 from __future__ import annotations

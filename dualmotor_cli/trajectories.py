@@ -81,6 +81,9 @@ be a multiple of 1 ms (the thesis's ``T = 3 s`` is).  :func:`sample_trajectory` 
 samples that reach past the requested duration (to the step's end, or one more period of the cosine), so it is
 the truly upcoming point however the samples are cut; for a cosine sampled over whole periods this equals the
 thesis's wrap-around (``repeating=True`` of :func:`upcoming_stationary_point_mm`).
+
+(One module on purpose, ~800 lines of which ~360 are docstrings: chapter 3 is one topic, and the steps and
+the cosine share the segment representation and its evaluation.)
 """
 
 from __future__ import annotations

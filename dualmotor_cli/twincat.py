@@ -27,6 +27,9 @@ refused with one line naming the file, the line and the channel.
 
 Writing (:func:`write_scope_export`) produces such a file from a raw log, for interchange and tests, in any of
 the variants above.
+
+(One module on purpose, ~650 lines: one file format, its reader and writer side by side so that every
+variant the reader accepts is one the writer can produce and the tests round-trip.)
 """
 
 from __future__ import annotations
