@@ -82,7 +82,8 @@ def test_timeseries_none_keeps_metrics_and_config_and_regenerates_on_read(tmp_pa
     assert rundir.read_metrics(d) == json.loads(json.dumps(rundir.read_metrics(d)))
 
 
-@pytest.mark.parametrize("fmt", [pytest.param("csv", marks=pytest.mark.slow), "parquet"])
+@pytest.mark.slow  # three CLI runs each; test_a_changed_metric_is_reported_by_rerun is the quick one
+@pytest.mark.parametrize("fmt", ["csv", "parquet"])
 def test_rerun_rewrites_the_time_series_byte_for_byte(tmp_path, fmt):
     res = cli.invoke(
         app, ["run", "cosine", "--out", str(tmp_path), "--timeseries", fmt, *sum((["--set", s] for s in SHORT), [])]

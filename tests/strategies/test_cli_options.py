@@ -120,7 +120,8 @@ def test_initial_sign_goes_to_the_strategy_or_else_to_the_force(strategy, expect
     assert _initial_sign_set(cfg, "opposite") == expected
 
 
-@pytest.mark.parametrize("case", [pytest.param("same", marks=pytest.mark.slow), "opposite"])
+@pytest.mark.slow  # a CLI run each; test_initial_sign_goes_to_the_strategy_or_else_to_the_force is the quick one
+@pytest.mark.parametrize("case", ["same", "opposite"])
 def test_initial_sign_without_compensation_sets_the_force_against_motor_2(cli, tmp_path, case):
     """The thesis's no-compensation baseline of the weight cases: sign(F) = ±sign(τ_m2 at the force's start)."""
     args = ["run", "weight", "--lambda", "none", "--initial-sign", case, "--duration", "4.5", "--out", str(tmp_path)]

@@ -95,6 +95,7 @@ def _check_once_each(out: Path, n: int) -> None:
     assert sorted(rec["i"] for _, rec in records) == list(range(n))  # logged once each: nothing duplicated
 
 
+@pytest.mark.slow
 def test_a_killed_pool_worker_costs_its_run_a_retry(tmp_path):
     spec = sw.load_sweep(write_sweep(tmp_path, SMALL))
     marker = tmp_path / "killed"
