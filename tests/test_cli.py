@@ -201,6 +201,7 @@ def test_bad_choices_are_one_line_and_exit_code_2(tmp_path, args, needle):
 # ---------------------------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_a_duration_shorter_than_the_trajectory_warns_on_one_line(tmp_path):
     res = cli.invoke(app, ["run", "step", "--duration", "2", "--out", str(tmp_path)])
     assert res.exit_code == 0, res.output
@@ -210,6 +211,7 @@ def test_a_duration_shorter_than_the_trajectory_warns_on_one_line(tmp_path):
     assert res.exit_code == 0 and res.stderr == ""
 
 
+@pytest.mark.slow
 def test_verbose_and_log_file_are_global_options(tmp_path):
     log = tmp_path / "dualmotor.log"
     res = cli.invoke(
@@ -236,11 +238,15 @@ HEAVY = ("numpy", "pandas", "numba", "scipy", "matplotlib", "dualmotor_cli.sim",
     ("argv", "allowed"),
     [
         (["--help"], ()),
-        (["run", "--help"], ()),
+        pytest.param(["run", "--help"], (), marks=pytest.mark.slow),  # a subprocess each: a few stay fast
         (["list", "experiments"], ()),
-        (["list", "racks"], ()),
+        pytest.param(["list", "racks"], (), marks=pytest.mark.slow),
         (["list", "parameters", "rack"], ("dualmotor_cli.runner", "yaml")),
-        (["list", "parameters", "simulation", "-e", "weight"], ("dualmotor_cli.runner", "yaml")),
+        pytest.param(
+            ["list", "parameters", "simulation", "-e", "weight"],
+            ("dualmotor_cli.runner", "yaml"),
+            marks=pytest.mark.slow,
+        ),
     ],
 )
 def test_help_and_listings_import_nothing_heavy(argv, allowed):
@@ -277,7 +283,11 @@ def test_sub_apps_load_on_use_and_their_one_line_help_is_theirs():
 def test_shell_completion_completes_experiments_and_choices():
     env = {"_DUALMOTOR_COMPLETE": "complete_bash", "COMP_WORDS": "dualmotor run st", "COMP_CWORD": "2"}
     res = cli.invoke(app, [], env=env, prog_name="dualmotor")
-    assert res.output.split() == ["step", "step-infinite-jerk", "stiffness"]
+    from dualmotor_cli.experiments import registry
+
+    # every experiment starting with "st", in the registry's order: a YAML-only one dropped into experiments/ too
+    assert res.output.split() == [n for n in registry() if n.startswith("st")]
+    assert {"step", "step-infinite-jerk", "stiffness"} <= set(res.output.split())
     env.update(COMP_WORDS="dualmotor run step --lambda ", COMP_CWORD="4")
     assert cli.invoke(app, [], env=env, prog_name="dualmotor").output.split() == ["none", "v", "s"]
     assert "--install-completion" in cli.invoke(app, ["--help"]).output
@@ -339,9 +349,12 @@ def _main(*args, cwd=None):
     return subprocess.run([sys.executable, "-m", "dualmotor_cli.cli", *args], capture_output=True, text=True, cwd=cwd)
 
 
+@pytest.mark.slow
 def test_the_entry_point_keeps_exit_codes_and_flushes_its_output():
+    from dualmotor_cli.experiments import registry
+
     res = _main("list", "experiments")
-    assert res.returncode == 0 and res.stdout.splitlines()[-1].startswith("stiffness ")
+    assert res.returncode == 0 and res.stdout.splitlines()[-1].startswith(f"{list(registry())[-1]} ")  # all flushed
     res = _main("run", "nope")
     assert res.returncode == 2 and res.stderr.startswith("error: unknown experiment 'nope'") and res.stdout == ""
     res = _main("run", "step", "--lambda", "x")

@@ -95,6 +95,7 @@ def _check_once_each(out: Path, n: int) -> None:
     assert sorted(rec["i"] for _, rec in records) == list(range(n))  # logged once each: nothing duplicated
 
 
+@pytest.mark.slow
 def test_a_killed_pool_worker_costs_its_run_a_retry(tmp_path):
     spec = sw.load_sweep(write_sweep(tmp_path, SMALL))
     marker = tmp_path / "killed"
@@ -117,7 +118,11 @@ def _free_port() -> int:
         (["--executor", "ray"], "--executor: must be one of process, dask, got 'ray'"),
         (["--scheduler", "tcp://127.0.0.1:1"], "--scheduler: needs --executor dask"),
         (["--timeseries", "hdf5"], "'hdf5' is not one of 'csv', 'parquet', 'none'"),
-        (["--executor", "dask", "--scheduler", "tcp://127.0.0.1:{port}"], "cannot reach the Dask scheduler"),
+        pytest.param(
+            ["--executor", "dask", "--scheduler", "tcp://127.0.0.1:{port}"],
+            "cannot reach the Dask scheduler",
+            marks=pytest.mark.slow,  # imports distributed and waits for the connection to fail
+        ),
     ],
 )
 def test_bad_executor_options_are_one_line_exit_2_and_nothing_written(tmp_path, monkeypatch, args, needle):
