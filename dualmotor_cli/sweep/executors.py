@@ -169,9 +169,19 @@ class ProcessExecutor(Executor):
         return self
 
     def close(self) -> None:
+        """Stop the workers now: the CLI leaves by ``os._exit``, which would kill the pool's manager thread before it
+        told the workers to stop, and an orphaned worker would hold the sweep's stdout open forever."""
         if self._pool is not None:
-            self._pool.shutdown(wait=False, cancel_futures=True)
-            self._pool = None
+            pool, self._pool = self._pool, None
+            procs = list((getattr(pool, "_processes", None) or {}).values())
+            pool.shutdown(wait=False, cancel_futures=True)
+            for proc in procs:
+                try:
+                    proc.terminate()
+                except Exception:  # noqa: BLE001, S110 - already gone
+                    pass
+            for proc in procs:
+                proc.join(timeout=5)
 
     def _replace_pool(self) -> None:
         if self._pool is not None:

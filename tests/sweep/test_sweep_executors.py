@@ -175,3 +175,14 @@ def test_a_scheduler_that_vanishes_stops_the_sweep_and_resume_finishes_it(tmp_pa
     res = invoke(path, "--out", out, "--resume", "--timeseries", "none", "--no-report", "-q", "-j", "2")
     assert res.exit_code == 0, res.output
     _check_once_each(out, 40)
+
+
+@pytest.mark.slow
+def test_the_cli_leaves_no_pool_worker_behind_holding_its_output(tmp_path):
+    """``dualmotor`` exits by ``os._exit``: the pool's workers must be stopped before, or an orphaned worker keeps
+    the sweep's stdout open and whoever reads it (a pipe, ``make bench``) waits forever."""
+    spec = write_sweep(tmp_path, SMALL)
+    cmd = [sys.executable, "-m", "dualmotor_cli.cli", "sweep", str(spec), "--jobs", "2", "--no-report", "-q"]
+    res = subprocess.run([*cmd, "--out", str(tmp_path / "out")], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    _check_once_each(tmp_path / "out", 4)
