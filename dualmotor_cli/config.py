@@ -862,7 +862,8 @@ def to_plain(obj: Any) -> Any:
     raise TypeError(f"cannot convert {type(obj).__name__} to plain configuration data: {_short_repr(obj)}")
 
 
-class _Dumper(yaml.SafeDumper):
+# libyaml's emitter where PyYAML has it (4x faster; the same text, checked by tests/test_config.py).
+class _Dumper(getattr(yaml, "CSafeDumper", yaml.SafeDumper)):
     def ignore_aliases(self, data):
         return True
 

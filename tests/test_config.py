@@ -451,6 +451,22 @@ def test_dump_writes_floats_that_read_back_as_floats():
     assert list(back) == list("abcdefg")
 
 
+@pytest.mark.parametrize("experiment", ["step", "weight", "limit-cycle", "stiffness"])
+def test_libyamls_emitter_writes_the_same_text_as_pythons(experiment):
+    """dump_yaml emits with libyaml where it exists; its text must be the pure-Python emitter's, byte for byte."""
+    from dualmotor_cli import runner
+
+    class PyDumper(yaml.SafeDumper):
+        def ignore_aliases(self, data):
+            return True
+
+    for kind, rep in ((float, C._represent_float), (list, C._represent_list), (tuple, C._represent_list)):
+        PyDumper.add_representer(kind, rep)
+    plain = C.to_plain(runner.resolve(experiment, sets=["rack.gap_motor1_um=1e-3", "scenario.force_n=-1e20"]).plain())
+    kw = {"sort_keys": False, "default_flow_style": False, "allow_unicode": False, "width": 110}
+    assert C.dump_yaml(plain) == yaml.dump(plain, Dumper=PyDumper, **kw)
+
+
 @settings(max_examples=300)
 @given(st.floats(allow_nan=False))
 def test_float_dump_round_trip(x):

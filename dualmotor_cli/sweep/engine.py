@@ -194,19 +194,28 @@ def _clean_stale_temporaries(out_dir: Path) -> None:
 
 
 def _warm_up(cfgs: Iterable[runner.RunConfig]) -> None:
-    """Load the compiled core and each strategy's step in this process (before forking the workers)."""
-    from ..sim import run_prepared
+    """Load the compiled core and each strategy's step in this process (before forking the workers).
 
-    done = set()
+    If numba must compile (first use after an install), a status line says so on a terminal (an INFO record
+    elsewhere) until the compiled code is cached: the sweep's progress display starts only after this.
+    """
+    from rich.console import Console
+
+    from ..log import core_compile_status
+    from ..sim import run_prepared
+    from ..strategies import REGISTRY
+
+    first: dict[str, runner.RunConfig] = {}
     for cfg in cfgs:
-        if cfg.strategy.name in done:
-            continue
-        done.add(cfg.strategy.name)
-        tiny = replace(cfg, simulation=replace(cfg.simulation, duration_s=0.003))
-        try:
-            run_prepared(runner.prepare_run(tiny))
-        except Exception:  # noqa: BLE001, S110 - the real run reports any problem
-            pass
+        first.setdefault(cfg.strategy.name, cfg)
+    steps = [REGISTRY[name].step for name in first if name in REGISTRY]
+    with core_compile_status(Console(stderr=True), steps):
+        for cfg in first.values():
+            tiny = replace(cfg, simulation=replace(cfg.simulation, duration_s=0.003))
+            try:
+                run_prepared(runner.prepare_run(tiny))
+            except Exception:  # noqa: BLE001, S110 - the real run reports any problem
+                pass
 
 
 def _first_of_each_strategy(specs: Sequence[RunSpec], planner: Planner) -> Iterator[runner.RunConfig]:

@@ -268,3 +268,20 @@ def test_run_specs_and_evaluate_take_runs_built_in_code(tmp_path):
         assert sw.evaluate([], executor=ex) == []
     assert [o.status for o in outs] == ["ok", "ok"] and not list((tmp_path / "out").glob("*/timeseries*"))
     assert [float(r["iae_mm_s"]) for r in rows] == [o.metrics["iae_mm_s"] for o in outs]
+
+
+def test_the_warm_up_shows_the_compile_status_for_the_core_and_each_strategy(monkeypatch, caplog):
+    """Before the progress display, a cold numba cache is announced (an INFO record off a terminal)."""
+    import logging
+
+    from dualmotor_cli import log as L
+    from dualmotor_cli import runner
+    from dualmotor_cli.sweep import engine
+
+    seen = []
+    monkeypatch.setattr(L, "numba_cache_cold", lambda py_file, qualname: seen.append(qualname) or True)
+    cfgs = [runner.resolve("step", sets=[f"strategy.name={s}"]) for s in ("none", "thesis", "none")]
+    with caplog.at_level(logging.INFO, logger="dualmotor_cli"):
+        engine._warm_up(cfgs)
+    assert "simulate_core" in seen and sum("step" in q for q in seen) == 2  # the core, then none and thesis
+    assert any("compiling the simulation core" in r.getMessage() for r in caplog.records)
