@@ -18,7 +18,7 @@ import numpy as np
 
 from ..constants import LIN_ENCODER_MM_PER_TICK
 from ..setting import THESIS_SETTINGS, label, order
-from .load import Results, Run, context_text, thesis_values
+from .load import Results, Run, _hashable, context_text, thesis_values
 from .members import MEMBER_KEY, member_of
 
 __all__ = [
@@ -207,14 +207,6 @@ def pooled_text(runs: Sequence[Run]) -> str:
     if not parts:
         return f"{len(runs)} runs with identical configurations"
     return f"{len(runs)} runs: " + " x ".join(parts)
-
-
-def _hashable(v: Any) -> Any:
-    try:
-        hash(v)
-    except TypeError:
-        return repr(v)
-    return v
 
 
 # ---------------------------------------------------------------------------------------------------------
