@@ -194,3 +194,16 @@ def test_unknown_rack_without_profiles_says_where_it_looked(tmp_path):
     d = _base_dir(tmp_path)
     with pytest.raises(ConfigError, match=r"known: none in .*racks"):
         E.get_rack("x", d)
+
+
+def test_every_experiments_file_is_package_data():
+    """A wheel carries experiments/ through the package-data globs of pyproject.toml: every YAML file of the
+    directory (profiles, sweeps, the calibration's search space) must match one, or an installed package lacks it."""
+    import fnmatch
+    import tomllib
+
+    root = REPO_EXPERIMENTS.parent
+    globs = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]["dualmotor_cli"]
+    for path in REPO_EXPERIMENTS.rglob("*.yaml"):
+        rel = "_experiments/" + path.relative_to(REPO_EXPERIMENTS).as_posix()
+        assert any(fnmatch.fnmatchcase(rel, g) and rel.count("/") == g.count("/") for g in globs), rel
