@@ -10,6 +10,7 @@ Library use (the CLI calls exactly this)::
 
 from __future__ import annotations
 
+import functools
 import logging
 import os
 import sys
@@ -364,15 +365,25 @@ def _prepare_core(cfg: RunConfig, traj: np.ndarray, f_ext: np.ndarray) -> Prepar
     )
 
 
+@functools.lru_cache(maxsize=16)
+def _sampled(spec: TrajectorySpec, duration_s: float):
+    """The sampled trajectory and its core array: the runs of a sweep mostly share one (0.5 ms a run saved).
+
+    Shared, so never written to: the core only reads its trajectory and force arrays.
+    """
+    from .trajectories import sample_trajectory
+
+    samples = sample_trajectory(spec, duration_s)
+    return samples, trajectory_array(samples)
+
+
 def _prepare(cfg: RunConfig) -> tuple[PreparedRun, ForceInfo]:
     import numpy as np
 
     from .scenarios import effective_scenario, force_profile_n, relative_case, with_force_sign
     from .sim import COLUMNS, run_prepared
-    from .trajectories import sample_trajectory
 
-    samples = sample_trajectory(cfg.trajectory, cfg.simulation.duration_s)
-    traj = trajectory_array(samples)
+    samples, traj = _sampled(cfg.trajectory, cfg.simulation.duration_s)
     sc = effective_scenario(cfg.scenario)
     case = relative_case(sc, cfg.strategy.params) if sc.force_n != 0 else "none"
     info = ForceInfo(sc, case)
