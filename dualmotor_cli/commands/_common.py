@@ -118,6 +118,31 @@ RackOpt = Annotated[
 ]
 
 
+class Executor(StrEnum):
+    """``--executor``: where the runs of a sweep, a tuning, a calibration or a sensitivity study execute
+    (:data:`dualmotor_cli.sweep.EXECUTORS`)."""
+
+    process = "process"
+    dask = "dask"
+
+
+ExecutorOpt = Annotated[
+    Executor,
+    typer.Option(
+        "--executor",
+        help="process: a pool of --jobs processes; dask: a Dask cluster (needs dualmotor's 'cluster' extra)",
+    ),
+]
+SchedulerOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--scheduler",
+        metavar="tcp://HOST:PORT",
+        help="with --executor dask: a running scheduler (default: a LocalCluster of --jobs workers)",
+    ),
+]
+
+
 class TimeseriesFormat(StrEnum):
     """What a run directory keeps of its time series."""
 

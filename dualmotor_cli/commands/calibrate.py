@@ -13,7 +13,7 @@ from typing import Annotated
 
 import typer
 
-from ._common import console, one_line_errors
+from ._common import Executor, ExecutorOpt, console, one_line_errors
 
 app = typer.Typer(
     help="Fit the unidentified rack parameters to the calibration-set claims over a small ensemble (optuna).",
@@ -25,11 +25,6 @@ app = typer.Typer(
 class Sampler(StrEnum):
     tpe = "tpe"
     random = "random"
-
-
-class ExecutorName(StrEnum):
-    process = "process"
-    dask = "dask"
 
 
 @app.callback(invoke_without_command=True)
@@ -50,9 +45,7 @@ def calibrate(
     ] = None,
     study: Annotated[str, typer.Option("--study", help="study name: the same name resumes it")] = "calibrate",
     sampler: Annotated[Sampler, typer.Option("--sampler", help="optuna sampler")] = Sampler.tpe,
-    executor: Annotated[ExecutorName, typer.Option("--executor", help="how the members' runs run")] = (
-        ExecutorName.process
-    ),
+    executor: ExecutorOpt = Executor.process,
     jobs: Annotated[int | None, typer.Option("--jobs", "-j", min=1, help="runs at a time (default: all cores)")] = None,
     seed: Annotated[
         int | None, typer.Option("--seed", help="the members' draws and the sampler (default: the file's)")

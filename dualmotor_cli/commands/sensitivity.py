@@ -12,7 +12,15 @@ from typing import Annotated
 
 import typer
 
-from dualmotor_cli.commands._common import EXIT_INTERRUPTED, EXIT_RUN_FAILED, err_console, fail
+from dualmotor_cli.commands._common import (
+    EXIT_INTERRUPTED,
+    EXIT_RUN_FAILED,
+    Executor,
+    ExecutorOpt,
+    SchedulerOpt,
+    err_console,
+    fail,
+)
 
 app = typer.Typer(context_settings={"allow_interspersed_args": True}, subcommand_metavar="", no_args_is_help=False)
 
@@ -20,11 +28,6 @@ app = typer.Typer(context_settings={"allow_interspersed_args": True}, subcommand
 class MethodChoice(StrEnum):
     morris = "morris"
     sobol = "sobol"
-
-
-class ExecutorChoice(StrEnum):
-    process = "process"
-    dask = "dask"
 
 
 @app.callback(invoke_without_command=True)
@@ -45,12 +48,8 @@ def sensitivity(
         typer.Option("--uncertainty", help="parameters and ranges (default: uncertainty.yaml of the experiments)"),
     ] = None,
     jobs: Annotated[int | None, typer.Option("--jobs", "-j", min=1, help="workers (default: all cores)")] = None,
-    executor: Annotated[ExecutorChoice, typer.Option("--executor", help="a process pool or a Dask cluster")] = (
-        ExecutorChoice.process
-    ),
-    scheduler: Annotated[
-        str | None, typer.Option("--scheduler", metavar="tcp://HOST:PORT", help="with --executor dask")
-    ] = None,
+    executor: ExecutorOpt = Executor.process,
+    scheduler: SchedulerOpt = None,
     resume: Annotated[bool, typer.Option("--resume", help="run only what is missing")] = False,
     force: Annotated[bool, typer.Option("--force", help="run everything again in a directory with runs")] = False,
     set_: Annotated[
@@ -73,7 +72,7 @@ def sensitivity(
 
     if resume and force:
         raise fail("--resume and --force exclude each other")
-    if scheduler is not None and executor != ExecutorChoice.dask:
+    if scheduler is not None and executor != Executor.dask:
         raise fail("--scheduler: needs --executor dask")
     sets = list(set_ or [])
     if uncertainty is not None:  # a path on the command line is the shell's, not the experiments directory's

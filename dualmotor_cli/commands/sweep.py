@@ -32,6 +32,9 @@ from dualmotor_cli.commands._common import (
     EXIT_INTERRUPTED,
     EXIT_RUN_FAILED,
     EXIT_TERMINATED,
+    Executor,
+    ExecutorOpt,
+    SchedulerOpt,
     TimeseriesFormat,
     TimeseriesOpt,
     err_console,
@@ -216,22 +219,8 @@ def sweep(
         bool, typer.Option("--dry-run", help="list the runs and their directories, run nothing")
     ] = False,
     timeseries: TimeseriesOpt = TimeseriesFormat.parquet,
-    executor: Annotated[
-        str,
-        typer.Option(
-            "--executor",
-            metavar="process|dask",
-            help="process: a pool of --jobs processes; dask: a Dask cluster (needs dualmotor's 'cluster' extra)",
-        ),
-    ] = "process",
-    scheduler: Annotated[
-        str | None,
-        typer.Option(
-            "--scheduler",
-            metavar="tcp://HOST:PORT",
-            help="with --executor dask: a running scheduler (default: a LocalCluster of --jobs workers)",
-        ),
-    ] = None,
+    executor: ExecutorOpt = Executor.process,
+    scheduler: SchedulerOpt = None,
     seed: Annotated[
         int | None,
         typer.Option("--seed", min=0, help="the ensemble's seed (replaces ensemble.seed of the file)"),
@@ -252,9 +241,7 @@ def sweep(
         raise _fail("--resume and --force exclude each other: --resume keeps finished runs, --force runs all again")
     sets = list(set_ or [])
     try:
-        if executor not in sweepmod.EXECUTORS:
-            raise ConfigError(f"must be one of {', '.join(sweepmod.EXECUTORS)}, got {executor!r}", key="--executor")
-        if scheduler is not None and executor != "dask":
+        if scheduler is not None and executor != Executor.dask:
             raise ConfigError("needs --executor dask", key="--scheduler")
         spec = sweepmod.load_sweep(file, exp_dir=experiments, seed=seed)
         for s in sets:
@@ -290,7 +277,7 @@ def sweep(
             exp_dir=experiments,
             extra_sets=sets,
             timeseries=str(timeseries),
-            executor=executor,
+            executor=str(executor),
             scheduler=scheduler,
             on_start=display.start,
             on_result=display.result,
@@ -331,7 +318,7 @@ def sweep(
     )
     again = " ".join(
         [f"dualmotor sweep {file} --resume", *(["--out", str(out)] if out is not None else [])]
-        + (["--executor", executor] if executor != "process" else [])
+        + (["--executor", str(executor)] if executor != Executor.process else [])
         + (["--scheduler", scheduler] if scheduler else [])
         + (["--timeseries", str(timeseries)] if timeseries != "parquet" else [])
         + (["--seed", str(seed)] if seed is not None else [])

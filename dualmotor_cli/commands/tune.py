@@ -13,7 +13,16 @@ from typing import Annotated
 
 import typer
 
-from dualmotor_cli.commands._common import EXIT_INTERRUPTED, EXIT_RUN_FAILED, console, err_console, fail
+from dualmotor_cli.commands._common import (
+    EXIT_INTERRUPTED,
+    EXIT_RUN_FAILED,
+    Executor,
+    ExecutorOpt,
+    SchedulerOpt,
+    console,
+    err_console,
+    fail,
+)
 
 app = typer.Typer(context_settings={"allow_interspersed_args": True}, subcommand_metavar="", no_args_is_help=True)
 
@@ -58,9 +67,6 @@ _Seed = Annotated[int, typer.Option("--seed", help="seed of the sampler and of t
 _Set = Annotated[
     list[str] | None, typer.Option("--set", "-s", help="override for every run: key.path=value (repeatable)")
 ]
-_Executor = Annotated[
-    str, typer.Option("--executor", metavar="process|dask", help="where the runs execute (as for dualmotor sweep)")
-]
 _Targets = Annotated[
     int | None,
     typer.Option(
@@ -71,10 +77,6 @@ _Targets = Annotated[
     ),
 ]
 _Jobs = Annotated[int | None, typer.Option("--jobs", "-j", min=1, help="worker processes (default: all cores)")]
-_Scheduler = Annotated[
-    str | None,
-    typer.Option("--scheduler", metavar="tcp://HOST:PORT", help="with --executor dask: a running scheduler"),
-]
 
 
 @app.callback(invoke_without_command=True)
@@ -89,9 +91,9 @@ def tune(
     sampler: _SamplerOpt = Sampler.tpe,
     seed: _Seed = 0,
     set_: _Set = None,
-    executor: _Executor = "process",
+    executor: ExecutorOpt = Executor.process,
     jobs: _Jobs = None,
-    scheduler: _Scheduler = None,
+    scheduler: SchedulerOpt = None,
     targets: _Targets = None,
 ) -> None:
     """Tune STRATEGY's parameters declared `tunable:` in experiments/strategy.yaml (optuna, multi-objective).
@@ -111,9 +113,7 @@ def tune(
     try:
         if trials < 1:
             raise ConfigError(f"must be >= 1, got {trials}", key="--trials")
-        if executor not in sweepmod.EXECUTORS:
-            raise ConfigError(f"must be one of {', '.join(sweepmod.EXECUTORS)}, got {executor!r}", key="--executor")
-        if scheduler is not None and executor != "dask":
+        if scheduler is not None and executor != Executor.dask:
             raise ConfigError("needs --executor dask", key="--scheduler")
         for s in sets:
             parse_set(s)
@@ -155,7 +155,7 @@ def tune(
         with progress:
             res = tunemod.tune(
                 strategy, out_dir, trials=trials, space=space, members=members, seed=seed, storage=storage,
-                study_name=study_name, sampler=str(sampler), extra_sets=sets, executor=executor, jobs=jobs,
+                study_name=study_name, sampler=str(sampler), extra_sets=sets, executor=str(executor), jobs=jobs,
                 scheduler=scheduler, on_trial=on_trial,
             )  # fmt: skip
     except sweepmod.ExecutorError as exc:
@@ -170,7 +170,7 @@ def tune(
     if targets is not None and res.best is not None:
         try:
             text = tunemod.evaluate_targets(
-                out_dir / "best.yaml", out_dir, members=targets, seed=seed, extra_sets=sets, executor=executor,
+                out_dir / "best.yaml", out_dir, members=targets, seed=seed, extra_sets=sets, executor=str(executor),
                 jobs=jobs, scheduler=scheduler,
             )  # fmt: skip
         except KeyboardInterrupt:

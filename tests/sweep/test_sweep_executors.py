@@ -115,7 +115,7 @@ def _free_port() -> int:
 @pytest.mark.parametrize(
     ("args", "needle"),
     [
-        (["--executor", "ray"], "--executor: must be one of process, dask, got 'ray'"),
+        (["--executor", "ray"], "'ray' is not one of 'process', 'dask'"),
         (["--scheduler", "tcp://127.0.0.1:1"], "--scheduler: needs --executor dask"),
         (["--timeseries", "hdf5"], "'hdf5' is not one of 'csv', 'parquet', 'none'"),
         pytest.param(
@@ -186,3 +186,9 @@ def test_the_cli_leaves_no_pool_worker_behind_holding_its_output(tmp_path):
     res = subprocess.run([*cmd, "--out", str(tmp_path / "out")], capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
     _check_once_each(tmp_path / "out", 4)
+
+
+def test_the_executor_choice_of_every_command_is_the_sweeps_executors():
+    from dualmotor_cli.commands._common import Executor
+
+    assert tuple(Executor) == sw.EXECUTORS
