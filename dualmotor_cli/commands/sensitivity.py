@@ -17,7 +17,9 @@ from dualmotor_cli.commands._common import (
     EXIT_RUN_FAILED,
     Executor,
     ExecutorOpt,
+    ExpDirOpt,
     SchedulerOpt,
+    SetOpt,
     err_console,
     fail,
 )
@@ -52,12 +54,8 @@ def sensitivity(
     scheduler: SchedulerOpt = None,
     resume: Annotated[bool, typer.Option("--resume", help="run only what is missing")] = False,
     force: Annotated[bool, typer.Option("--force", help="run everything again in a directory with runs")] = False,
-    set_: Annotated[
-        list[str] | None, typer.Option("--set", "-s", help="override for every run: key.path=value (repeatable)")
-    ] = None,
-    experiments: Annotated[
-        Path | None, typer.Option("--experiments", help="directory with the experiment YAML files")
-    ] = None,
+    set_: SetOpt = None,
+    experiments: ExpDirOpt = None,
 ) -> None:
     """Global sensitivity (SALib Morris or Sobol') of the step and weight metrics to the unidentified parameters.
 

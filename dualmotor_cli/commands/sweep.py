@@ -34,7 +34,9 @@ from dualmotor_cli.commands._common import (
     EXIT_TERMINATED,
     Executor,
     ExecutorOpt,
+    ExpDirOpt,
     SchedulerOpt,
+    SetOpt,
     TimeseriesFormat,
     TimeseriesOpt,
     err_console,
@@ -209,12 +211,8 @@ def sweep(
         ),
     ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="no progress; only failures and the result")] = False,
-    set_: Annotated[
-        list[str] | None, typer.Option("--set", "-s", help="override for every run: key.path=value (repeatable)")
-    ] = None,
-    experiments: Annotated[
-        Path | None, typer.Option("--experiments", help="directory with the experiment YAML files")
-    ] = None,
+    set_: SetOpt = None,
+    experiments: ExpDirOpt = None,
     dry_run: Annotated[
         bool, typer.Option("--dry-run", help="list the runs and their directories, run nothing")
     ] = False,

@@ -19,6 +19,7 @@ from dualmotor_cli.commands._common import (
     Executor,
     ExecutorOpt,
     SchedulerOpt,
+    SetOpt,
     console,
     err_console,
     fail,
@@ -64,9 +65,6 @@ _StudyName = Annotated[
 ]
 _SamplerOpt = Annotated[Sampler, typer.Option("--sampler", help="tpe (multivariate TPE) or nsga2 (NSGA-II)")]
 _Seed = Annotated[int, typer.Option("--seed", help="seed of the sampler and of the ensemble draw")]
-_Set = Annotated[
-    list[str] | None, typer.Option("--set", "-s", help="override for every run: key.path=value (repeatable)")
-]
 _Targets = Annotated[
     int | None,
     typer.Option(
@@ -90,7 +88,7 @@ def tune(
     study_name: _StudyName = None,
     sampler: _SamplerOpt = Sampler.tpe,
     seed: _Seed = 0,
-    set_: _Set = None,
+    set_: SetOpt = None,
     executor: ExecutorOpt = Executor.process,
     jobs: _Jobs = None,
     scheduler: SchedulerOpt = None,
