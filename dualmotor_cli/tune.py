@@ -3,9 +3,9 @@
 A strategy's section in ``experiments/strategy.yaml`` declares ``tunable: {param: [low, high]}``
 (:func:`dualmotor_cli.config.validate_tunable` checks that each range lies inside the parameter's valid
 values).  :func:`tune` asks optuna for candidates, runs each on the same small ensemble of racks
-(:func:`ensemble_members`) through :func:`dualmotor_cli.sweep.engine.run_specs` (so ``executor="dask"``
-works), and scores it against no compensation on the same members (:data:`OBJECTIVES`, all minimised, all 1.0
-for no compensation):
+(:func:`ensemble_members`, drawn from ``experiments/uncertainty.yaml``) through
+:func:`dualmotor_cli.sweep.engine.run_specs` (so ``executor="dask"`` works), and scores it against no
+compensation on the same members (:data:`OBJECTIVES`, all minimised, all 1.0 for no compensation):
 
 - ``iae_step``, ``iae_cosine``: the region IAE (docs/chapter6.md) normalised by none's, member by member;
 - ``weight_max_error``, ``weight_settling``: maximum error and settling time of the four weight cases
@@ -126,31 +126,28 @@ def parse_param_range(text: str) -> tuple[str, tuple[float, float] | None]:
         raise cfgmod.ConfigError(f"expected NAME=LOW:HIGH with numbers, got {text!r}", key="--param") from None
 
 
-def ensemble_members(n: int, seed: int = 0) -> list[tuple[str, ...]]:
-    """``n`` racks around the default one, as ``--set`` overrides; member 0 is the default rack.
+def ensemble_members(
+    n: int, seed: int = 0, *, uncertainty: str | os.PathLike | None = None, exp_dir=None
+) -> list[tuple[str, ...]]:
+    """``n`` racks drawn from the uncertainty file, as ``--set`` overrides, one tuple per member.
 
-    Drawn with a fixed seed, so every candidate meets the same members: the pre-sliding stiffness (log-uniform,
-    a factor 2 either way of 10 N/um), the Stribeck velocity (1-4 mm/s around 2) and the split of the 383 kg
-    between the cart and the motors (each motor 50-90 kg around 70; the cart takes the rest, so b_3 of eq. 4.12
-    is unchanged).  A pure function of ``(n, seed)``, kept apart so that an ensemble feature can replace it.
+    The same ensemble as a sweep's ``ensemble: {sampler: sobol, parameters: from uncertainty.yaml, member_key:
+    scenario.seed}`` (:func:`dualmotor_cli.ensemble.draw`, the thesis-ensemble suite): every unidentified
+    parameter of ``uncertainty`` (default ``experiments/uncertainty.yaml``) drawn by a scrambled Sobol' sequence
+    seeded by ``seed``, and member ``m`` also jitters the weight's hanging with ``scenario.seed = m``.  Every
+    candidate meets the same members (paired comparisons).
+
+    Raises
+    ------
+    ConfigError
+        A bad uncertainty file (naming the key and the file).
     """
-    rng = np.random.default_rng(seed)
-    total = 243.0 + 70.0 + 70.0
-    out: list[tuple[str, ...]] = [()]
-    for _ in range(1, n):
-        k = 10.0 * math.exp(rng.uniform(-math.log(2.0), math.log(2.0)))
-        v_s = rng.uniform(1.0, 4.0)
-        m1, m2 = rng.uniform(50.0, 90.0, size=2)
-        out.append(
-            (
-                f"rack.friction_presliding_stiffness_n_per_um={k:.4g}",
-                f"rack.friction_stribeck_velocity_mm_s={v_s:.4g}",
-                f"rack.motor1_mass_kg={m1:.4g}",
-                f"rack.motor2_mass_kg={m2:.4g}",
-                f"rack.cart_mass_kg={total - m1 - m2:.5g}",
-            )
-        )
-    return out[:n]
+    from . import ensemble as ensmod
+    from .sweep.spec import load_uncertainty
+
+    params = load_uncertainty(uncertainty, exp_dir=exp_dir)
+    rows = ensmod.draw(ensmod.Ensemble(members=n, seed=seed, sampler="sobol", parameters=params))
+    return [(*ensmod.member_sets(row), f"scenario.seed={m}") for m, row in enumerate(rows)]
 
 
 def open_storage(url: str):
@@ -295,6 +292,7 @@ def tune(
     space: Mapping[str, tuple[float, float]],
     members: int = 8,
     seed: int = 0,
+    uncertainty: str | os.PathLike | None = None,
     storage: str | None = None,
     study_name: str | None = None,
     sampler: str = "tpe",
@@ -345,7 +343,7 @@ def tune(
         study.tell(t.number, state=TrialState.FAIL)
         study.enqueue_trial(t.params)  # (skip_if_exists would see the failed trial itself and skip it)
     dists = {k: optuna.distributions.FloatDistribution(lo, hi) for k, (lo, hi) in space.items()}
-    mem = ensemble_members(members, seed)
+    mem = ensemble_members(members, seed, uncertainty=uncertainty)
     extra = tuple(extra_sets)
     res = TuneResult(strategy, out, dict(space), members=members)
 
@@ -486,8 +484,9 @@ def _report_md(res: TuneResult) -> str:
         f"# Tuning `{res.strategy}`",
         "",
         f"{len(res.trials)} complete trials ({res.failed} failed in this session), each on the same "
-        f"{res.members} ensemble members (`tune.ensemble_members`), scored against no compensation on the same "
-        "members: every objective is a ratio to none, so 1 is none's value and below 1 is better.",
+        f"{res.members} ensemble members (drawn from `experiments/uncertainty.yaml` as in the thesis-ensemble "
+        "suite), scored against no compensation on the same members: every objective is a ratio to none, so 1 is "
+        "none's value and below 1 is better.",
         "",
         "| objective | meaning |",
         "| --- | --- |",
@@ -598,6 +597,7 @@ def evaluate_targets(
     *,
     members: int = 32,
     seed: int = 0,
+    uncertainty: str | os.PathLike | None = None,
     extra_sets: Sequence[str] = (),
     executor: str = "process",
     jobs: int | None = None,
@@ -618,7 +618,7 @@ def evaluate_targets(
     name = st.get("name")
     params = st.get(name) or {}
     cand_sets = candidate_sets(name, params)
-    mem = ensemble_members(members, seed)
+    mem = ensemble_members(members, seed, uncertainty=uncertainty)
     out = Path(out_dir) / "targets"
     ex = make_executor(executor, jobs=jobs, scheduler=scheduler)
     ex.start()

@@ -48,13 +48,29 @@ def test_bad_space_is_a_config_error(ranges, sets, needle):
     assert needle in str(info.value)
 
 
-def test_ensemble_is_fixed_by_its_seed_and_starts_at_the_default_rack():
-    a, b = tune.ensemble_members(6, seed=3), tune.ensemble_members(6, seed=3)
-    assert a == b and a[0] == () and len(set(a)) == 6
-    assert tune.ensemble_members(6, seed=4) != a
-    for member in a[1:]:  # the mass split keeps the total (b_3 of eq. 4.12)
+def test_ensemble_is_the_sweeps_ensemble_from_uncertainty_yaml():
+    from dualmotor_cli import ensemble
+    from dualmotor_cli.sweep.spec import load_uncertainty
+
+    a, b = tune.ensemble_members(8, seed=3), tune.ensemble_members(8, seed=3)
+    assert a == b and len(set(a)) == 8
+    assert tune.ensemble_members(8, seed=4) != a
+    # the same draw a sweep's `ensemble: {sampler: sobol, parameters: from uncertainty.yaml}` makes
+    rows = ensemble.draw(ensemble.Ensemble(members=8, seed=3, sampler="sobol", parameters=load_uncertainty()))
+    assert [m[:-1] for m in a] == [ensemble.member_sets(r) for r in rows]
+    assert [m[-1] for m in a] == [f"scenario.seed={m}" for m in range(8)]
+    for member in a:  # the mass split keeps the total (b_3 of eq. 4.12)
         masses = {s.split("=")[0]: float(s.split("=")[1]) for s in member if "mass" in s}
-        assert sum(masses.values()) == pytest.approx(383.0, abs=0.01)
+        assert set(masses) == {"rack.cart_mass_kg", "rack.motor1_mass_kg", "rack.motor2_mass_kg"}
+        assert sum(masses.values()) == pytest.approx(383.0, abs=1e-6)
+
+
+def test_a_bad_uncertainty_file_is_one_config_error(tmp_path):
+    bad = tmp_path / "u.yaml"
+    bad.write_text("parameters:\n  rack.no_such_key: {dist: uniform, low: 0, high: 1}\n")
+    with pytest.raises(ConfigError) as info:
+        tune.ensemble_members(4, uncertainty=bad)
+    assert "rack.no_such_key" in str(info.value)
 
 
 def test_score_of_the_baseline_is_one():

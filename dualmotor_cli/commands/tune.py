@@ -40,7 +40,7 @@ _Trials = Annotated[
     int, typer.Option("--trials", "-n", help="complete trials in the study (counting earlier sessions)")
 ]
 _Members = Annotated[
-    int, typer.Option("--members", min=1, help="ensemble members every candidate runs on (member 0: the default rack)")
+    int, typer.Option("--members", min=1, help="ensemble members every candidate runs on (drawn from --uncertainty)")
 ]
 _Param = Annotated[
     list[str] | None,
@@ -49,6 +49,15 @@ _Param = Annotated[
         "-p",
         metavar="NAME[=LOW:HIGH]",
         help="tune only these declared parameters (repeatable), optionally over another range inside the valid one",
+    ),
+]
+_Uncertainty = Annotated[
+    Path | None,
+    typer.Option(
+        "--uncertainty",
+        exists=True,
+        dir_okay=False,
+        help="uncertainty file the members are drawn from (default: experiments/uncertainty.yaml)",
     ),
 ]
 _Out = Annotated[Path | None, typer.Option("--out", "-o", help="output directory (default: results/tune/STRATEGY)")]
@@ -82,6 +91,7 @@ def tune(
     strategy: _Strategy,
     trials: _Trials = 40,
     members: _Members = 8,
+    uncertainty: _Uncertainty = None,
     param: _Param = None,
     out: _Out = None,
     storage: _Storage = None,
@@ -122,6 +132,7 @@ def tune(
         declared = tunemod.tunable_space(strategy, sets=sets)
         chosen = {k: (v if v is not None else declared.get(k, (0.0, 0.0))) for k, v in ranges.items()}
         space = tunemod.tunable_space(strategy, chosen, sets=sets) if chosen else declared
+        tunemod.ensemble_members(1, seed, uncertainty=uncertainty)  # a bad uncertainty file fails here
         if storage is not None:
             tunemod.open_storage(storage)
     except ConfigError as exc:
@@ -152,7 +163,8 @@ def tune(
     try:
         with progress:
             res = tunemod.tune(
-                strategy, out_dir, trials=trials, space=space, members=members, seed=seed, storage=storage,
+                strategy, out_dir, trials=trials, space=space, members=members, seed=seed, uncertainty=uncertainty,
+                storage=storage,
                 study_name=study_name, sampler=str(sampler), extra_sets=sets, executor=str(executor), jobs=jobs,
                 scheduler=scheduler, on_trial=on_trial,
             )  # fmt: skip
@@ -168,7 +180,8 @@ def tune(
     if targets is not None and res.best is not None:
         try:
             text = tunemod.evaluate_targets(
-                out_dir / "best.yaml", out_dir, members=targets, seed=seed, extra_sets=sets, executor=str(executor),
+                out_dir / "best.yaml", out_dir, members=targets, seed=seed, uncertainty=uncertainty,
+                extra_sets=sets, executor=str(executor),
                 jobs=jobs, scheduler=scheduler,
             )  # fmt: skip
         except KeyboardInterrupt:
