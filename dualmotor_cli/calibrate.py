@@ -71,15 +71,22 @@ DEFAULT_SPEC = "calibration/thesis.yaml"
 
 @dataclass(frozen=True)
 class Parameter:
-    """One fitted parameter: a configuration key (or the motor mass of the mass split) and its range."""
+    """One fitted parameter: a configuration key (or the motor mass of the mass split) and its range.
+
+    A *switch* (``switches:`` of the calibration file) is a mechanism's boolean ``<effect>_enabled`` key: the
+    search chooses it on or off (0 or 1 here) and the members around a candidate all share its choice.
+    """
 
     key: str
     low: float
     high: float
     log: bool = False
+    switch: bool = False
 
     def perturb(self, x: float, z: float, perturbation: float) -> float:
         """``x`` moved by ``z`` standard deviations of the member spread, clipped to the range."""
+        if self.switch:
+            return float(x)
         y = x * math.exp(perturbation * z) if self.log else x + perturbation * (self.high - self.low) * z
         return float(min(self.high, max(self.low, y)))
 
@@ -98,12 +105,14 @@ class CalibrationSpec:
     seed: int = 0
     source: str = ""
 
-    def config_values(self, values: Mapping[str, float]) -> dict[str, float]:
+    def config_values(self, values: Mapping[str, float]) -> dict[str, float | bool]:
         """The configuration keys and values of a parameter point (the mass split expanded to its three keys)."""
         out: dict[str, float] = {}
         for p in self.parameters:
             v = float(values[p.key])
-            if p.key == MOTOR_MASS:
+            if p.switch:
+                out[p.key] = bool(v)
+            elif p.key == MOTOR_MASS:
                 out.update({"rack.motor1_mass_kg": v, "rack.motor2_mass_kg": v})
                 out["rack.cart_mass_kg"] = float(self.total_mass_kg - 2 * v)
             else:
@@ -160,11 +169,11 @@ def load_spec(path: str | os.PathLike | None = None, *, exp_dir: str | os.PathLi
         raise ConfigError(f"{p}: not valid YAML ({' '.join(str(exc).split())})") from None
     if not isinstance(data, Mapping):
         raise ConfigError(f"{p}: expected a mapping with parameters, members, perturbation, seed")
-    unknown = set(data) - {"parameters", "mass_split", "members", "perturbation", "seed"}
+    unknown = set(data) - {"parameters", "mass_split", "switches", "members", "perturbation", "seed"}
     if unknown:
         raise ConfigError(f"{sorted(unknown)[0]}: unknown key in {p}")
     params_in = data.get("parameters") or {}
-    if not isinstance(params_in, Mapping) or not (params_in or data.get("mass_split")):
+    if not isinstance(params_in, Mapping) or not (params_in or data.get("mass_split") or data.get("switches")):
         raise ConfigError(f"parameters: expected a mapping of configuration keys to ranges in {p}")
     params = [_parameter(str(k), v, f"parameters.{k}") for k, v in params_in.items()]
     total = None
@@ -177,6 +186,15 @@ def load_spec(path: str | os.PathLike | None = None, *, exp_dir: str | os.PathLi
         if 2 * mp.high >= total:
             raise ConfigError(f"mass_split.{MOTOR_MASS}.high: two motors of {mp.high:g} kg leave no cart of {total:g}")
         params.append(mp)
+    switches = data.get("switches") or []
+    if not isinstance(switches, list) or not all(isinstance(k, str) for k in switches):
+        raise ConfigError(f"switches: expected a list of boolean configuration keys in {p}")
+    for k in switches:
+        if not k.endswith("_enabled"):
+            raise ConfigError(f"switches.{k}: a switch is a mechanism's <effect>_enabled key in {p}")
+        if k in {q.key for q in params}:
+            raise ConfigError(f"switches.{k}: listed twice in {p}")
+        params.append(Parameter(k, 0.0, 1.0, switch=True))
     members = data.get("members", 4)
     if isinstance(members, bool) or not isinstance(members, int) or members < 1:
         raise ConfigError(f"members: expected an integer >= 1, got {members!r} in {p}")
@@ -205,7 +223,7 @@ def default_point(spec: CalibrationSpec, *, rack: str | None = None, exp_dir=Non
     return {
         p.key: float(cfg.rack.motor1_mass_kg if p.key == MOTOR_MASS else getattr(cfg.rack, p.key.split(".", 1)[1]))
         for p in spec.parameters
-    }
+    }  # a switch: 0.0 or 1.0
 
 
 def member_values(spec: CalibrationSpec, candidate: Mapping[str, float], members: int | None = None) -> list[dict]:
@@ -249,6 +267,8 @@ def _ensemble_yaml(spec: CalibrationSpec, candidate: Mapping[str, float]) -> dic
     report and the verdicts pool them, so the members are one row and one reference context)."""
     params = {}
     for p in spec.parameters:
+        if p.switch:  # the same in every member: not drawn
+            continue
         keys = ["rack.motor1_mass_kg", "rack.motor2_mass_kg", "rack.cart_mass_kg"] if p.key == MOTOR_MASS else [p.key]
         for k in keys:
             dist = "lognormal" if p.log else "normal"
@@ -324,10 +344,9 @@ def _identification(spec: CalibrationSpec, values: Mapping[str, float]) -> tuple
 def _rack_yaml(
     spec: CalibrationSpec, values: Mapping[str, float], score: float, study: str, ident: list[dict] | None = None
 ) -> str:
-    rack: dict[str, float] = {}
-    for s in spec.sets(values):
-        key, _, v = s.partition("=")
-        rack[key.split(".", 1)[1]] = float(v)
+    rack: dict[str, float | bool] = {}
+    for key, v in spec.config_values(values).items():
+        rack[key.split(".", 1)[1]] = v
     head = (
         "# Rack fitted by `dualmotor calibrate` to the calibration-set claims (docs/calibration.md)\n"
         f"# study {study!r}: mean fraction of members per calibration claim {score:.3f}; only the unidentified\n"
@@ -398,7 +417,14 @@ def calibrate(
     try:
 
         def objective(trial) -> float:
-            values = {p.key: trial.suggest_float(p.key, p.low, p.high, log=p.log) for p in spec.parameters}
+            values = {
+                p.key: (
+                    float(trial.suggest_categorical(p.key, [False, True]))
+                    if p.switch
+                    else trial.suggest_float(p.key, p.low, p.high, log=p.log)
+                )
+                for p in spec.parameters
+            }
             ev = run_candidate(spec, values, out / "trials" / f"{trial.number:04d}", executor=ex)
             fr = claim_fractions(ev, "calibration")
             trial.set_user_attr("fractions", fr)
@@ -423,9 +449,10 @@ def calibrate(
         feasible = [t for t in complete if t.user_attrs.get("constraint", [1.0])[0] <= 0]
         unchecked = [t for t in complete if "constraint" not in t.user_attrs]
         for t in feasible[:1] or unchecked[: max(1, identification_tries)] or complete[:1]:
-            ok, checks = _identification(spec, t.params)
+            point = {k: float(v) for k, v in t.params.items()}  # a switch's choice as 0.0 / 1.0
+            ok, checks = _identification(spec, point)
             if ok or result.best is None:
-                result.best, result.score = dict(t.params), float(t.value)
+                result.best, result.score = point, float(t.value)
                 result.calibration = dict(t.user_attrs.get("fractions", {}))
                 result.identification, result.identification_pass = checks, ok
             if ok:

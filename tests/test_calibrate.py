@@ -41,6 +41,9 @@ def test_the_projects_calibration_file_is_valid_and_keeps_the_total_mass():
         ("parameters:\n  rack.mesh_damping_ratio: {low: 0.0, high: 0.5, log: true}\n", "log range needs low > 0"),
         ("parameters: {}\nsampler: x\n", "sampler: unknown key"),
         ("parameters:\n  rack.mesh_damping_ratio: [1, 2]\n", "expected {low, high, log}"),
+        ("switches: [rack.mesh_damping_ratio]\n", "switches.rack.mesh_damping_ratio: a switch is"),
+        ("switches: [rack.nope_enabled]\n", "rack.nope_enabled: unknown key"),
+        ("switches: rack.current_loop_enabled\n", "switches: expected a list"),
     ],
 )
 def test_bad_calibration_files_are_one_line_errors_naming_the_key(tmp_path, text, match):
@@ -63,6 +66,22 @@ def test_members_are_paired_across_candidates_and_member_0_is_the_candidate():
     # clipped to the range
     edge = cal.member_values(cal.CalibrationSpec(spec.parameters, members=50, perturbation=10.0), {"a": 99.0, "b": 1})
     assert all(1.0 <= v["a"] <= 100.0 and 0.0 <= v["b"] <= 1.0 for v in edge)
+
+
+def test_a_switch_is_chosen_per_candidate_and_shared_by_its_members(tmp_path):
+    spec = cal.load_spec(write(tmp_path, "parameters:\n  rack.mesh_damping_ratio: {low: 0.2, high: 1.0}\n"
+                                         "switches: [rack.current_loop_enabled]\nmembers: 4\n"))  # fmt: skip
+    sw = spec.parameters[-1]
+    assert (sw.key, sw.switch) == ("rack.current_loop_enabled", True)
+    for choice in (0.0, 1.0):
+        members = cal.member_values(spec, {"rack.mesh_damping_ratio": 0.5, sw.key: choice})
+        assert {m[sw.key] for m in members} == {choice}  # never perturbed
+        assert len({m["rack.mesh_damping_ratio"] for m in members}) == 4  # the float one is
+        sets = spec.sets(members[1])
+        assert f"rack.current_loop_enabled={bool(choice)!r}" in sets
+    assert "rack.current_loop_enabled" not in cal._ensemble_yaml(spec, members[0])["ensemble"]["parameters"]
+    text = cal._rack_yaml(spec, {"rack.mesh_damping_ratio": 0.5, sw.key: 1.0}, 0.5, "s")
+    assert "current_loop_enabled: true" in text and "mesh_damping_ratio: 0.5" in text
 
 
 def test_each_member_runs_every_calibration_experiment_with_its_own_values_and_columns():
