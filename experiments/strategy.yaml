@@ -78,6 +78,13 @@ strategy:
     gap_motor2_um: 163.4         # thesis section 2.3: Δp_2
     disturbance_compensation: 0.0  # c: 0 leaves the force on the cart to the controller (2 τ_totref); 1: full DOB
     compensation_time_constant_s: 0.5  # T_c: the fast part of d̂ is countered, the PI's integral takes the rest
+    # b: only d̂'s changes beyond b per motor are countered. Static friction (143/2 ≈ 72 permille per motor at
+    # breakaway, section 4.4) enters d̂ whenever the cart stops; a 140 N weight is 180 permille per motor
+    # (140 N / (2 x 0.388 N/permille)). 0: every change (the behaviour before b existed)
+    compensation_deadband_permille: 0.0
+    # T_g: the reference must have rested this long before the compensation acts (a weight is hung on a resting
+    # cart, section 6.2; the step ends in the friction change of the cart stopping). 0: always
+    compensation_gate_s: 0.0
     # `dualmotor tune contact-keeping` varies these within [low, high] (config.validate_tunable: inside the
     # parameters' valid values)
     tunable:
@@ -89,3 +96,5 @@ strategy:
       observer_weight: [0.0, 1.0]
       disturbance_compensation: [0.0, 1.0]
       compensation_time_constant_s: [0.05, 5.0]
+      compensation_deadband_permille: [0.0, 150.0]
+      compensation_gate_s: [0.0, 1.5]

@@ -31,10 +31,13 @@ holding load (external force and static friction: both load the flanks the same 
 
 The torques
 -----------
-With D = 2 (τ_totref - c d̂) the total demand (what the motors must sum to; c = 0 by default: the controller's
-own demand, c > 0 adds the classical disturbance-observer compensation, which the observer sees through the
-measured torques) and s = ±1 the direction the controlling motor
-pushes, the controlling motor c and the other motor o get
+With D = 2 (τ_totref - c dz_b(d̂ - d̂_slow)) the total demand (what the motors must sum to; c = 0 by default:
+the controller's own demand; c > 0 adds the classical disturbance-observer compensation of d̂'s changes faster
+than T_c, d̂_slow a first-order lag of d̂, shrunk by the dead zone dz_b(x) = sign(x) max(|x| - b, 0) so that the
+static-friction transients of starting and stopping are left to the PI; with a gate T_g > 0 nothing is countered,
+and d̂_slow = d̂, until the reference has rested for T_g, so a stopping cart's friction change is never countered)
+and s = ±1 the direction the controlling
+motor pushes, the controlling motor c and the other motor o get
 
     τ_o = -s P,     τ_c = D + s P            (sum D, as without compensation)
 
@@ -51,7 +54,7 @@ pushes, the controlling motor c and the other motor o get
 
 Recorded: λ = P / P_0 clipped to [0, 1] (the degree of opposition), sign_trqctrl the sign of motor 2's torque
 while the motors pull against each other (as the bias strategies record it).  Memory: mem[2] v_Q, mem[3] d̂,
-mem[4] s, mem[5] the controlling motor (1 or 2), mem[6] P.
+mem[4] s, mem[5] the controlling motor (1 or 2), mem[6] P, mem[7] d̂_slow, mem[8] the reference's rest time [s].
 """
 
 from __future__ import annotations
@@ -67,6 +70,7 @@ from ._common import opposing_sign
 from .base import (
     MEM_LAMBDA,
     MEM_SIGN,
+    SIG_A_TRAJ,
     SIG_ENC_DIFF1,
     SIG_ENC_DIFF2,
     SIG_K,
@@ -76,6 +80,7 @@ from .base import (
     SIG_TAU_LIM,
     SIG_TAU_TOTREF,
     SIG_V_FLT,
+    SIG_V_TRAJ,
     Strategy,
 )
 
@@ -108,11 +113,21 @@ class ContactKeepingParams:
     compensation_time_constant_s: float = param(
         "s", "T_c: only the observed force's changes faster than T_c are countered (the integral keeps the rest)", gt=0
     )
+    compensation_deadband_permille: float = param(
+        "permille",
+        "b: the countered part of d̂ shrinks by b (per motor), so changes within static friction are left alone",
+        min=0,
+    )
+    compensation_gate_s: float = param(
+        "s",
+        "the compensation acts only once the reference has rested this long (0: always); until then d̂_slow = d̂",
+        min=0,
+    )
 
 
 # positions in prm (declaration order; tests/strategies/test_contact_keeping.py checks them)
-P_P0, P_PMIN, P_KAPPA, P_HYST, P_T_MS, P_W, P_B3, P_VF, P_GAP1, P_GAP2, P_COMP, P_TC = range(12)
-M_VQ, M_DHAT, M_S, M_CTRL, M_P, M_DSLOW = 2, 3, 4, 5, 6, 7
+P_P0, P_PMIN, P_KAPPA, P_HYST, P_T_MS, P_W, P_B3, P_VF, P_GAP1, P_GAP2, P_COMP, P_TC, P_DB, P_GATE = range(14)
+M_VQ, M_DHAT, M_S, M_CTRL, M_P, M_DSLOW, M_REST = 2, 3, 4, 5, 6, 7, 8
 
 
 @njit(cache=True, inline="always")
@@ -122,6 +137,16 @@ def observer_update(v_q, d_hat, v_flt, tau_fric_obs, tau_mean_meas, b3, t_s, h_s
     v_q = v_q + alpha * (v_flt - v_q)
     raw = tau_fric_obs + b3 * (v_flt - v_q) / t_s - tau_mean_meas
     return v_q, d_hat + alpha * (raw - d_hat)
+
+
+@njit(cache=True, inline="always")
+def dead_zone(x, band):
+    """x shrunk towards 0 by ``band`` (0 inside ±band); ``band = 0`` returns x exactly."""
+    if x > band:
+        return x - band
+    if x < -band:
+        return x + band
+    return 0.0
 
 
 @njit(cache=True, inline="always")
@@ -175,13 +200,20 @@ def contact_keeping_step(sig, prm, mem):
         mem[M_S] = 0.0
         mem[M_CTRL] = 1.0
         mem[M_DSLOW] = 0.0
+        mem[M_REST] = 0.0
     v_q, d_hat = observer_update(mem[M_VQ], mem[M_DHAT], v, fric, tau_mean, prm[P_B3], prm[P_T_MS] * 1e-3, h_s)
     mem[M_VQ] = v_q
     mem[M_DHAT] = d_hat
 
-    # the compensation counters d̂'s fast part only: d̂ - d̂_slow, d̂_slow a first-order lag of T_c
+    # the compensation counters d̂'s fast part only: d̂ - d̂_slow, d̂_slow a first-order lag of T_c; the dead
+    # zone keeps it off the friction transients of starting and stopping (static friction enters d̂ at rest)
     mem[M_DSLOW] += (1.0 - math.exp(-h_s / prm[P_TC])) * (d_hat - mem[M_DSLOW])
-    demand = 2.0 * (sig[SIG_TAU_TOTREF] - prm[P_COMP] * (d_hat - mem[M_DSLOW]))
+    # the gate: while the reference moves and for P_GATE after it rests, nothing is countered and the baseline
+    # follows d̂, so the friction change of the cart coming to rest is never taken for a disturbance
+    mem[M_REST] = mem[M_REST] + h_s if (sig[SIG_V_TRAJ] == 0.0 and sig[SIG_A_TRAJ] == 0.0) else 0.0
+    if mem[M_REST] < prm[P_GATE]:
+        mem[M_DSLOW] = d_hat
+    demand = 2.0 * (sig[SIG_TAU_TOTREF] - prm[P_COMP] * dead_zone(d_hat - mem[M_DSLOW], prm[P_DB]))
     w = prm[P_W]
     z = (1.0 - w) * demand - w * 2.0 * d_hat
     s = direction_with_hysteresis(mem[M_S], z, prm[P_HYST])

@@ -28,6 +28,17 @@ def test_parameter_positions_match_the_step_function():
     assert idx["observer_friction_velocity_mm_s"] == ck.P_VF
     assert (idx["gap_motor1_um"], idx["gap_motor2_um"]) == (ck.P_GAP1, ck.P_GAP2)
     assert idx["disturbance_compensation"] == ck.P_COMP and idx["compensation_time_constant_s"] == ck.P_TC
+    assert idx["compensation_deadband_permille"] == ck.P_DB
+
+
+@pytest.mark.parametrize("band", [0.0, 0.5, 72.0])
+def test_dead_zone_shrinks_by_the_band_and_is_exact_at_zero(band):
+    xs = [-200.0, -72.5, -1e-9, 0.0, 3.0, 71.9, 200.0]
+    got = [ck.dead_zone.py_func(x, band) for x in xs]
+    want = [math.copysign(max(abs(x) - band, 0.0), x) if abs(x) > band else 0.0 for x in xs]
+    assert got == want
+    if band == 0.0:
+        assert got == xs  # bit for bit: b = 0 is the strategy as it was
 
 
 def test_observer_converges_to_a_constant_force_as_the_closed_form():
@@ -152,3 +163,27 @@ def test_weight_never_takes_both_motors_off_their_flanks(run):
     assert any(min(c) >= 1 for (name, _, _), c in per_window.items() if name == "none")
     assert all(min(c) == 0 for (name, _, _), c in per_window.items() if name == "contact-keeping")
     assert worst["contact-keeping"] < 0.5 * worst["none"]
+
+
+def test_the_gate_holds_the_compensation_off_until_the_reference_has_rested(stepper):
+    """c = 1, T_g = 0.2 s: while the reference moves and for 0.2 s after, the motors sum to 2 τ_totref exactly
+    (nothing countered, the baseline follows d̂); a force that then grows is countered (the sum departs)."""
+    st = stepper(S, **{**TEST_PARAMS, "disturbance_compensation": 1.0, "compensation_gate_s": 0.2})
+    sums = []
+    for k in range(1000):
+        moving = k < 300
+        d = 0.0 if k < 600 else min(90.0, 0.9 * (k - 600))  # per-motor permille, growing from t = 0.6 s
+        ref = dict(v_traj=50.0, a_traj=0.0) if moving else {}
+        t1, t2, _, _ = st(tau_totref=-d, tau1_meas=-d, tau2_meas=-d, enc_diff1=0.0, enc_diff2=-0.1634,
+                          tau_fric=65.0, v_flt=50.0 if moving else 0.0, **ref)  # fmt: skip
+        sums.append(t1 + t2 + 2.0 * d)
+    assert max(abs(x) for x in sums[:495]) < 1e-9  # moving, then the first 0.2 s at rest: nothing countered
+    assert abs(sums[520]) > 0.0  # the gate opens after 0.2 s: the friction change still in d̂ is countered
+    assert max(abs(x) for x in sums[650:]) > 10.0  # the growing force is countered beyond the PI's demand
+    # without the gate the observer's friction change at the stop (65 -> 0 permille) is countered at once
+    st0 = stepper(S, **{**TEST_PARAMS, "disturbance_compensation": 1.0})
+    for k in range(400):
+        moving = k < 300
+        t1, t2, _, _ = st0(tau_totref=0.0, tau1_meas=0.0, tau2_meas=0.0, enc_diff1=0.0, enc_diff2=-0.1634,
+                           tau_fric=65.0, v_flt=50.0 if moving else 0.0, v_traj=50.0 if moving else 0.0)  # fmt: skip
+    assert abs(t1 + t2) > 10.0
