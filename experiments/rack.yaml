@@ -53,6 +53,22 @@ rack:
   friction_presliding_damping_ratio: 1.0
   friction_presliding_elastic_fraction: 0.9
   friction_stick_velocity_mm_s: 1.0e-3   # Karnopp model only
+  # Friction in the motors and gearboxes with its own stiction (rack/motor_friction.py), off until calibration
+  # chooses it. Thesis section 6.1 ("the second motor added more friction") for the small limit cycles; section
+  # 4.4's single-motor breakaway of 143 permille against the dual-motor Coulomb level of 2 x 47.7 (eq. 4.7)
+  # leaves ~48 permille of breakaway that back-driving motor 2's gearbox may carry. Each motor's breakaway is
+  # stiction_ratio x its Coulomb share; the rail keeps the rest of the identified F_S, F_C, F_v (totals unchanged
+  # by construction, so the identification reads the same); the rail's breakaway must stay >= its Coulomb level
+  # (ratio <= (F_S - f F_C) / ((1 - f) F_C): 6.0 at f = 0.9, 2.67 at f = 0.7, 2.0 at f = 0.5).
+  motor_friction_enabled: false
+  # Physical argument: a greased gear mesh with shaft seals and preloaded bearings breaks away at ~2-3x its
+  # running torque (boundary lubrication at rest, hydrodynamic once turning), above the rack's overall 1.5;
+  # 2.5 is the middle. Hypothesis to calibrate, not a measurement.
+  motor_friction_stiction_ratio: 2.5
+  # Oil/grease churning in a gearbox is speed-dependent while a profile rail guide is mostly Coulomb, so the
+  # motors may carry more of the viscous term than of the Coulomb level; no measurement separates them (eq. 4.7
+  # is the total): an even split as the uninformed middle.
+  motor_friction_viscous_fraction: 0.5
 
   # --- drives (thesis section 2.1-2.2) ---------------------------------------------------------------------
   current_loop_enabled: true

@@ -13,6 +13,7 @@ from numba import njit
 from .friction import karnopp_friction_n, lugre_alpha, lugre_force_n, lugre_peak_update, lugre_z_update
 from .mesh import mesh_force_n
 from .motor import available_torque_permille, current_loop_step_permille
+from .motor_friction import motor_friction, rail_friction
 from .state import RackState
 
 
@@ -35,6 +36,28 @@ def _body_step(x, v, z, zp, f_other, share, sigma1, inv_mass, rp, dt):
     if v * v_new < 0.0 and abs(f_other) <= share * rp.f_break:
         v_new = 0.0  # friction alone cannot reverse a body: it stops, then sticks or breaks away
     return x + dt * v_new, v_new, z, zp
+
+
+@njit(cache=True, inline="always")
+def _substep_own_friction(s, x_c, v_c, z_c, zp_c, v_1, v_2, f_1, f_2, t_1, t_2, f_cart, rp, dt_s):
+    """The three bodies' step when each carries its own friction curve (``rack.motor_friction_enabled``).
+
+    The same step as the shared-curve path, with the rail's and the motors' own :class:`.motor_friction.BodyFriction`
+    (share 1) in place of the rack tuple and its shares.
+    """
+    x_1, x_2 = s.x_1_m, s.x_2_m
+    fm_1 = mesh_force_n(x_1 - x_c, v_1 - v_c, rp.half_gap_1, rp.k_mesh, rp.c_mesh_1)
+    fm_2 = mesh_force_n(x_2 - x_c, v_2 - v_c, rp.half_gap_2, rp.k_mesh, rp.c_mesh_2)
+    bc = rail_friction(rp)
+    bm = motor_friction(rp)
+    x_c, v_c, z_c, zp_c = _body_step(x_c, v_c, z_c, zp_c, f_cart + fm_1 + fm_2, 1.0, rp.mf_s1_c, rp.inv_m_c, bc, dt_s)
+    x_1, v_1, z_1, zp_1 = _body_step(x_1, v_1, s.z_1_m, s.zp_1_m, f_1 - fm_1, 1.0, rp.mf_s1_1, rp.inv_m_1, bm, dt_s)
+    x_2, v_2, z_2, zp_2 = _body_step(x_2, v_2, s.z_2_m, s.zp_2_m, f_2 - fm_2, 1.0, rp.mf_s1_2, rp.inv_m_2, bm, dt_s)
+    return RackState(
+        x_c_m=x_c, v_c_m_s=v_c, x_1_m=x_1, v_1_m_s=v_1, x_2_m=x_2, v_2_m_s=v_2,
+        tau_1_permille=t_1, tau_2_permille=t_2,
+        z_c_m=z_c, z_1_m=z_1, z_2_m=z_2, zp_c_m=zp_c, zp_1_m=zp_1, zp_2_m=zp_2,
+    )  # fmt: skip
 
 
 @njit(cache=True, inline="always")
@@ -96,6 +119,9 @@ def rack_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, a
             tau_1_permille=t_1, tau_2_permille=t_2,
             z_c_m=z_c, z_1_m=s.z_1_m, z_2_m=s.z_2_m, zp_c_m=zp_c, zp_1_m=s.zp_1_m, zp_2_m=s.zp_2_m,
         )  # fmt: skip
+
+    if rp.mf_on > 0.0:
+        return _substep_own_friction(s, x_c, v_c, z_c, zp_c, v_1, v_2, f_1, f_2, t_1, t_2, f_cart, rp, dt_s)
 
     x_1, x_2 = s.x_1_m, s.x_2_m
     fm_1 = mesh_force_n(x_1 - x_c, v_1 - v_c, rp.half_gap_1, rp.k_mesh, rp.c_mesh_1)

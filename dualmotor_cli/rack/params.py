@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 from ..constants import LIN_ENCODER_MM_PER_TICK, MOTOR_ENCODER_MM_PER_TICK, N_PER_PERMILLE
 from ..defaults import from_yaml, param
+from .motor_friction import split_friction
 
 
 @dataclass(frozen=True)
@@ -60,6 +61,14 @@ class RackParams:
         lt=1,
     )
     friction_stick_velocity_mm_s: float = param("mm/s", "Karnopp stick band half-width", gt=0)
+    # --- motor/gearbox friction with its own stiction (rack/motor_friction.py; thesis section 6.1) -----------
+    motor_friction_enabled: bool = param("", "false: every body carries a share of one friction curve")
+    motor_friction_stiction_ratio: float = param(
+        "", "each motor+gearbox's breakaway over its Coulomb level F_S,m / F_C,m (the rail keeps the rest)", min=1
+    )
+    motor_friction_viscous_fraction: float = param(
+        "", "share of the viscous (and quadratic) friction in the two motors+gearboxes together", min=0, max=1
+    )
 
     # --- drives -------------------------------------------------------------------------------------------
     current_loop_enabled: bool = param("", "false: ideal current loop (torque = command at once)")
@@ -77,6 +86,10 @@ class RackParams:
     # --- optional effects -------------------------------------------------------------------------------
     position_force_n_per_mm: float = param("N/mm", "weak position-dependent force on the cart")
 
+    def __post_init__(self):
+        if self.motor_friction_enabled:
+            _motor_friction_split(self)  # the rail must keep a breakaway at least its Coulomb level
+
 
 #: SI quantities the numba core uses; built by :func:`rack_numeric`.
 def _floats(t):
@@ -93,8 +106,48 @@ RackNumeric = namedtuple(
         "share_c", "share_m", "v_stick", "sigma0", "inv_sigma0", "z_ba", "sigma1_c", "sigma1_1", "sigma1_2",
         "cl_on", "tau_cl", "tau_lim", "sl_on", "v_noload", "delay",
         "quant", "tquant", "s_lin_m", "s_mot_m", "start_m", "k_pos", "kf",
+        # each body's own friction (motor_friction_enabled; rack/motor_friction.py): rail _c, each motor _m
+        "mf_on", "mf_fb_c", "mf_fc_c", "mf_fv_c", "mf_fq_c", "mf_s0_c", "mf_is0_c", "mf_zba_c", "mf_s1_c",
+        "mf_fb_m", "mf_fc_m", "mf_fv_m", "mf_fq_m", "mf_s0_m", "mf_is0_m", "mf_zba_m", "mf_s1_1", "mf_s1_2",
     ],
 )  # fmt: skip
+
+
+def _motor_friction_split(p: RackParams) -> dict[str, dict[str, float]]:
+    """The rail's and each motor's own friction in SI (:func:`.motor_friction.split_friction`)."""
+    sigma0 = p.friction_presliding_stiffness_n_per_um * 1e6
+    return split_friction(
+        p.friction_breakaway_n,
+        p.friction_coulomb_n,
+        p.friction_viscous_n_per_mm_s * 1e3,
+        p.friction_quadratic_n_per_mm2_s2 * 1e6,
+        sigma0,
+        p.friction_presliding_elastic_fraction,
+        p.friction_rail_fraction,
+        p.motor_friction_stiction_ratio,
+        p.motor_friction_viscous_fraction,
+    )
+
+
+def _motor_friction_fields(p: RackParams) -> dict[str, float]:
+    """The ``mf_*`` fields of :data:`RackNumeric`: all zero (unused) unless motor friction is on."""
+    names = [n for n in RackNumeric._fields if n.startswith("mf_")]
+    if not (p.motor_friction_enabled and p.friction_enabled and p.backlash_enabled):
+        return dict.fromkeys(names, 0.0)  # rigid meshes: one body carrying the identified total curve
+    sp = _motor_friction_split(p)
+    zeta_f = p.friction_presliding_damping_ratio
+    out = {"mf_on": 1.0}
+    for body, tag in (("rail", "c"), ("motor", "m")):
+        b = sp[body]
+        out |= {
+            f"mf_fb_{tag}": b["f_break"], f"mf_fc_{tag}": b["f_coulomb"], f"mf_fv_{tag}": b["f_viscous"],
+            f"mf_fq_{tag}": b["f_quadratic"], f"mf_s0_{tag}": b["sigma0"], f"mf_is0_{tag}": 1.0 / b["sigma0"],
+            f"mf_zba_{tag}": b["z_ba"],
+        }  # fmt: skip
+    out["mf_s1_c"] = 2.0 * zeta_f * math.sqrt(sp["rail"]["sigma0"] * p.cart_mass_kg)
+    out["mf_s1_1"] = 2.0 * zeta_f * math.sqrt(sp["motor"]["sigma0"] * p.motor1_mass_kg)
+    out["mf_s1_2"] = 2.0 * zeta_f * math.sqrt(sp["motor"]["sigma0"] * p.motor2_mass_kg)
+    return out
 
 
 def rack_numeric(p: RackParams) -> RackNumeric:
@@ -160,5 +213,6 @@ def rack_numeric(p: RackParams) -> RackNumeric:
             start_m=p.start_position_mm * 1e-3,
             k_pos=p.position_force_n_per_mm * 1e3,
             kf=N_PER_PERMILLE,
+            **_motor_friction_fields(p),
         )
     )
