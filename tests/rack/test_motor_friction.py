@@ -131,9 +131,8 @@ def _records(*sets, experiment="step"):
 )
 def test_switched_off_the_parameters_change_nothing_switched_on_they_do(experiment, sets):
     base = _records(*sets, experiment=experiment)
-    moved = _records(
-        *sets, "rack.motor_friction_stiction_ratio=4.0", "rack.motor_friction_viscous_fraction=0.9", experiment=experiment
-    )
+    unused = ("rack.motor_friction_stiction_ratio=4.0", "rack.motor_friction_viscous_fraction=0.9")
+    moved = _records(*sets, *unused, experiment=experiment)
     assert np.array_equal(base.view(np.uint64), moved.view(np.uint64))
     on = _records(*sets, "rack.motor_friction_enabled=true", experiment=experiment)
     assert not np.array_equal(base, on)
@@ -143,3 +142,20 @@ def test_params_field_defaults_are_valid_together():
     p = RackParams()
     assert not p.motor_friction_enabled
     dataclasses.replace(p, motor_friction_enabled=True)  # the YAML defaults pass the rail check
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("quantized", [False, True])
+def test_halving_the_substep_with_motor_friction_on_changes_the_step_metrics_by_less_than_1_percent(quantized):
+    on = [f"rack.{k}={str(v).lower()}" for k, v in ON.items()]
+    if not quantized:
+        on.append("rack.torque_quantization_enabled=false")  # as tests/test_convergence.py: the integrator alone
+    m = {n: runner.simulate_run(runner.resolve("step", sets=[f"simulation.substeps={n}", *on]))[1] for n in (20, 40)}
+    # IAE and peak error only: the overshoot (~13 um) and the settling time come from a stick-slip breakaway
+    # and move by 1-4 % / 1-9 % between 20, 40 and 80 substeps, as on the shared-curve rack at rail fraction 0.8
+    # (8.5 / 10.8 / 10.9 um): a threshold event, not the integrator's error
+    for name in ("iae_mm_s", "max_abs_error_mm"):
+        a, b = m[20][name], m[40][name]
+        assert a is not None and b is not None, f"{name} undefined: the step did not settle"
+        assert abs(a - b) <= 0.01 * max(abs(a), abs(b)), f"{name}: {a} (20 substeps) vs {b} (40)"
+
