@@ -158,4 +158,3 @@ def test_halving_the_substep_with_motor_friction_on_changes_the_step_metrics_by_
         a, b = m[20][name], m[40][name]
         assert a is not None and b is not None, f"{name} undefined: the step did not settle"
         assert abs(a - b) <= 0.01 * max(abs(a), abs(b)), f"{name}: {a} (20 substeps) vs {b} (40)"
-
