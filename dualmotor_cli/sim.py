@@ -39,6 +39,7 @@ from .control.params import ControllerNumeric
 from .control.pi import integral_gain_permille_per_mm, integral_update_permille, proportional_part_permille
 from .control.velocity import velocity_lowpass_mm_s, velocity_unfiltered_mm_s
 from .rack.dynamics import position_lead_s, rack_substep
+from .rack.gearbox import check_substep
 from .rack.motor import current_loop_coefficients
 from .rack.params import RackNumeric
 from .rack.sensors import drive_command_permille, read_sensors, sensor_zero
@@ -349,6 +350,7 @@ def prepare(
         substeps = defaults.value("simulation.substeps")
     if int(substeps) < 1:
         raise ValueError("substeps must be >= 1")
+    check_substep(rack, controller.h / int(substeps))  # light pinions on stiff gearboxes need short substeps
     step = strategy.step
     if hasattr(step, "compile"):
         step.compile(STEP_SIG)  # no-op once compiled; makes the dispatcher usable as a first-class function

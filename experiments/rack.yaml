@@ -72,3 +72,22 @@ rack:
 
   # --- optional effects ------------------------------------------------------------------------------------
   position_force_n_per_mm: 0.0  # b1 of eq. 4.12 is tiny: no position-dependent force by default
+
+  # --- gearbox torsional compliance (issue 10 item 6; dualmotor_cli/rack/gearbox.py, docs/rack-model.md) ----
+  # Off: the thesis treats the gearbox as rigid and all of Δp as rail backlash (section 2.3). On, each motor's
+  # mass splits into a rotor side (encoder, drive torque, the motor's friction share) and a pinion side joined
+  # by a spring-damper; the backlash mesh acts between the pinion and the cart.
+  gearbox_compliance_enabled: false
+  # Rack-equivalent k = c_t2 / r_p^2, r_p = N_gear x 0.81655 mm = 16.33 mm (section 2.2), c_t2 [N m/rad] =
+  # c_t2 [N m/arcmin] x 10800/pi: 1 N m/arcmin = 12.9 N/um. The drive's 6.3 N m peak at the output
+  # (u_max x N_gear) is a 40-60 mm frame precision planetary gearhead, whose catalogue torsional rigidity is
+  # ~1-7 N m/arcmin (manufacturers' data sheets of this class); motor shaft, coupling and pinion shaft in
+  # series soften it. 20 N/um = 1.55 N m/arcmin, a 40 mm frame with its couplings (derived).
+  gearbox_stiffness_n_per_um: 20.0
+  # Gear trains are lightly damped (structural and oil damping of a few percent of critical is the usual
+  # modal value of geared drives); 0.05 (physical argument).
+  gearbox_damping_ratio: 0.05
+  # Pinion side as rack-equivalent mass J / r_p^2: a steel pinion of r_p = 16.3 mm and ~20 mm face is ~0.07 kg
+  # (J = m r^2 / 2), the planet carrier, planets and output shaft of a 40-60 mm gearhead reflected at the
+  # output add a few tenths; 0.5 kg (derived). Must stay below each motor's mass (it is taken out of it).
+  gearbox_pinion_mass_kg: 0.5

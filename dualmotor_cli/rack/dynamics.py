@@ -11,6 +11,7 @@ integrated exactly, so the all-effects-off rack matches a zero-order-hold discre
 from numba import njit
 
 from .friction import karnopp_friction_n, lugre_alpha, lugre_force_n, lugre_peak_update, lugre_z_update
+from .gearbox import gearbox_force_n
 from .mesh import mesh_force_n
 from .motor import available_torque_permille, current_loop_step_permille
 from .state import RackState
@@ -72,6 +73,8 @@ def rack_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, a
     RackState
         The state at the end of the substep.
     """
+    if rp.gear_on > 0.0:
+        return _geared_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl)
     v_1, v_2 = s.v_1_m_s, s.v_2_m_s
     t_1, t_2 = s.tau_1_permille, s.tau_2_permille
     # The force over the substep is the current loop's average torque, which keeps the step second order.
@@ -95,6 +98,7 @@ def rack_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, a
             x_c_m=x_c, v_c_m_s=v_new, x_1_m=x_c, v_1_m_s=v_new, x_2_m=x_c, v_2_m_s=v_new,
             tau_1_permille=t_1, tau_2_permille=t_2,
             z_c_m=z_c, z_1_m=s.z_1_m, z_2_m=s.z_2_m, zp_c_m=zp_c, zp_1_m=s.zp_1_m, zp_2_m=s.zp_2_m,
+            xp_1_m=s.xp_1_m, vp_1_m_s=s.vp_1_m_s, xp_2_m=s.xp_2_m, vp_2_m_s=s.vp_2_m_s,
         )  # fmt: skip
 
     x_1, x_2 = s.x_1_m, s.x_2_m
@@ -113,4 +117,50 @@ def rack_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, a
         x_c_m=x_c, v_c_m_s=v_c, x_1_m=x_1, v_1_m_s=v_1, x_2_m=x_2, v_2_m_s=v_2,
         tau_1_permille=t_1, tau_2_permille=t_2,
         z_c_m=z_c, z_1_m=z_1, z_2_m=z_2, zp_c_m=zp_c, zp_1_m=zp_1, zp_2_m=zp_2,
+        xp_1_m=s.xp_1_m, vp_1_m_s=s.vp_1_m_s, xp_2_m=s.xp_2_m, vp_2_m_s=s.vp_2_m_s,
+    )  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def _geared_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl):
+    """:func:`rack_substep` with gearbox compliance (:mod:`.gearbox`): rotor - gearbox - pinion - mesh - cart.
+
+    The drive torque and the motor's friction share act on the rotor (the motor's bearings and seals and the
+    gearhead's input stage carry most of a geared motor's no-load friction); the pinion side is frictionless.
+    Its own branch, so the switched-off rack keeps its rounding bit for bit (docs/rack-model.md, recipe).
+    """
+    v_1, v_2 = s.v_1_m_s, s.v_2_m_s
+    t_1, t_2 = s.tau_1_permille, s.tau_2_permille
+    tgt_1 = available_torque_permille(cmd1_permille, v_1, rp.tau_lim, rp.v_noload, rp.sl_on)
+    tgt_2 = available_torque_permille(cmd2_permille, v_2, rp.tau_lim, rp.v_noload, rp.sl_on)
+    f_1 = rp.kf * (tgt_1 + (t_1 - tgt_1) * avg_cl)
+    f_2 = rp.kf * (tgt_2 + (t_2 - tgt_2) * avg_cl)
+    t_1 = current_loop_step_permille(t_1, tgt_1, alpha_cl)
+    t_2 = current_loop_step_permille(t_2, tgt_2, alpha_cl)
+    x_c, v_c = s.x_c_m, s.v_c_m_s
+    f_cart = f_ext_n + rp.k_pos * (x_c + rp.start_m)
+    x_1, x_2 = s.x_1_m, s.x_2_m
+    xp_1, vp_1, xp_2, vp_2 = s.xp_1_m, s.vp_1_m_s, s.xp_2_m, s.vp_2_m_s
+    fg_1 = gearbox_force_n(x_1 - xp_1, v_1 - vp_1, rp.k_gear, rp.c_gear_1)
+    fg_2 = gearbox_force_n(x_2 - xp_2, v_2 - vp_2, rp.k_gear, rp.c_gear_2)
+    fm_1 = mesh_force_n(xp_1 - x_c, vp_1 - v_c, rp.half_gap_1, rp.k_mesh, rp.c_mesh_p1)
+    fm_2 = mesh_force_n(xp_2 - x_c, vp_2 - v_c, rp.half_gap_2, rp.k_mesh, rp.c_mesh_p2)
+    x_c, v_c, z_c, zp_c = _body_step(
+        x_c, v_c, s.z_c_m, s.zp_c_m, f_cart + fm_1 + fm_2, rp.share_c, rp.sigma1_c, rp.inv_m_c, rp, dt_s
+    )
+    x_1, v_1, z_1, zp_1 = _body_step(
+        x_1, v_1, s.z_1_m, s.zp_1_m, f_1 - fg_1, rp.share_m, rp.sigma1_1, rp.inv_m_r1, rp, dt_s
+    )
+    x_2, v_2, z_2, zp_2 = _body_step(
+        x_2, v_2, s.z_2_m, s.zp_2_m, f_2 - fg_2, rp.share_m, rp.sigma1_2, rp.inv_m_r2, rp, dt_s
+    )
+    vp_1 = vp_1 + dt_s * (fg_1 - fm_1) * rp.inv_m_p
+    vp_2 = vp_2 + dt_s * (fg_2 - fm_2) * rp.inv_m_p
+    xp_1 = xp_1 + dt_s * vp_1
+    xp_2 = xp_2 + dt_s * vp_2
+    return RackState(
+        x_c_m=x_c, v_c_m_s=v_c, x_1_m=x_1, v_1_m_s=v_1, x_2_m=x_2, v_2_m_s=v_2,
+        tau_1_permille=t_1, tau_2_permille=t_2,
+        z_c_m=z_c, z_1_m=z_1, z_2_m=z_2, zp_c_m=zp_c, zp_1_m=zp_1, zp_2_m=zp_2,
+        xp_1_m=xp_1, vp_1_m_s=vp_1, xp_2_m=xp_2, vp_2_m_s=vp_2,
     )  # fmt: skip

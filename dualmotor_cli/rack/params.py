@@ -77,6 +77,27 @@ class RackParams:
     # --- optional effects -------------------------------------------------------------------------------
     position_force_n_per_mm: float = param("N/mm", "weak position-dependent force on the cart")
 
+    # --- gearbox torsional compliance (issue 10 item 6; rack/gearbox.py) ----------------------------------
+    gearbox_compliance_enabled: bool = param(
+        "", "false: rigid gearboxes (encoder and pinion one body); only with backlash_enabled"
+    )
+    gearbox_stiffness_n_per_um: float = param(
+        "N/um", "rack-equivalent torsional stiffness c_t2 / r_p^2 between rotor and pinion", gt=0, max=1000
+    )
+    gearbox_damping_ratio: float = param("", "gearbox damping as a ratio of critical (rotor vs pinion)", min=0, max=2)
+    gearbox_pinion_mass_kg: float = param(
+        "kg", "pinion + output stage as rack-equivalent mass (taken out of each motor's mass)", gt=0
+    )
+
+    def __post_init__(self):
+        if self.gearbox_compliance_enabled and self.gearbox_pinion_mass_kg >= min(
+            self.motor1_mass_kg, self.motor2_mass_kg
+        ):
+            raise ValueError(
+                f"gearbox_pinion_mass_kg ({self.gearbox_pinion_mass_kg:g}) must be below each motor's mass "
+                "(it is part of it)"
+            )
+
 
 #: SI quantities the numba core uses; built by :func:`rack_numeric`.
 def _floats(t):
@@ -93,6 +114,8 @@ RackNumeric = namedtuple(
         "share_c", "share_m", "v_stick", "sigma0", "inv_sigma0", "z_ba", "sigma1_c", "sigma1_1", "sigma1_2",
         "cl_on", "tau_cl", "tau_lim", "sl_on", "v_noload", "delay",
         "quant", "tquant", "s_lin_m", "s_mot_m", "start_m", "k_pos", "kf",
+        "gear_on", "k_gear", "c_gear_1", "c_gear_2", "m_p", "inv_m_p", "inv_m_r1", "inv_m_r2",
+        "c_mesh_p1", "c_mesh_p2",
     ],
 )  # fmt: skip
 
@@ -113,6 +136,13 @@ def rack_numeric(p: RackParams) -> RackNumeric:
     zeta_f = p.friction_presliding_damping_ratio
     # with rigid meshes the cart's bristles carry the whole rack
     m_c_eff = p.cart_mass_kg if p.backlash_enabled else p.cart_mass_kg + p.motor1_mass_kg + p.motor2_mass_kg
+    # gearbox compliance: the pinion side m_p leaves each motor's mass; the gearbox damping refers to the
+    # rotor-pinion pair, the mesh damping (with the gearbox on) to the pinion-cart pair that now collides
+    k_g = p.gearbox_stiffness_n_per_um * 1e6
+    m_p = p.gearbox_pinion_mass_kg
+    m_r1 = max(p.motor1_mass_kg - m_p, 1e-9 * p.motor1_mass_kg)  # only used with the gearbox on (m_p < m_i)
+    m_r2 = max(p.motor2_mass_kg - m_p, 1e-9 * p.motor2_mass_kg)
+    mu_p = m_p * p.cart_mass_kg / (m_p + p.cart_mass_kg)
     return _floats(
         RackNumeric(
             m_c=p.cart_mass_kg,
@@ -160,5 +190,15 @@ def rack_numeric(p: RackParams) -> RackNumeric:
             start_m=p.start_position_mm * 1e-3,
             k_pos=p.position_force_n_per_mm * 1e3,
             kf=N_PER_PERMILLE,
+            gear_on=1.0 if (p.gearbox_compliance_enabled and p.backlash_enabled) else 0.0,
+            k_gear=k_g,
+            c_gear_1=2.0 * p.gearbox_damping_ratio * math.sqrt(k_g * m_r1 * m_p / (m_r1 + m_p)),
+            c_gear_2=2.0 * p.gearbox_damping_ratio * math.sqrt(k_g * m_r2 * m_p / (m_r2 + m_p)),
+            m_p=m_p,
+            inv_m_p=1.0 / m_p,
+            inv_m_r1=1.0 / m_r1,
+            inv_m_r2=1.0 / m_r2,
+            c_mesh_p1=2.0 * p.mesh_damping_ratio * math.sqrt(k * mu_p),
+            c_mesh_p2=2.0 * p.mesh_damping_ratio * math.sqrt(k * mu_p),
         )
     )

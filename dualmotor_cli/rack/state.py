@@ -2,7 +2,9 @@
 
 The state is a :class:`RackState` named tuple of floats (numba compiles it to the same registers as a plain tuple,
 so naming the fields costs nothing).  Positions are rack-equivalent and measured so that ``x_i_m - x_c_m`` is
-pinion i's place in its gap relative to the gap's centre; torques are the drives' applied torques.
+pinion i's place in its gap relative to the gap's centre; torques are the drives' applied torques.  With
+gearbox compliance on (:mod:`.gearbox`), ``x_i_m`` is motor i's rotor (what its encoder reads) and the pinion
+is ``xp_i_m``: the gap is then ``xp_i_m - x_c_m``.
 
 Adding a state variable (a new physical effect, recipe in ``docs/rack-model.md``): add its field to
 :data:`STATE_FIELDS`, give it a value in :func:`initial_state`, and advance it in
@@ -27,6 +29,7 @@ STATE_FIELDS = (
     "tau_1_permille", "tau_2_permille",  # applied drive torques (current loop output)
     "z_c_m", "z_1_m", "z_2_m",  # LuGre bristle deflection of rail, motor 1, motor 2
     "zp_c_m", "zp_1_m", "zp_2_m",  # each one's last turning-point deflection (Masing memory)
+    "xp_1_m", "vp_1_m_s", "xp_2_m", "vp_2_m_s",  # pinion sides with gearbox compliance (else unused, 0)
 )  # fmt: skip
 
 RackState = namedtuple("RackState", STATE_FIELDS)
@@ -67,10 +70,14 @@ def initial_state(rp):
     # values first: numba cannot compile a call with many keyword arguments and conditional expressions in them
     x_1 = rp.flank_1 * rp.half_gap_1 if rp.rigid == 0.0 else 0.0
     x_2 = rp.flank_2 * rp.half_gap_2 if rp.rigid == 0.0 else 0.0
+    # an unwound gearbox: the pinion where its rotor is
+    xp_1 = x_1 if rp.gear_on > 0.0 else 0.0
+    xp_2 = x_2 if rp.gear_on > 0.0 else 0.0
     return RackState(
         x_c_m=0.0, v_c_m_s=0.0, x_1_m=x_1, v_1_m_s=0.0, x_2_m=x_2, v_2_m_s=0.0,
         tau_1_permille=0.0, tau_2_permille=0.0,
         z_c_m=0.0, z_1_m=0.0, z_2_m=0.0, zp_c_m=0.0, zp_1_m=0.0, zp_2_m=0.0,
+        xp_1_m=xp_1, vp_1_m_s=0.0, xp_2_m=xp_2, vp_2_m_s=0.0,
     )  # fmt: skip
 
 
@@ -90,8 +97,11 @@ def observe(s, rp, lead_s):
     -------
     RackObservation
         Positions [m], gap positions [m], motor speeds [m/s], applied torques [permille], contact sides (+1
-        forward flank, -1 backward, 0 free in the gap; rigid meshes always touch, +1).
+        forward flank, -1 backward, 0 free in the gap; rigid meshes always touch, +1).  With gearbox
+        compliance the motor positions and speeds are the rotors' (the encoders) and the gaps the pinions'.
     """
+    if rp.gear_on > 0.0:
+        return _observe_geared(s, rp, lead_s)
     x_c = s.x_c_m - lead_s * s.v_c_m_s
     x_1 = s.x_1_m - lead_s * s.v_1_m_s
     x_2 = s.x_2_m - lead_s * s.v_2_m_s
@@ -115,6 +125,42 @@ def observe(s, rp, lead_s):
 
 
 @njit(cache=True, inline="always")
+def _observe_geared(s, rp, lead_s):
+    """:func:`observe` with gearbox compliance: encoders read the rotors, the gaps are pinion minus cart."""
+    x_c = s.x_c_m - lead_s * s.v_c_m_s
+    gap_1 = (s.xp_1_m - lead_s * s.vp_1_m_s) - x_c
+    gap_2 = (s.xp_2_m - lead_s * s.vp_2_m_s) - x_c
+    return RackObservation(
+        x_c,
+        s.x_1_m - lead_s * s.v_1_m_s,
+        s.x_2_m - lead_s * s.v_2_m_s,
+        gap_1,
+        gap_2,
+        s.v_1_m_s,
+        s.v_2_m_s,
+        s.tau_1_permille,
+        s.tau_2_permille,
+        float(mesh_contact_side(gap_1, rp.half_gap_1)),
+        float(mesh_contact_side(gap_2, rp.half_gap_2)),
+    )
+
+
+@njit(cache=True, inline="always")
+def _check_geared(s, rp):
+    """:func:`check_state`'s extra checks of the pinions with gearbox compliance."""
+    if not (math.isfinite(s.xp_1_m) and math.isfinite(s.xp_2_m)):
+        return STATUS_NAN
+    if abs(s.vp_1_m_s) > RUNAWAY_SPEED_M_S or abs(s.vp_2_m_s) > RUNAWAY_SPEED_M_S:
+        return STATUS_RUNAWAY
+    if (
+        abs(s.xp_1_m - s.x_c_m) > rp.half_gap_1 + RUNAWAY_PENETRATION_M
+        or abs(s.xp_2_m - s.x_c_m) > rp.half_gap_2 + RUNAWAY_PENETRATION_M
+    ):
+        return STATUS_RUNAWAY
+    return STATUS_OK
+
+
+@njit(cache=True, inline="always")
 def check_state(s, rp):
     """:data:`STATUS_OK`, or why the integration must stop: :data:`STATUS_NAN` or :data:`STATUS_RUNAWAY`.
 
@@ -125,6 +171,8 @@ def check_state(s, rp):
         return STATUS_NAN
     if abs(s.v_c_m_s) > RUNAWAY_SPEED_M_S or abs(s.v_1_m_s) > RUNAWAY_SPEED_M_S or abs(s.v_2_m_s) > RUNAWAY_SPEED_M_S:
         return STATUS_RUNAWAY
+    if rp.gear_on > 0.0:
+        return _check_geared(s, rp)  # the rotors may wind up past the flanks: check the pinions instead
     if rp.rigid == 0.0 and (
         abs(s.x_1_m - s.x_c_m) > rp.half_gap_1 + RUNAWAY_PENETRATION_M
         or abs(s.x_2_m - s.x_c_m) > rp.half_gap_2 + RUNAWAY_PENETRATION_M
