@@ -122,6 +122,31 @@ def rack_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, a
 
 
 @njit(cache=True, inline="always")
+def _pinion_step(wind_m, v_rotor, delta_m, vp, v_cart, xp, half_gap, c_gear, c_mesh, rp, dt_s):
+    """One pinion between its gearbox and its mesh; returns (x_p, v_p, gearbox force, mesh force).
+
+    Springs explicit, dampers implicit in the pinion's own speed (the rotor's and cart's at the start of the
+    substep): a light pinion on the mesh's calibrated damping is then stable for any damping, and only
+    k dt^2 / m_p < 4 + 2 c dt / m_p bounds the substep (:func:`.gearbox.pinion_substep_stable`).
+    """
+    f_spring = rp.k_gear * wind_m + c_gear * v_rotor
+    damp = c_gear
+    if delta_m > half_gap or delta_m < -half_gap:
+        pen = delta_m - half_gap if delta_m > half_gap else delta_m + half_gap
+        vp_new = (vp + dt_s * (f_spring - rp.k_mesh * pen + c_mesh * v_cart) * rp.inv_m_p) / (
+            1.0 + dt_s * (damp + c_mesh) * rp.inv_m_p
+        )
+        fm = mesh_force_n(delta_m, vp_new - v_cart, half_gap, rp.k_mesh, c_mesh)
+        if fm != 0.0:
+            fg = gearbox_force_n(wind_m, v_rotor - vp_new, rp.k_gear, c_gear)
+            return xp + dt_s * vp_new, vp_new, fg, fm
+    # free in the gap, or the flank would pull: no mesh force
+    vp_new = (vp + dt_s * f_spring * rp.inv_m_p) / (1.0 + dt_s * damp * rp.inv_m_p)
+    fg = gearbox_force_n(wind_m, v_rotor - vp_new, rp.k_gear, c_gear)
+    return xp + dt_s * vp_new, vp_new, fg, 0.0
+
+
+@njit(cache=True, inline="always")
 def _geared_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl):
     """:func:`rack_substep` with gearbox compliance (:mod:`.gearbox`): rotor - gearbox - pinion - mesh - cart.
 
@@ -141,10 +166,12 @@ def _geared_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl
     f_cart = f_ext_n + rp.k_pos * (x_c + rp.start_m)
     x_1, x_2 = s.x_1_m, s.x_2_m
     xp_1, vp_1, xp_2, vp_2 = s.xp_1_m, s.vp_1_m_s, s.xp_2_m, s.vp_2_m_s
-    fg_1 = gearbox_force_n(x_1 - xp_1, v_1 - vp_1, rp.k_gear, rp.c_gear_1)
-    fg_2 = gearbox_force_n(x_2 - xp_2, v_2 - vp_2, rp.k_gear, rp.c_gear_2)
-    fm_1 = mesh_force_n(xp_1 - x_c, vp_1 - v_c, rp.half_gap_1, rp.k_mesh, rp.c_mesh_p1)
-    fm_2 = mesh_force_n(xp_2 - x_c, vp_2 - v_c, rp.half_gap_2, rp.k_mesh, rp.c_mesh_p2)
+    # the pinions first, implicit in their own speed (module docstring of .gearbox); the same forces then act
+    # on the rotors and the cart, so momentum is exchanged exactly
+    xp_1, vp_1, fg_1, fm_1 = _pinion_step(x_1 - xp_1, v_1, xp_1 - x_c, vp_1, v_c, xp_1, rp.half_gap_1, rp.c_gear_1,
+                                          rp.c_mesh_1, rp, dt_s)  # fmt: skip
+    xp_2, vp_2, fg_2, fm_2 = _pinion_step(x_2 - xp_2, v_2, xp_2 - x_c, vp_2, v_c, xp_2, rp.half_gap_2, rp.c_gear_2,
+                                          rp.c_mesh_2, rp, dt_s)  # fmt: skip
     x_c, v_c, z_c, zp_c = _body_step(
         x_c, v_c, s.z_c_m, s.zp_c_m, f_cart + fm_1 + fm_2, rp.share_c, rp.sigma1_c, rp.inv_m_c, rp, dt_s
     )
@@ -154,10 +181,6 @@ def _geared_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl
     x_2, v_2, z_2, zp_2 = _body_step(
         x_2, v_2, s.z_2_m, s.zp_2_m, f_2 - fg_2, rp.share_m, rp.sigma1_2, rp.inv_m_r2, rp, dt_s
     )
-    vp_1 = vp_1 + dt_s * (fg_1 - fm_1) * rp.inv_m_p
-    vp_2 = vp_2 + dt_s * (fg_2 - fm_2) * rp.inv_m_p
-    xp_1 = xp_1 + dt_s * vp_1
-    xp_2 = xp_2 + dt_s * vp_2
     return RackState(
         x_c_m=x_c, v_c_m_s=v_c, x_1_m=x_1, v_1_m_s=v_1, x_2_m=x_2, v_2_m_s=v_2,
         tau_1_permille=t_1, tau_2_permille=t_2,

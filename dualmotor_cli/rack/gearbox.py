@@ -7,6 +7,11 @@ drive torque and the encoder act on it) and a pinion side (pinion, output stage)
 backlash mesh acts between the pinion and the cart.  The encoder then reads the rotor, so the encoder
 differences the controller and figs. 2.4 / 6.8-6.15 use include the gearbox's wind-up.
 
+The pinion side is light (tenths of a kilogram against the rotor's 5-70 kg), so the substep integrates it with
+its dampers implicit in its own speed: the mesh keeps its calibrated damping coefficient (N s/m, a property of
+the contact) without the explicit step's bound c dt / m_p < 2, and only the springs bound the substep
+(:func:`pinion_substep_stable`, checked before a run by :func:`check_substep`).
+
 Rack-equivalent stiffness from a catalogue's torsional rigidity c_t2 [N m/arcmin] at the gearbox output:
 the output turns by Δφ_2 = Δx / r_p with r_p = N_gear * 0.81655 mm = 16.33 mm the pinion's pitch radius, so
 
@@ -67,27 +72,33 @@ def mode_frequency_rad_s(k_n_m: float, m_rotor_kg: float, m_pinion_kg: float) ->
 
 
 def pinion_substep_stable(k_total_n_m: float, c_total_n_s_m: float, m_pinion_kg: float, dt_s: float) -> bool:
-    """Whether semi-implicit Euler is stable for the pinion between its gearbox and a touching flank.
+    """Whether the pinion's step is stable between its gearbox and a touching flank.
 
     The pinion is by far the lightest body, so its local mode sets the bound; the rotor and the cart are
-    treated as fixed.  For x'' = -(k/m) x - (c/m) x' the step (kick, then drift) has the amplification matrix
-    with determinant 1 - a and trace 2 - a - b, a = c dt / m, b = k dt^2 / m; Jury's test gives stability iff
-    a < 2 and b < 4 - 2 a.  Both are required with the margin :data:`STABILITY_MARGIN`.
+    treated as fixed.  For x'' = -(k/m) x - (c/m) x' the pinion's step (the spring explicit, the damper implicit
+    in the new speed, then the drift) has the amplification matrix with determinant 1 / (1 + a) and trace
+    (2 + a - b) / (1 + a), a = c dt / m, b = k dt^2 / m; Jury's test gives stability iff b < 4 + 2 a, required
+    here with the margin :data:`STABILITY_MARGIN`.  (Explicit damping would need a < 2 and b < 4 - 2 a: the
+    calibrated mesh damping on a 0.5 kg pinion has a ~ 5.)
     """
     a = c_total_n_s_m * dt_s / m_pinion_kg
     b = k_total_n_m * dt_s**2 / m_pinion_kg
-    return a < 2.0 * STABILITY_MARGIN and b < STABILITY_MARGIN * (4.0 - 2.0 * a)
+    return b < STABILITY_MARGIN * (4.0 + 2.0 * a)
 
 
 def check_substep(rp, dt_s: float) -> None:
     """Raise ``ValueError`` (one line) if the substep is too long for the pinions of ``rp`` (a RackNumeric).
 
-    Worst case of each pinion: its gearbox and a touching flank both act (:func:`pinion_substep_stable`).
+    Both states of each pinion (:func:`pinion_substep_stable`): free in its gap on the gearbox alone, and on a
+    flank with the mesh's spring and damper too.
     """
     if rp.gear_on == 0.0:
         return
-    for c_gear, c_mesh in ((rp.c_gear_1, rp.c_mesh_p1), (rp.c_gear_2, rp.c_mesh_p2)):
-        if not pinion_substep_stable(rp.k_gear + rp.k_mesh, c_gear + c_mesh, rp.m_p, dt_s):
+    for c_gear, c_mesh in ((rp.c_gear_1, rp.c_mesh_1), (rp.c_gear_2, rp.c_mesh_2)):
+        if not (
+            pinion_substep_stable(rp.k_gear, c_gear, rp.m_p, dt_s)
+            and pinion_substep_stable(rp.k_gear + rp.k_mesh, c_gear + c_mesh, rp.m_p, dt_s)
+        ):
             raise ValueError(
                 f"rack.gearbox_pinion_mass_kg = {rp.m_p:g} is too light for rack.gearbox_stiffness_n_per_um = "
                 f"{rp.k_gear * 1e-6:g} with the mesh at a substep of {dt_s * 1e6:g} us: raise the pinion mass "

@@ -115,7 +115,6 @@ RackNumeric = namedtuple(
         "cl_on", "tau_cl", "tau_lim", "sl_on", "v_noload", "delay",
         "quant", "tquant", "s_lin_m", "s_mot_m", "start_m", "k_pos", "kf",
         "gear_on", "k_gear", "c_gear_1", "c_gear_2", "m_p", "inv_m_p", "inv_m_r1", "inv_m_r2",
-        "c_mesh_p1", "c_mesh_p2",
     ],
 )  # fmt: skip
 
@@ -136,13 +135,12 @@ def rack_numeric(p: RackParams) -> RackNumeric:
     zeta_f = p.friction_presliding_damping_ratio
     # with rigid meshes the cart's bristles carry the whole rack
     m_c_eff = p.cart_mass_kg if p.backlash_enabled else p.cart_mass_kg + p.motor1_mass_kg + p.motor2_mass_kg
-    # gearbox compliance: the pinion side m_p leaves each motor's mass; the gearbox damping refers to the
-    # rotor-pinion pair, the mesh damping (with the gearbox on) to the pinion-cart pair that now collides
+    # gearbox compliance: the pinion side m_p leaves each motor's mass; the gearbox damping ratio refers to the
+    # rotor-pinion pair; the mesh keeps its damping coefficient c_mesh (a property of the contact, in N s/m)
     k_g = p.gearbox_stiffness_n_per_um * 1e6
     m_p = p.gearbox_pinion_mass_kg
     m_r1 = max(p.motor1_mass_kg - m_p, 1e-9 * p.motor1_mass_kg)  # only used with the gearbox on (m_p < m_i)
     m_r2 = max(p.motor2_mass_kg - m_p, 1e-9 * p.motor2_mass_kg)
-    mu_p = m_p * p.cart_mass_kg / (m_p + p.cart_mass_kg)
     return _floats(
         RackNumeric(
             m_c=p.cart_mass_kg,
@@ -198,7 +196,5 @@ def rack_numeric(p: RackParams) -> RackNumeric:
             inv_m_p=1.0 / m_p,
             inv_m_r1=1.0 / m_r1,
             inv_m_r2=1.0 / m_r2,
-            c_mesh_p1=2.0 * p.mesh_damping_ratio * math.sqrt(k * mu_p),
-            c_mesh_p2=2.0 * p.mesh_damping_ratio * math.sqrt(k * mu_p),
         )
     )
