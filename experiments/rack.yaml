@@ -85,7 +85,7 @@ rack:
   # series soften it. 20 N/um = 1.55 N m/arcmin, a 40 mm frame with its couplings (derived).
   gearbox_stiffness_n_per_um: 20.0
   # Gear trains are lightly damped (structural and oil damping of a few percent of critical is the usual
-  # modal value of geared drives); 0.05 (physical argument).
+  # modal value of a geared drive's first mode); 0.05 of the motor-on-cart mode (physical argument).
   gearbox_damping_ratio: 0.05
   # Pinion side as rack-equivalent mass J / r_p^2: a steel pinion of r_p = 16.3 mm and ~20 mm face is ~0.07 kg
   # (J = m r^2 / 2), the planet carrier, planets and output shaft of a 40-60 mm gearhead reflected at the

@@ -84,7 +84,12 @@ class RackParams:
     gearbox_stiffness_n_per_um: float = param(
         "N/um", "rack-equivalent torsional stiffness c_t2 / r_p^2 between rotor and pinion", gt=0, max=1000
     )
-    gearbox_damping_ratio: float = param("", "gearbox damping as a ratio of critical (rotor vs pinion)", min=0, max=2)
+    gearbox_damping_ratio: float = param(
+        "",
+        "gearbox damping as a ratio of critical of the motor-on-cart mode (reduced mass as the mesh's)",
+        min=0,
+        max=2,
+    )
     gearbox_pinion_mass_kg: float = param(
         "kg", "pinion + output stage as rack-equivalent mass (taken out of each motor's mass)", gt=0
     )
@@ -136,7 +141,8 @@ def rack_numeric(p: RackParams) -> RackNumeric:
     # with rigid meshes the cart's bristles carry the whole rack
     m_c_eff = p.cart_mass_kg if p.backlash_enabled else p.cart_mass_kg + p.motor1_mass_kg + p.motor2_mass_kg
     # gearbox compliance: the pinion side m_p leaves each motor's mass; the gearbox damping ratio refers to the
-    # rotor-pinion pair; the mesh keeps its damping coefficient c_mesh (a property of the contact, in N s/m)
+    # drive train's first mode, the motor against the cart (reduced mass mu, as the mesh's): referred to the
+    # light pinion a few percent would leave that mode almost undamped; the mesh keeps its damping coefficient
     k_g = p.gearbox_stiffness_n_per_um * 1e6
     m_p = p.gearbox_pinion_mass_kg
     m_r1 = max(p.motor1_mass_kg - m_p, 1e-9 * p.motor1_mass_kg)  # only used with the gearbox on (m_p < m_i)
@@ -190,8 +196,8 @@ def rack_numeric(p: RackParams) -> RackNumeric:
             kf=N_PER_PERMILLE,
             gear_on=1.0 if (p.gearbox_compliance_enabled and p.backlash_enabled) else 0.0,
             k_gear=k_g,
-            c_gear_1=2.0 * p.gearbox_damping_ratio * math.sqrt(k_g * m_r1 * m_p / (m_r1 + m_p)),
-            c_gear_2=2.0 * p.gearbox_damping_ratio * math.sqrt(k_g * m_r2 * m_p / (m_r2 + m_p)),
+            c_gear_1=2.0 * p.gearbox_damping_ratio * math.sqrt(k_g * mu1),
+            c_gear_2=2.0 * p.gearbox_damping_ratio * math.sqrt(k_g * mu2),
             m_p=m_p,
             inv_m_p=1.0 / m_p,
             inv_m_r1=1.0 / m_r1,

@@ -130,7 +130,7 @@ def _modified_energy(s, rp):
     return e
 
 
-@pytest.mark.parametrize("zeta", [0.0, 0.05, 0.5, 1.0])
+@pytest.mark.parametrize("zeta", [0.0, 0.005, 0.05, 0.5])
 def test_energy_of_the_free_gearbox_is_conserved_undamped_and_falls_with_damping(zeta):
     rp = _rp(gearbox_damping_ratio=zeta)
     states = _run(_mid_gap(rp, wind_1_m=2e-6, vp_1=1e-3), rp, 2000)
@@ -143,8 +143,14 @@ def test_energy_of_the_free_gearbox_is_conserved_undamped_and_falls_with_damping
     peaks = e[:1984].reshape(-1, 32).max(axis=1)
     assert np.all(np.diff(peaks[peaks > 1e-20 * e[0]]) < 0.0)
     assert e[-1] < 1e-6 * e[0]
-    if zeta == 0.05:  # a lightly damped mode loses energy as exp(-2 ζ ω t) (over ~6 periods here)
-        decay = math.exp(-2 * zeta * mode_frequency_rad_s(rp.k_gear, rp.m_1 - rp.m_p, rp.m_p) * 100 * DT)
+    # the ratio is of the motor-on-cart mode; of the free rotor-pinion mode it is c / (2 sqrt(k mu_rp))
+    m_r = rp.m_1 - rp.m_p
+    zeta_mode = rp.c_gear_1 / (2.0 * math.sqrt(rp.k_gear * m_r * rp.m_p / (m_r + rp.m_p)))
+    assert zeta_mode == pytest.approx(
+        zeta * math.sqrt(rp.m_1 * rp.m_c / (rp.m_1 + rp.m_c) / (m_r * rp.m_p / (m_r + rp.m_p)))
+    )
+    if zeta_mode < 0.1:  # a lightly damped mode loses energy as exp(-2 ζ ω t) (over ~6 periods here)
+        decay = math.exp(-2 * zeta_mode * mode_frequency_rad_s(rp.k_gear, m_r, rp.m_p) * 100 * DT)
         assert e[100] / e[0] == pytest.approx(decay, rel=0.15)
 
 
@@ -174,7 +180,7 @@ def test_substep_bound_follows_jury_and_is_checked_before_a_run():
     assert pinion_substep_stable(5.3, 1.0, 1.0, 1.0) and not pinion_substep_stable(5.5, 1.0, 1.0, 1.0)
     check_substep(_rp(), DT)  # the defaults at 20 substeps: fine
     check_substep(rack_numeric(RackParams(gearbox_pinion_mass_kg=1e-3)), DT)  # off: nothing to check
-    light = _rp(gearbox_pinion_mass_kg=0.02, gearbox_stiffness_n_per_um=100.0)
+    light = _rp(gearbox_pinion_mass_kg=0.02, gearbox_stiffness_n_per_um=100.0, gearbox_damping_ratio=0.0)
     with pytest.raises(ValueError, match="too light"):
         check_substep(light, DT)
     # and the bound is real: the light pinion does blow up at that substep
@@ -196,3 +202,15 @@ def test_switched_off_the_gearbox_parameters_change_nothing_and_on_they_do():
     for _ in range(2000):
         so = rack_substep(so, 300.0, -200.0, 10.0, on, DT, 0.15, 0.9)
     assert so.x_c_m != sb.x_c_m and so.xp_1_m != 0.0 and sb.xp_1_m == 0.0
+
+
+@pytest.mark.slow
+def test_with_the_gearbox_on_halving_the_substep_changes_the_step_metrics_by_less_than_1_percent():
+    """tests/test_convergence.py's criterion (torque rounding off) with the default gearbox switched on."""
+    from dualmotor_cli import runner
+
+    sets = ["rack.torque_quantization_enabled=false", "rack.gearbox_compliance_enabled=true"]
+    r = {n: runner.simulate_run(runner.resolve("step", sets=[f"simulation.substeps={n}", *sets]))[1] for n in (20, 40)}
+    for name in ("iae_mm_s", "max_abs_error_mm", "settling_time_s"):
+        assert abs(r[20][name] - r[40][name]) <= 0.01 * abs(r[20][name]), name
+    assert abs(r[20]["overshoot_mm"] - r[40]["overshoot_mm"]) <= 1.01e-5  # one linear-encoder tick is 1.95e-5 mm
