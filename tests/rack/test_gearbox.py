@@ -214,3 +214,28 @@ def test_with_the_gearbox_on_halving_the_substep_changes_the_step_metrics_by_les
     for name in ("iae_mm_s", "max_abs_error_mm", "settling_time_s"):
         assert abs(r[20][name] - r[40][name]) <= 0.01 * abs(r[20][name]), name
     assert abs(r[20]["overshoot_mm"] - r[40]["overshoot_mm"]) <= 1.01e-5  # one linear-encoder tick is 1.95e-5 mm
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("experiment", "sets"),
+    [
+        ("step", []),
+        ("cosine", ["strategy.name=thesis", "strategy.thesis.switching=s"]),
+        ("weight", ["strategy.name=thesis", "strategy.thesis.switching=v"]),
+        ("limit-cycle", []),
+        ("step", ["rack.friction_model=karnopp"]),
+    ],
+)
+def test_switched_off_whole_runs_ignore_the_gearbox_parameters_and_switched_on_they_change(experiment, sets):
+    from dualmotor_cli import runner, sim
+
+    def record(*extra):
+        cfg = runner.resolve(experiment, sets=[*sets, "simulation.duration_s=2", *extra])
+        return sim.run_prepared(runner.prepare_run(cfg))
+
+    off = record()
+    assert np.array_equal(
+        off, record("rack.gearbox_stiffness_n_per_um=3", "rack.gearbox_pinion_mass_kg=2"), equal_nan=True
+    )
+    assert not np.array_equal(off, record("rack.gearbox_compliance_enabled=true"), equal_nan=True)
