@@ -82,8 +82,10 @@ rack:
   # c_t2 [N m/arcmin] x 10800/pi: 1 N m/arcmin = 12.9 N/um. The drive's 6.3 N m peak at the output
   # (u_max x N_gear) is a 40-60 mm frame precision planetary gearhead, whose catalogue torsional rigidity is
   # ~1-7 N m/arcmin (manufacturers' data sheets of this class); motor shaft, coupling and pinion shaft in
-  # series soften it. 20 N/um = 1.55 N m/arcmin, a 40 mm frame with its couplings (derived).
-  gearbox_stiffness_n_per_um: 20.0
+  # series soften it. 40 N/um = 3.1 N m/arcmin, mid-range (derived). Calibration check (identify all, gearbox
+  # on, this rack): 40 and 90 N/um pass every target; 20 fails the friction curve (10.9 % > 10 %) and 10 saturates
+  # the dynamic experiment's torques: the velocity loop rings on the softer motor-on-cart mode.
+  gearbox_stiffness_n_per_um: 40.0
   # Gear trains are lightly damped (structural and oil damping of a few percent of critical is the usual
   # modal value of a geared drive's first mode); 0.05 of the motor-on-cart mode (physical argument).
   gearbox_damping_ratio: 0.05
