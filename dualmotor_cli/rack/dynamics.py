@@ -11,6 +11,7 @@ integrated exactly, so the all-effects-off rack matches a zero-order-hold discre
 from numba import njit
 
 from .friction import karnopp_friction_n, lugre_alpha, lugre_force_n, lugre_peak_update, lugre_z_update
+from .gearbox import gearbox_force_n
 from .mesh import mesh_force_n
 from .motor import available_torque_permille, current_loop_step_permille
 from .motor_friction import motor_friction, rail_friction
@@ -57,6 +58,7 @@ def _substep_own_friction(s, x_c, v_c, z_c, zp_c, v_1, v_2, f_1, f_2, t_1, t_2, 
         x_c_m=x_c, v_c_m_s=v_c, x_1_m=x_1, v_1_m_s=v_1, x_2_m=x_2, v_2_m_s=v_2,
         tau_1_permille=t_1, tau_2_permille=t_2,
         z_c_m=z_c, z_1_m=z_1, z_2_m=z_2, zp_c_m=zp_c, zp_1_m=zp_1, zp_2_m=zp_2,
+        xp_1_m=s.xp_1_m, vp_1_m_s=s.vp_1_m_s, xp_2_m=s.xp_2_m, vp_2_m_s=s.vp_2_m_s,
     )  # fmt: skip
 
 
@@ -95,6 +97,8 @@ def rack_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, a
     RackState
         The state at the end of the substep.
     """
+    if rp.gear_on > 0.0:
+        return _geared_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl)
     v_1, v_2 = s.v_1_m_s, s.v_2_m_s
     t_1, t_2 = s.tau_1_permille, s.tau_2_permille
     # The force over the substep is the current loop's average torque, which keeps the step second order.
@@ -118,6 +122,7 @@ def rack_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, a
             x_c_m=x_c, v_c_m_s=v_new, x_1_m=x_c, v_1_m_s=v_new, x_2_m=x_c, v_2_m_s=v_new,
             tau_1_permille=t_1, tau_2_permille=t_2,
             z_c_m=z_c, z_1_m=s.z_1_m, z_2_m=s.z_2_m, zp_c_m=zp_c, zp_1_m=s.zp_1_m, zp_2_m=s.zp_2_m,
+            xp_1_m=s.xp_1_m, vp_1_m_s=s.vp_1_m_s, xp_2_m=s.xp_2_m, vp_2_m_s=s.vp_2_m_s,
         )  # fmt: skip
 
     if rp.mf_on > 0.0:
@@ -139,4 +144,73 @@ def rack_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, a
         x_c_m=x_c, v_c_m_s=v_c, x_1_m=x_1, v_1_m_s=v_1, x_2_m=x_2, v_2_m_s=v_2,
         tau_1_permille=t_1, tau_2_permille=t_2,
         z_c_m=z_c, z_1_m=z_1, z_2_m=z_2, zp_c_m=zp_c, zp_1_m=zp_1, zp_2_m=zp_2,
+        xp_1_m=s.xp_1_m, vp_1_m_s=s.vp_1_m_s, xp_2_m=s.xp_2_m, vp_2_m_s=s.vp_2_m_s,
+    )  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def _pinion_step(wind_m, v_rotor, delta_m, vp, v_cart, xp, half_gap, c_gear, c_mesh, rp, dt_s):
+    """One pinion between its gearbox and its mesh; returns (x_p, v_p, gearbox force, mesh force).
+
+    Springs explicit, dampers implicit in the pinion's own speed (the rotor's and cart's at the start of the
+    substep): a light pinion on the mesh's calibrated damping is then stable for any damping, and only
+    k dt^2 / m_p < 4 + 2 c dt / m_p bounds the substep (:func:`.gearbox.pinion_substep_stable`).
+    """
+    f_spring = rp.k_gear * wind_m + c_gear * v_rotor
+    damp = c_gear
+    if delta_m > half_gap or delta_m < -half_gap:
+        pen = delta_m - half_gap if delta_m > half_gap else delta_m + half_gap
+        vp_new = (vp + dt_s * (f_spring - rp.k_mesh * pen + c_mesh * v_cart) * rp.inv_m_p) / (
+            1.0 + dt_s * (damp + c_mesh) * rp.inv_m_p
+        )
+        fm = mesh_force_n(delta_m, vp_new - v_cart, half_gap, rp.k_mesh, c_mesh)
+        if fm != 0.0:
+            fg = gearbox_force_n(wind_m, v_rotor - vp_new, rp.k_gear, c_gear)
+            return xp + dt_s * vp_new, vp_new, fg, fm
+    # free in the gap, or the flank would pull: no mesh force
+    vp_new = (vp + dt_s * f_spring * rp.inv_m_p) / (1.0 + dt_s * damp * rp.inv_m_p)
+    fg = gearbox_force_n(wind_m, v_rotor - vp_new, rp.k_gear, c_gear)
+    return xp + dt_s * vp_new, vp_new, fg, 0.0
+
+
+@njit(cache=True, inline="always")
+def _geared_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl):
+    """:func:`rack_substep` with gearbox compliance (:mod:`.gearbox`): rotor - gearbox - pinion - mesh - cart.
+
+    The drive torque and the motor's friction share act on the rotor (the motor's bearings and seals and the
+    gearhead's input stage carry most of a geared motor's no-load friction); the pinion side is frictionless.
+    Its own branch, so the switched-off rack keeps its rounding bit for bit (docs/rack-model.md, recipe).
+    """
+    v_1, v_2 = s.v_1_m_s, s.v_2_m_s
+    t_1, t_2 = s.tau_1_permille, s.tau_2_permille
+    tgt_1 = available_torque_permille(cmd1_permille, v_1, rp.tau_lim, rp.v_noload, rp.sl_on)
+    tgt_2 = available_torque_permille(cmd2_permille, v_2, rp.tau_lim, rp.v_noload, rp.sl_on)
+    f_1 = rp.kf * (tgt_1 + (t_1 - tgt_1) * avg_cl)
+    f_2 = rp.kf * (tgt_2 + (t_2 - tgt_2) * avg_cl)
+    t_1 = current_loop_step_permille(t_1, tgt_1, alpha_cl)
+    t_2 = current_loop_step_permille(t_2, tgt_2, alpha_cl)
+    x_c, v_c = s.x_c_m, s.v_c_m_s
+    f_cart = f_ext_n + rp.k_pos * (x_c + rp.start_m)
+    x_1, x_2 = s.x_1_m, s.x_2_m
+    xp_1, vp_1, xp_2, vp_2 = s.xp_1_m, s.vp_1_m_s, s.xp_2_m, s.vp_2_m_s
+    # the pinions first, implicit in their own speed (module docstring of .gearbox); the same forces then act
+    # on the rotors and the cart, so momentum is exchanged exactly
+    xp_1, vp_1, fg_1, fm_1 = _pinion_step(x_1 - xp_1, v_1, xp_1 - x_c, vp_1, v_c, xp_1, rp.half_gap_1, rp.c_gear_1,
+                                          rp.c_mesh_1, rp, dt_s)  # fmt: skip
+    xp_2, vp_2, fg_2, fm_2 = _pinion_step(x_2 - xp_2, v_2, xp_2 - x_c, vp_2, v_c, xp_2, rp.half_gap_2, rp.c_gear_2,
+                                          rp.c_mesh_2, rp, dt_s)  # fmt: skip
+    x_c, v_c, z_c, zp_c = _body_step(
+        x_c, v_c, s.z_c_m, s.zp_c_m, f_cart + fm_1 + fm_2, rp.share_c, rp.sigma1_c, rp.inv_m_c, rp, dt_s
+    )
+    x_1, v_1, z_1, zp_1 = _body_step(
+        x_1, v_1, s.z_1_m, s.zp_1_m, f_1 - fg_1, rp.share_m, rp.sigma1_1, rp.inv_m_r1, rp, dt_s
+    )
+    x_2, v_2, z_2, zp_2 = _body_step(
+        x_2, v_2, s.z_2_m, s.zp_2_m, f_2 - fg_2, rp.share_m, rp.sigma1_2, rp.inv_m_r2, rp, dt_s
+    )
+    return RackState(
+        x_c_m=x_c, v_c_m_s=v_c, x_1_m=x_1, v_1_m_s=v_1, x_2_m=x_2, v_2_m_s=v_2,
+        tau_1_permille=t_1, tau_2_permille=t_2,
+        z_c_m=z_c, z_1_m=z_1, z_2_m=z_2, zp_c_m=zp_c, zp_1_m=zp_1, zp_2_m=zp_2,
+        xp_1_m=xp_1, vp_1_m_s=vp_1, xp_2_m=xp_2, vp_2_m_s=vp_2,
     )  # fmt: skip

@@ -86,9 +86,36 @@ class RackParams:
     # --- optional effects -------------------------------------------------------------------------------
     position_force_n_per_mm: float = param("N/mm", "weak position-dependent force on the cart")
 
+    # --- gearbox torsional compliance (issue 10 item 6; rack/gearbox.py) ----------------------------------
+    gearbox_compliance_enabled: bool = param(
+        "", "false: rigid gearboxes (encoder and pinion one body); only with backlash_enabled"
+    )
+    gearbox_stiffness_n_per_um: float = param(
+        "N/um", "rack-equivalent torsional stiffness c_t2 / r_p^2 between rotor and pinion", gt=0, max=1000
+    )
+    gearbox_damping_ratio: float = param(
+        "",
+        "gearbox damping as a ratio of critical of the motor-on-cart mode (reduced mass as the mesh's)",
+        min=0,
+        max=2,
+    )
+    gearbox_pinion_mass_kg: float = param(
+        "kg", "pinion + output stage as rack-equivalent mass (taken out of each motor's mass)", gt=0
+    )
+
     def __post_init__(self):
+        if self.motor_friction_enabled and self.gearbox_compliance_enabled:
+            # the geared substep carries the shared friction curve only; combining them is not built yet
+            raise ValueError("gearbox_compliance_enabled cannot be combined with motor_friction_enabled (yet)")
         if self.motor_friction_enabled:
             _motor_friction_split(self)  # the rail must keep a breakaway at least its Coulomb level
+        if self.gearbox_compliance_enabled and self.gearbox_pinion_mass_kg >= min(
+            self.motor1_mass_kg, self.motor2_mass_kg
+        ):
+            raise ValueError(
+                f"gearbox_pinion_mass_kg ({self.gearbox_pinion_mass_kg:g}) must be below each motor's mass "
+                "(it is part of it)"
+            )
 
 
 #: SI quantities the numba core uses; built by :func:`rack_numeric`.
@@ -109,6 +136,7 @@ RackNumeric = namedtuple(
         # each body's own friction (motor_friction_enabled; rack/motor_friction.py): rail _c, each motor _m
         "mf_on", "mf_fb_c", "mf_fc_c", "mf_fv_c", "mf_fq_c", "mf_s0_c", "mf_is0_c", "mf_zba_c", "mf_s1_c",
         "mf_fb_m", "mf_fc_m", "mf_fv_m", "mf_fq_m", "mf_s0_m", "mf_is0_m", "mf_zba_m", "mf_s1_1", "mf_s1_2",
+        "gear_on", "k_gear", "c_gear_1", "c_gear_2", "m_p", "inv_m_p", "inv_m_r1", "inv_m_r2",
     ],
 )  # fmt: skip
 
@@ -166,6 +194,13 @@ def rack_numeric(p: RackParams) -> RackNumeric:
     zeta_f = p.friction_presliding_damping_ratio
     # with rigid meshes the cart's bristles carry the whole rack
     m_c_eff = p.cart_mass_kg if p.backlash_enabled else p.cart_mass_kg + p.motor1_mass_kg + p.motor2_mass_kg
+    # gearbox compliance: the pinion side m_p leaves each motor's mass; the gearbox damping ratio refers to the
+    # drive train's first mode, the motor against the cart (reduced mass mu, as the mesh's): referred to the
+    # light pinion a few percent would leave that mode almost undamped; the mesh keeps its damping coefficient
+    k_g = p.gearbox_stiffness_n_per_um * 1e6
+    m_p = p.gearbox_pinion_mass_kg
+    m_r1 = max(p.motor1_mass_kg - m_p, 1e-9 * p.motor1_mass_kg)  # only used with the gearbox on (m_p < m_i)
+    m_r2 = max(p.motor2_mass_kg - m_p, 1e-9 * p.motor2_mass_kg)
     return _floats(
         RackNumeric(
             m_c=p.cart_mass_kg,
@@ -214,5 +249,13 @@ def rack_numeric(p: RackParams) -> RackNumeric:
             k_pos=p.position_force_n_per_mm * 1e3,
             kf=N_PER_PERMILLE,
             **_motor_friction_fields(p),
+            gear_on=1.0 if (p.gearbox_compliance_enabled and p.backlash_enabled) else 0.0,
+            k_gear=k_g,
+            c_gear_1=2.0 * p.gearbox_damping_ratio * math.sqrt(k_g * mu1),
+            c_gear_2=2.0 * p.gearbox_damping_ratio * math.sqrt(k_g * mu2),
+            m_p=m_p,
+            inv_m_p=1.0 / m_p,
+            inv_m_r1=1.0 / m_r1,
+            inv_m_r2=1.0 / m_r2,
         )
     )
