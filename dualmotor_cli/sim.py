@@ -173,7 +173,7 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
     for k in range(n):
         # 1-2. the rack at t_k, its sensors, and the velocity estimate
         obs = observe(s, rp, lead)
-        meas = read_sensors(obs, rp, zero)
+        meas = read_sensors(obs, rp, zero, k)
         p = meas.p_mm
         if k == 0:
             p_prev = p

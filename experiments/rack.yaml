@@ -72,3 +72,39 @@ rack:
 
   # --- optional effects ------------------------------------------------------------------------------------
   position_force_n_per_mm: 0.0  # b1 of eq. 4.12 is tiny: no position-dependent force by default
+
+  # --- linear encoder noise (candidate mechanism, issue 10 item 6; off) ----------------------------------
+  # A tick is 1.953727e-5 mm (thesis table 2.1), the step of an interpolated scale (~20 um signal period x
+  # 1024). Such heads' electronic noise is of the order of a nanometre rms, well below the 19.5 nm tick, but the
+  # head's vibration on the cart and the interpolation's residual make a standing reading toggle between
+  # neighbouring ticks; the thesis's limit cycles are "surprisingly small, and seem irregular" (section 6.1).
+  # 0.5 tick rms (~10 nm) is the middle of the plausible 0.1-1.5 tick range: a standing reading then toggles
+  # over about 2-3 ticks.  The draws are a counter-based hash of (seed, sample, channel) (rack/encoder_noise.py).
+  encoder_noise_enabled: false
+  encoder_noise_ticks_rms: 0.5
+  # The same seed in every ensemble member: the four strategies of a member see the same noise sample for
+  # sample (common random numbers), so the paired comparisons judge the strategies, not the noise draws.
+  encoder_noise_seed: 0
+
+  # --- variation along the rail (candidate mechanism, issue 10 item 6; off) ------------------------------
+  # Thesis section 2.3: the gaps are "only locally valid in one region of the rack, as the size of the backlash
+  # gap may vary"; section 7: the "interesting dynamics" of the stationary torque at constant speed (fig. 4.3)
+  # may come from "the varying sizes of the backlash gap across the rail".
+  rail_variation_enabled: false
+  # Rail friction (the cart's share, friction_rail_fraction) times 1 + a sin(2 pi x / lambda + phi) at the
+  # global cart position x (start_position_mm included); the mean over a wavelength is unchanged, so the
+  # identified friction curve (averaged over a long run) stays. 10 % is a typical spread of a profile-rail
+  # guide's preload friction along a mounted rail; one pinion revolution (102.61 mm = 16384 ticks x
+  # 3.131442945e-4 mm x N_gear 20, the denominator of eq. 2.1) is the period a mesh-driven variation has.
+  rail_friction_variation_fraction: 0.1
+  rail_friction_wavelength_mm: 102.61
+  rail_friction_phase_deg: 0.0
+  # Pinion eccentricity: each gap times 1 + b sin(2 pi x_m / lambda_g + phi_m) at its motor's global position
+  # x_m, one period a pinion revolution (102.61 mm, derived above; pinion radius 16.3 mm). A radial runout e
+  # changes the centre distance and the gap by 2 e tan(20 deg): b = 0.1 (+-26 um on mesh 1's 257 um) needs
+  # e ~ 35 um, within a commercial-grade (DIN 8-10) pinion's runout tolerance. The two pinions are separate
+  # parts, so their phases differ (90 deg apart as a default; the thesis gives none).
+  gap_variation_fraction: 0.1
+  gap_variation_wavelength_mm: 102.61
+  gap_variation_phase_motor1_deg: 0.0
+  gap_variation_phase_motor2_deg: 90.0

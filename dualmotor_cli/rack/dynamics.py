@@ -8,11 +8,14 @@ millisecond.  With rigid meshes and no friction the rack is one body under a for
 integrated exactly, so the all-effects-off rack matches a zero-order-hold discretisation to rounding.
 """
 
+import math
+
 from numba import njit
 
 from .friction import karnopp_friction_n, lugre_alpha, lugre_force_n, lugre_peak_update, lugre_z_update
 from .mesh import mesh_force_n
 from .motor import available_torque_permille, current_loop_step_permille
+from .rail import half_gap_at_m, rail_friction_share, rigid_friction_share
 from .state import RackState
 
 
@@ -45,6 +48,51 @@ def position_lead_s(rp, dt_s):
     accurate in the substep; the rigid, frictionless rack is integrated exactly and needs no shift.
     """
     return 0.0 if (rp.rigid > 0.0 and rp.fric_on == 0.0) else 0.5 * dt_s
+
+
+@njit(cache=True, inline="always")
+def _rail_varying_bodies(s, f_1, f_2, t_1, t_2, f_cart, rp, dt_s):
+    """The bodies' part of :func:`rack_substep` with friction and gaps varying along the rail (:mod:`.rail`).
+
+    The rail's friction share follows the cart's global position, each gap its motor's (one substep's
+    positions, as for every other force).  The rail's bristle damping σ1 = 2 ζ sqrt(σ0 share m) scales with the
+    square root of the share, so its damping ratio stays the one set.
+    """
+    x_c, v_c, z_c, zp_c = s.x_c_m, s.v_c_m_s, s.z_c_m, s.zp_c_m
+    xg_c = x_c + rp.start_m
+    if rp.rigid > 0.0:
+        share = rigid_friction_share(rp.share_c, xg_c, rp)
+        f_other = f_1 + f_2 + f_cart
+        if rp.fric_on == 0.0:
+            v_new = v_c + dt_s * f_other * rp.inv_m_tot
+            x_c = x_c + 0.5 * dt_s * (v_c + v_new)
+        else:
+            sigma1 = rp.sigma1_c * math.sqrt(share)
+            x_c, v_new, z_c, zp_c = _body_step(x_c, v_c, z_c, zp_c, f_other, share, sigma1, rp.inv_m_tot, rp, dt_s)
+        return RackState(
+            x_c_m=x_c, v_c_m_s=v_new, x_1_m=x_c, v_1_m_s=v_new, x_2_m=x_c, v_2_m_s=v_new,
+            tau_1_permille=t_1, tau_2_permille=t_2,
+            z_c_m=z_c, z_1_m=s.z_1_m, z_2_m=s.z_2_m, zp_c_m=zp_c, zp_1_m=s.zp_1_m, zp_2_m=s.zp_2_m,
+        )  # fmt: skip
+    x_1, x_2, v_1, v_2 = s.x_1_m, s.x_2_m, s.v_1_m_s, s.v_2_m_s
+    h_1 = half_gap_at_m(rp.half_gap_1, x_1 + rp.start_m, rp.gap_phi_1, rp)
+    h_2 = half_gap_at_m(rp.half_gap_2, x_2 + rp.start_m, rp.gap_phi_2, rp)
+    fm_1 = mesh_force_n(x_1 - x_c, v_1 - v_c, h_1, rp.k_mesh, rp.c_mesh_1)
+    fm_2 = mesh_force_n(x_2 - x_c, v_2 - v_c, h_2, rp.k_mesh, rp.c_mesh_2)
+    share_c = rail_friction_share(rp.share_c, xg_c, rp)
+    sigma1_c = rp.sigma1_c * math.sqrt(share_c / rp.share_c) if rp.share_c > 0.0 else 0.0
+    x_c, v_c, z_c, zp_c = _body_step(x_c, v_c, z_c, zp_c, f_cart + fm_1 + fm_2, share_c, sigma1_c, rp.inv_m_c, rp, dt_s)
+    x_1, v_1, z_1, zp_1 = _body_step(
+        x_1, v_1, s.z_1_m, s.zp_1_m, f_1 - fm_1, rp.share_m, rp.sigma1_1, rp.inv_m_1, rp, dt_s
+    )
+    x_2, v_2, z_2, zp_2 = _body_step(
+        x_2, v_2, s.z_2_m, s.zp_2_m, f_2 - fm_2, rp.share_m, rp.sigma1_2, rp.inv_m_2, rp, dt_s
+    )
+    return RackState(
+        x_c_m=x_c, v_c_m_s=v_c, x_1_m=x_1, v_1_m_s=v_1, x_2_m=x_2, v_2_m_s=v_2,
+        tau_1_permille=t_1, tau_2_permille=t_2,
+        z_c_m=z_c, z_1_m=z_1, z_2_m=z_2, zp_c_m=zp_c, zp_1_m=zp_1, zp_2_m=zp_2,
+    )  # fmt: skip
 
 
 @njit(cache=True, inline="always")
@@ -83,6 +131,9 @@ def rack_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, a
     t_2 = current_loop_step_permille(t_2, tgt_2, alpha_cl)
     x_c, v_c, z_c, zp_c = s.x_c_m, s.v_c_m_s, s.z_c_m, s.zp_c_m
     f_cart = f_ext_n + rp.k_pos * (x_c + rp.start_m)
+    if rp.rail_on > 0.0:
+        # friction and gaps varying along the rail: their own branch, so the uniform rail stays bit for bit
+        return _rail_varying_bodies(s, f_1, f_2, t_1, t_2, f_cart, rp, dt_s)
 
     if rp.rigid > 0.0:
         f_other = f_1 + f_2 + f_cart

@@ -77,6 +77,32 @@ class RackParams:
     # --- optional effects -------------------------------------------------------------------------------
     position_force_n_per_mm: float = param("N/mm", "weak position-dependent force on the cart")
 
+    # --- linear encoder noise (rack/encoder_noise.py) -------------------------------------------------
+    encoder_noise_enabled: bool = param("", "false: the linear encoder reads the floored true position")
+    encoder_noise_ticks_rms: float = param(
+        "ticks", "rms of the Gaussian position error added before flooring to linear-encoder ticks", min=0
+    )
+    encoder_noise_seed: int = param(
+        "", "seed of the encoder noise (counter-based: no generator state)", min=0, max=2**53
+    )
+
+    # --- variation along the rail (rack/rail.py; thesis sections 2.3 and 7) ------------------------------
+    rail_variation_enabled: bool = param("", "false: friction and gaps the same everywhere on the rail")
+    rail_friction_variation_fraction: float = param(
+        "", "amplitude a of the rail friction's factor 1 + a sin(2 pi x / lambda + phi)", min=0, lt=1
+    )
+    rail_friction_wavelength_mm: float = param("mm", "wavelength lambda of the rail friction's variation", gt=0)
+    rail_friction_phase_deg: float = param("deg", "phase phi of the rail friction's variation at x = 0")
+    gap_variation_fraction: float = param(
+        "",
+        "amplitude b of each gap's factor 1 + b sin(2 pi x_m / lambda_g + phi_m) (pinion eccentricity)",
+        min=0,
+        lt=1,
+    )
+    gap_variation_wavelength_mm: float = param("mm", "wavelength lambda_g of the gap's variation", gt=0)
+    gap_variation_phase_motor1_deg: float = param("deg", "phase of mesh 1's gap variation at x_m = 0")
+    gap_variation_phase_motor2_deg: float = param("deg", "phase of mesh 2's gap variation at x_m = 0")
+
 
 #: SI quantities the numba core uses; built by :func:`rack_numeric`.
 def _floats(t):
@@ -93,6 +119,8 @@ RackNumeric = namedtuple(
         "share_c", "share_m", "v_stick", "sigma0", "inv_sigma0", "z_ba", "sigma1_c", "sigma1_1", "sigma1_2",
         "cl_on", "tau_cl", "tau_lim", "sl_on", "v_noload", "delay",
         "quant", "tquant", "s_lin_m", "s_mot_m", "start_m", "k_pos", "kf",
+        "enc_noise", "enc_seed",
+        "rail_on", "rail_fric_a", "rail_fric_k", "rail_fric_phi", "gap_b", "gap_k", "gap_phi_1", "gap_phi_2",
     ],
 )  # fmt: skip
 
@@ -160,5 +188,15 @@ def rack_numeric(p: RackParams) -> RackNumeric:
             start_m=p.start_position_mm * 1e-3,
             k_pos=p.position_force_n_per_mm * 1e3,
             kf=N_PER_PERMILLE,
+            enc_noise=p.encoder_noise_ticks_rms if p.encoder_noise_enabled else 0.0,
+            enc_seed=p.encoder_noise_seed,
+            rail_on=1.0 if p.rail_variation_enabled else 0.0,
+            rail_fric_a=p.rail_friction_variation_fraction,
+            rail_fric_k=2.0 * math.pi / (p.rail_friction_wavelength_mm * 1e-3),
+            rail_fric_phi=math.radians(p.rail_friction_phase_deg),
+            gap_b=p.gap_variation_fraction,
+            gap_k=2.0 * math.pi / (p.gap_variation_wavelength_mm * 1e-3),
+            gap_phi_1=math.radians(p.gap_variation_phase_motor1_deg),
+            gap_phi_2=math.radians(p.gap_variation_phase_motor2_deg),
         )
     )

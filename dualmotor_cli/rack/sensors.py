@@ -11,6 +11,8 @@ from collections import namedtuple
 
 from numba import njit
 
+from .encoder_noise import CHANNEL_LINEAR, noise_ticks
+
 #: Readings at t = 0 the controller measures from: encoder ticks, and the motors' start positions for the
 #: unquantised mode.
 SensorZero = namedtuple("SensorZero", ["lin_ticks", "mot1_ticks", "mot2_ticks", "x_1_m", "x_2_m"])
@@ -72,7 +74,22 @@ def sensor_zero(obs0, rp):
 
 
 @njit(cache=True, inline="always")
-def read_sensors(obs, rp, zero):
+def noisy_linear_mm(obs, rp, zero, k):
+    """The cart position [mm] the linear encoder reports at sample ``k`` with its tick-level noise on.
+
+    The Gaussian position error of :func:`.encoder_noise.noise_ticks` (``rp.enc_noise`` ticks rms, seed
+    ``rp.enc_seed``) is added to the true position before it is floored to whole ticks; unquantised, it is
+    added to the exact position.
+    """
+    dx_m = noise_ticks(rp.enc_noise, int(rp.enc_seed), k, CHANNEL_LINEAR) * rp.s_lin_m
+    if rp.quant > 0.0:
+        ticks = linear_encoder_ticks(obs.x_c_m + dx_m + rp.start_m, rp.s_lin_m)
+        return udint_delta_ticks(ticks, zero.lin_ticks) * rp.s_lin_m * 1e3
+    return (obs.x_c_m + dx_m) * 1e3
+
+
+@njit(cache=True, inline="always")
+def read_sensors(obs, rp, zero, k=0):
     """The controller's readings of the rack at a sample instant.
 
     Parameters
@@ -83,6 +100,8 @@ def read_sensors(obs, rp, zero):
         ``quant`` and ``tquant`` switch the encoder ticks and the INT torque measurement.
     zero : SensorZero
         The readings at t = 0 (:func:`sensor_zero`).
+    k : int
+        The sample index, which the encoder noise is drawn for (only when ``rp.enc_noise`` > 0).
 
     Returns
     -------
@@ -102,6 +121,9 @@ def read_sensors(obs, rp, zero):
         p = obs.x_c_m * 1e3
         m1 = (obs.x_1_m - zero.x_1_m) * 1e3
         m2 = (obs.x_2_m - zero.x_2_m) * 1e3
+    if rp.enc_noise > 0.0:
+        # its own branch: the noise-free path above stays bit for bit as it was
+        p = noisy_linear_mm(obs, rp, zero, k)
     if rp.tquant > 0.0:
         t1 = int_permille(obs.tau_1_permille, 32767.0)
         t2 = int_permille(obs.tau_2_permille, 32767.0)

@@ -18,6 +18,7 @@ from collections import namedtuple
 from numba import njit
 
 from .mesh import mesh_contact_side
+from .rail import half_gap_at_m
 
 #: Field names of :class:`RackState`, in order; units in the names.
 STATE_FIELDS = (
@@ -67,6 +68,10 @@ def initial_state(rp):
     # values first: numba cannot compile a call with many keyword arguments and conditional expressions in them
     x_1 = rp.flank_1 * rp.half_gap_1 if rp.rigid == 0.0 else 0.0
     x_2 = rp.flank_2 * rp.half_gap_2 if rp.rigid == 0.0 else 0.0
+    if rp.rail_on > 0.0 and rp.rigid == 0.0:
+        # touching the flank of the local gap (one fixed-point step: the gap changes by ~1e-7 of itself over it)
+        x_1 = rp.flank_1 * half_gap_at_m(rp.half_gap_1, x_1 + rp.start_m, rp.gap_phi_1, rp)
+        x_2 = rp.flank_2 * half_gap_at_m(rp.half_gap_2, x_2 + rp.start_m, rp.gap_phi_2, rp)
     return RackState(
         x_c_m=0.0, v_c_m_s=0.0, x_1_m=x_1, v_1_m_s=0.0, x_2_m=x_2, v_2_m_s=0.0,
         tau_1_permille=0.0, tau_2_permille=0.0,
@@ -99,6 +104,9 @@ def observe(s, rp, lead_s):
     gap_2 = x_2 - x_c
     side_1 = mesh_contact_side(gap_1, rp.half_gap_1) if rp.rigid == 0.0 else 1
     side_2 = mesh_contact_side(gap_2, rp.half_gap_2) if rp.rigid == 0.0 else 1
+    if rp.rail_on > 0.0 and rp.rigid == 0.0:
+        side_1 = mesh_contact_side(gap_1, half_gap_at_m(rp.half_gap_1, x_1 + rp.start_m, rp.gap_phi_1, rp))
+        side_2 = mesh_contact_side(gap_2, half_gap_at_m(rp.half_gap_2, x_2 + rp.start_m, rp.gap_phi_2, rp))
     return RackObservation(
         x_c,
         x_1,
