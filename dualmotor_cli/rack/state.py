@@ -69,9 +69,13 @@ def initial_state(rp):
     x_1 = rp.flank_1 * rp.half_gap_1 if rp.rigid == 0.0 else 0.0
     x_2 = rp.flank_2 * rp.half_gap_2 if rp.rigid == 0.0 else 0.0
     if rp.rail_on > 0.0 and rp.rigid == 0.0:
-        # touching the flank of the local gap (one fixed-point step: the gap changes by ~1e-7 of itself over it)
-        x_1 = rp.flank_1 * half_gap_at_m(rp.half_gap_1, x_1 + rp.start_m, rp.gap_phi_1, rp)
-        x_2 = rp.flank_2 * half_gap_at_m(rp.half_gap_2, x_2 + rp.start_m, rp.gap_phi_2, rp)
+        # touching the flank of the local gap, x = flank h(x): fixed-point steps contract by |dh/dx| = b h k
+        # (~1e-3), so three leave rounding; 1e-12 of the gap (1e-16 m, 3e-9 N) more keeps the flank touched
+        for _ in range(3):
+            x_1 = rp.flank_1 * half_gap_at_m(rp.half_gap_1, x_1 + rp.start_m, rp.gap_phi_1, rp)
+            x_2 = rp.flank_2 * half_gap_at_m(rp.half_gap_2, x_2 + rp.start_m, rp.gap_phi_2, rp)
+        x_1 = x_1 * (1.0 + 1e-12)
+        x_2 = x_2 * (1.0 + 1e-12)
     return RackState(
         x_c_m=0.0, v_c_m_s=0.0, x_1_m=x_1, v_1_m_s=0.0, x_2_m=x_2, v_2_m_s=0.0,
         tau_1_permille=0.0, tau_2_permille=0.0,
