@@ -106,3 +106,15 @@ def test_closed_loop_off_is_bit_for_bit_on_differs_and_reproduces():
     assert not np.array_equal(on["p_mm"].to_numpy(), base["p_mm"].to_numpy())
     again = _record("rack.encoder_noise_enabled=true")
     np.testing.assert_array_equal(again.to_numpy(dtype=float).view(np.int64), on.to_numpy(dtype=float).view(np.int64))
+
+
+@pytest.mark.slow
+def test_halving_the_substep_with_noise_on_changes_the_step_metrics_by_less_than_1_percent():
+    """The noise is drawn per sample, not per substep, so the integrator still converges (INT rounding off, as in
+    tests/test_convergence.py; with it on the settling time moves as it does without noise)."""
+    sets = ["rack.encoder_noise_enabled=true", "rack.torque_quantization_enabled=false"]
+    m = {n: runner.simulate_run(runner.resolve("step", sets=[f"simulation.substeps={n}", *sets]))[1] for n in (20, 40)}
+    for name in ("iae_mm_s", "max_abs_error_mm", "overshoot_mm", "settling_time_s"):
+        a, b = m[20][name], m[40][name]
+        scale = max(abs(a), abs(b), LIN_ENCODER_MM_PER_TICK if name == "overshoot_mm" else 0.0)
+        assert abs(a - b) <= 0.01 * scale, f"{name}: {a} vs {b}"
