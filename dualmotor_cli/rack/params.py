@@ -15,7 +15,6 @@ from dataclasses import dataclass
 
 from ..constants import LIN_ENCODER_MM_PER_TICK, MOTOR_ENCODER_MM_PER_TICK, N_PER_PERMILLE
 from ..defaults import from_yaml, param
-from .motor_friction import split_friction
 
 
 @dataclass(frozen=True)
@@ -104,9 +103,10 @@ class RackParams:
     )
 
     def __post_init__(self):
-        if self.motor_friction_enabled and self.gearbox_compliance_enabled:
-            # the geared substep carries the shared friction curve only; combining them is not built yet
-            raise ValueError("gearbox_compliance_enabled cannot be combined with motor_friction_enabled (yet)")
+        # each of these mechanisms has its own substep branch (rack/dynamics.py); combining two is not built yet
+        on = [k for k in _EXCLUSIVE if getattr(self, k)]
+        if len(on) > 1:
+            raise ValueError(f"{on[0]} cannot be combined with {on[1]} (yet): switch one off")
         if self.motor_friction_enabled:
             _motor_friction_split(self)  # the rail must keep a breakaway at least its Coulomb level
         if self.gearbox_compliance_enabled and self.gearbox_pinion_mass_kg >= min(
@@ -116,6 +116,36 @@ class RackParams:
                 f"gearbox_pinion_mass_kg ({self.gearbox_pinion_mass_kg:g}) must be below each motor's mass "
                 "(it is part of it)"
             )
+
+    # --- linear encoder noise (rack/encoder_noise.py) -------------------------------------------------
+    encoder_noise_enabled: bool = param("", "false: the linear encoder reads the floored true position")
+    encoder_noise_ticks_rms: float = param(
+        "ticks", "rms of the Gaussian position error added before flooring to linear-encoder ticks", min=0
+    )
+    encoder_noise_seed: int = param(
+        "", "seed of the encoder noise (counter-based: no generator state)", min=0, max=2**53
+    )
+
+    # --- variation along the rail (rack/rail.py; thesis sections 2.3 and 7) ------------------------------
+    rail_variation_enabled: bool = param("", "false: friction and gaps the same everywhere on the rail")
+    rail_friction_variation_fraction: float = param(
+        "", "amplitude a of the rail friction's factor 1 + a sin(2 pi x / lambda + phi)", min=0, lt=1
+    )
+    rail_friction_wavelength_mm: float = param("mm", "wavelength lambda of the rail friction's variation", gt=0)
+    rail_friction_phase_deg: float = param("deg", "phase phi of the rail friction's variation at x = 0")
+    gap_variation_fraction: float = param(
+        "",
+        "amplitude b of each gap's factor 1 + b sin(2 pi x_m / lambda_g + phi_m) (pinion eccentricity)",
+        min=0,
+        lt=1,
+    )
+    gap_variation_wavelength_mm: float = param("mm", "wavelength lambda_g of the gap's variation", gt=0)
+    gap_variation_phase_motor1_deg: float = param("deg", "phase of mesh 1's gap variation at x_m = 0")
+    gap_variation_phase_motor2_deg: float = param("deg", "phase of mesh 2's gap variation at x_m = 0")
+
+
+#: Mechanisms with their own substep branch: at most one of them on at a time.
+_EXCLUSIVE = ("motor_friction_enabled", "gearbox_compliance_enabled", "rail_variation_enabled")
 
 
 #: SI quantities the numba core uses; built by :func:`rack_numeric`.
@@ -137,12 +167,16 @@ RackNumeric = namedtuple(
         "mf_on", "mf_fb_c", "mf_fc_c", "mf_fv_c", "mf_fq_c", "mf_s0_c", "mf_is0_c", "mf_zba_c", "mf_s1_c",
         "mf_fb_m", "mf_fc_m", "mf_fv_m", "mf_fq_m", "mf_s0_m", "mf_is0_m", "mf_zba_m", "mf_s1_1", "mf_s1_2",
         "gear_on", "k_gear", "c_gear_1", "c_gear_2", "m_p", "inv_m_p", "inv_m_r1", "inv_m_r2",
+        "enc_noise", "enc_seed",
+        "rail_on", "rail_fric_a", "rail_fric_k", "rail_fric_phi", "gap_b", "gap_k", "gap_phi_1", "gap_phi_2",
     ],
 )  # fmt: skip
 
 
 def _motor_friction_split(p: RackParams) -> dict[str, dict[str, float]]:
     """The rail's and each motor's own friction in SI (:func:`.motor_friction.split_friction`)."""
+    from .motor_friction import split_friction  # numba: not imported by resolving a configuration
+
     sigma0 = p.friction_presliding_stiffness_n_per_um * 1e6
     return split_friction(
         p.friction_breakaway_n,
@@ -257,5 +291,15 @@ def rack_numeric(p: RackParams) -> RackNumeric:
             inv_m_p=1.0 / m_p,
             inv_m_r1=1.0 / m_r1,
             inv_m_r2=1.0 / m_r2,
+            enc_noise=p.encoder_noise_ticks_rms if p.encoder_noise_enabled else 0.0,
+            enc_seed=p.encoder_noise_seed,
+            rail_on=1.0 if p.rail_variation_enabled else 0.0,
+            rail_fric_a=p.rail_friction_variation_fraction,
+            rail_fric_k=2.0 * math.pi / (p.rail_friction_wavelength_mm * 1e-3),
+            rail_fric_phi=math.radians(p.rail_friction_phase_deg),
+            gap_b=p.gap_variation_fraction,
+            gap_k=2.0 * math.pi / (p.gap_variation_wavelength_mm * 1e-3),
+            gap_phi_1=math.radians(p.gap_variation_phase_motor1_deg),
+            gap_phi_2=math.radians(p.gap_variation_phase_motor2_deg),
         )
     )

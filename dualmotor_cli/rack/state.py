@@ -20,6 +20,7 @@ from collections import namedtuple
 from numba import njit
 
 from .mesh import mesh_contact_side
+from .rail import half_gap_at_m
 
 #: Field names of :class:`RackState`, in order; units in the names.
 STATE_FIELDS = (
@@ -70,6 +71,14 @@ def initial_state(rp):
     # values first: numba cannot compile a call with many keyword arguments and conditional expressions in them
     x_1 = rp.flank_1 * rp.half_gap_1 if rp.rigid == 0.0 else 0.0
     x_2 = rp.flank_2 * rp.half_gap_2 if rp.rigid == 0.0 else 0.0
+    if rp.rail_on > 0.0 and rp.rigid == 0.0:
+        # touching the flank of the local gap, x = flank h(x): fixed-point steps contract by |dh/dx| = b h k
+        # (~1e-3), so three leave rounding; 1e-12 of the gap (1e-16 m, 3e-9 N) more keeps the flank touched
+        for _ in range(3):
+            x_1 = rp.flank_1 * half_gap_at_m(rp.half_gap_1, x_1 + rp.start_m, rp.gap_phi_1, rp)
+            x_2 = rp.flank_2 * half_gap_at_m(rp.half_gap_2, x_2 + rp.start_m, rp.gap_phi_2, rp)
+        x_1 = x_1 * (1.0 + 1e-12)
+        x_2 = x_2 * (1.0 + 1e-12)
     # an unwound gearbox: the pinion where its rotor is
     xp_1 = x_1 if rp.gear_on > 0.0 else 0.0
     xp_2 = x_2 if rp.gear_on > 0.0 else 0.0
@@ -109,6 +118,9 @@ def observe(s, rp, lead_s):
     gap_2 = x_2 - x_c
     side_1 = mesh_contact_side(gap_1, rp.half_gap_1) if rp.rigid == 0.0 else 1
     side_2 = mesh_contact_side(gap_2, rp.half_gap_2) if rp.rigid == 0.0 else 1
+    if rp.rail_on > 0.0 and rp.rigid == 0.0:
+        side_1 = mesh_contact_side(gap_1, half_gap_at_m(rp.half_gap_1, x_1 + rp.start_m, rp.gap_phi_1, rp))
+        side_2 = mesh_contact_side(gap_2, half_gap_at_m(rp.half_gap_2, x_2 + rp.start_m, rp.gap_phi_2, rp))
     return RackObservation(
         x_c,
         x_1,

@@ -178,3 +178,22 @@ def test_rigid_frictionless_is_exact_under_constant_force():
     assert np.allclose(st[:, VC], a * t, rtol=1e-12, atol=1e-18)
     # one body: the motors' positions and speeds are the cart's
     assert np.all(st[1:, X1] == st[1:, XC]) and np.all(st[1:, V2] == st[1:, VC])
+
+
+@pytest.mark.parametrize(
+    "a, b",
+    [
+        ("motor_friction_enabled", "gearbox_compliance_enabled"),
+        ("motor_friction_enabled", "rail_variation_enabled"),
+        ("gearbox_compliance_enabled", "rail_variation_enabled"),
+    ],
+)
+def test_two_mechanisms_with_their_own_substep_branch_are_refused_together(a, b):
+    from dualmotor_cli import runner
+    from dualmotor_cli.config import ConfigError
+
+    runner.resolve("step", sets=[f"rack.{a}=true"])  # each alone is fine
+    runner.resolve("step", sets=[f"rack.{b}=true"])
+    with pytest.raises(ConfigError, match="cannot be combined") as info:
+        runner.resolve("step", sets=[f"rack.{a}=true", f"rack.{b}=true"])
+    assert "\n" not in str(info.value)
