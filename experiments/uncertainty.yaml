@@ -92,18 +92,21 @@ parameters:
       meshes rattle on deceleration (rack-model.md). The feasibility study's range; default 0.7.
   # --- masses: the total is fixed by b3 ------------------------------------------------------------------------
   rack.motor1_mass_kg:
-    dist: uniform
-    low: 5.0
-    high: 15.0
+    dist: loguniform
+    low: 9.0
+    high: 70.0
     derived:
       rack.motor2_mass_kg: {scale: 1.0, offset: 0.0}    # the same motor and gearbox on both pinions
       rack.cart_mass_kg: {scale: -2.0, offset: 383.0}   # cart = 383 kg - 2 m_motor
     source: >-
-      Each motor's rotor and planetary gear inertia as rack-equivalent mass m = J / (0.81655 mm/rad)^2: 5-15 kg
-      is J = 3.3e-6 to 1.0e-5 kg m^2, what a servo of ~0.32 N m peak (u_max, section 2.2) and its gearbox
-      plausibly have (research of issue 10; calibration-feasibility.md estimates ~15-20 kg). The identified
-      b3 = 0.493 permille per mm/s^2 (eq. 4.12) fixes cart + 2 motors = 2 x 0.388 x 0.493 x 1000 = 383 kg, so the
-      cart takes the rest: 353-373 kg. The default rack's 70 kg motors lie outside this range.
+      Each motor's rotor and planetary gear inertia as rack-equivalent mass m = J / (0.81655 mm/rad)^2. The light
+      end: a servo of ~0.32 N m peak (u_max, section 2.2) with its gearbox plausibly has J ~ 6e-6 to 1.3e-5 kg m^2,
+      9-20 kg (research of issue 10; calibration-feasibility.md estimates ~15-20 kg). The heavy end is the default
+      rack's 70 kg (J = 4.7e-5 kg m^2), chosen in the exploratory study of docs/rack-model.md because lighter
+      motors rattle while decelerating: the range holds the default rack, so the ensemble is one around it.
+      Log-uniform: nearly a decade, the same range `dualmotor calibrate` searches (calibration/thesis.yaml). The
+      identified b3 = 0.493 permille per mm/s^2 (eq. 4.12) fixes cart + 2 motors = 2 x 0.388 x 0.493 x 1000 =
+      383 kg, so the cart takes the rest: 243-365 kg.
   # --- drives ----------------------------------------------------------------------------------------------
   rack.current_loop_time_constant_ms:
     dist: loguniform
