@@ -73,15 +73,20 @@ DEFAULT_SPEC = "calibration/thesis.yaml"
 class Parameter:
     """One fitted parameter: a configuration key (or the motor mass of the mass split) and its range.
 
-    A *switch* (``switches:`` of the calibration file) is a mechanism's boolean ``<effect>_enabled`` key: the
-    search chooses it on or off (0 or 1 here) and the members around a candidate all share its choice.
+    The *mechanism* choice (``switches:`` of the calibration file, :data:`MECHANISM`) picks at most one of the
+    listed ``<effect>_enabled`` keys (the rack model runs one mechanism branch at a time): its value is 0 for
+    none, i for the i-th switch, and the members around a candidate all share it.
     """
 
     key: str
     low: float
     high: float
     log: bool = False
-    switch: bool = False
+    choices: tuple[str, ...] = ()
+
+    @property
+    def switch(self) -> bool:
+        return bool(self.choices)
 
     def perturb(self, x: float, z: float, perturbation: float) -> float:
         """``x`` moved by ``z`` standard deviations of the member spread, clipped to the range."""
@@ -92,6 +97,7 @@ class Parameter:
 
 
 MOTOR_MASS = "motor_mass_kg"
+MECHANISM = "mechanism"
 
 
 @dataclass(frozen=True)
@@ -111,7 +117,7 @@ class CalibrationSpec:
         for p in self.parameters:
             v = float(values[p.key])
             if p.switch:
-                out[p.key] = bool(v)
+                out.update({k: int(round(v)) == i for i, k in enumerate(p.choices, start=1)})
             elif p.key == MOTOR_MASS:
                 out.update({"rack.motor1_mass_kg": v, "rack.motor2_mass_kg": v})
                 out["rack.cart_mass_kg"] = float(self.total_mass_kg - 2 * v)
@@ -192,9 +198,10 @@ def load_spec(path: str | os.PathLike | None = None, *, exp_dir: str | os.PathLi
     for k in switches:
         if not k.endswith("_enabled"):
             raise ConfigError(f"switches.{k}: a switch is a mechanism's <effect>_enabled key in {p}")
-        if k in {q.key for q in params}:
+        if switches.count(k) > 1 or k in {q.key for q in params}:
             raise ConfigError(f"switches.{k}: listed twice in {p}")
-        params.append(Parameter(k, 0.0, 1.0, switch=True))
+    if switches:
+        params.append(Parameter(MECHANISM, 0.0, float(len(switches)), choices=tuple(switches)))
     members = data.get("members", 4)
     if isinstance(members, bool) or not isinstance(members, int) or members < 1:
         raise ConfigError(f"members: expected an integer >= 1, got {members!r} in {p}")
@@ -205,12 +212,17 @@ def load_spec(path: str | os.PathLike | None = None, *, exp_dir: str | os.PathLi
     if isinstance(seed, bool) or not isinstance(seed, int):
         raise ConfigError(f"seed: expected an integer, got {seed!r} in {p}")
     spec = CalibrationSpec(tuple(params), total, members, perturbation, seed, str(p))
-    for end in ("low", "high"):
-        point = {q.key: getattr(q, end) for q in spec.parameters}
-        try:
-            runner.resolve("step", sets=spec.sets(point), exp_dir=exp_dir)
-        except ConfigError as exc:
-            raise ConfigError(f"{exc} (the {end} end of a range in {p})") from None
+    for k in switches:
+        if not k.startswith("rack."):
+            raise ConfigError(f"switches.{k}: a mechanism is a rack key (rack.<effect>_enabled) in {p}")
+    for choice in range(len(switches) + 1):  # every mechanism (and none) with both ends of every range
+        for end in ("low", "high"):
+            point = {q.key: (float(choice) if q.switch else getattr(q, end)) for q in spec.parameters}
+            try:
+                runner.resolve("step", sets=spec.sets(point), exp_dir=exp_dir)
+            except ConfigError as exc:
+                what = f", with {switches[choice - 1]} on" if choice else ""
+                raise ConfigError(f"{exc} (the {end} end of a range{what} in {p})") from None
     return spec
 
 
@@ -220,10 +232,14 @@ def default_point(spec: CalibrationSpec, *, rack: str | None = None, exp_dir=Non
     from . import runner
 
     cfg = runner.resolve("step", exp_dir=exp_dir, rack=rack)
-    return {
-        p.key: float(cfg.rack.motor1_mass_kg if p.key == MOTOR_MASS else getattr(cfg.rack, p.key.split(".", 1)[1]))
-        for p in spec.parameters
-    }  # a switch: 0.0 or 1.0
+
+    def value(p: Parameter) -> float:
+        if p.switch:  # the first switch that is on (0: none)
+            on = [i for i, k in enumerate(p.choices, start=1) if getattr(cfg.rack, k.split(".", 1)[1])]
+            return float(on[0] if on else 0)
+        return float(cfg.rack.motor1_mass_kg if p.key == MOTOR_MASS else getattr(cfg.rack, p.key.split(".", 1)[1]))
+
+    return {p.key: value(p) for p in spec.parameters}
 
 
 def member_values(spec: CalibrationSpec, candidate: Mapping[str, float], members: int | None = None) -> list[dict]:
@@ -419,7 +435,7 @@ def calibrate(
         def objective(trial) -> float:
             values = {
                 p.key: (
-                    float(trial.suggest_categorical(p.key, [False, True]))
+                    float(trial.suggest_categorical(p.key, list(range(len(p.choices) + 1))))
                     if p.switch
                     else trial.suggest_float(p.key, p.low, p.high, log=p.log)
                 )
@@ -449,7 +465,7 @@ def calibrate(
         feasible = [t for t in complete if t.user_attrs.get("constraint", [1.0])[0] <= 0]
         unchecked = [t for t in complete if "constraint" not in t.user_attrs]
         for t in feasible[:1] or unchecked[: max(1, identification_tries)] or complete[:1]:
-            point = {k: float(v) for k, v in t.params.items()}  # a switch's choice as 0.0 / 1.0
+            point = {k: float(v) for k, v in t.params.items()}  # the mechanism's choice as 0.0, 1.0, ...
             ok, checks = _identification(spec, point)
             if ok or result.best is None:
                 result.best, result.score = point, float(t.value)
@@ -478,6 +494,15 @@ def calibrate(
     return result
 
 
+def _param_row(spec: CalibrationSpec, key: str, value: float) -> str:
+    """One row of the fit's table; the mechanism choice by name."""
+    p = next((q for q in spec.parameters if q.key == key), None)
+    if p is not None and p.switch:
+        i = int(round(value))
+        return f"| {key} | {p.choices[i - 1] if i else 'none'} (its parameters below act only when it is on) |"
+    return f"| {key} | {value:.4g} |"
+
+
 def report_text(result: CalibrationResult, spec: CalibrationSpec) -> str:
     """The short Markdown report of a calibration: the fit, the claims (calibration, then validation apart)."""
     from .chapter6.claims import CLAIMS
@@ -499,7 +524,7 @@ def report_text(result: CalibrationResult, spec: CalibrationSpec) -> str:
         "",
         "| parameter | value |",
         "| --- | --- |",
-        *(f"| {k} | {v:.4g} |" for k, v in result.best.items()),
+        *(_param_row(spec, k, v) for k, v in result.best.items()),
         "",
         "## Calibration set (the objective)",
         "",

@@ -30,6 +30,16 @@ def test_the_projects_calibration_file_is_valid_and_keeps_the_total_mass():
     assert sum(masses.values()) == pytest.approx(383.0)  # b3 fixes the total: the cart takes the rest
 
 
+def test_the_projects_mechanism_calibration_file_offers_every_mechanism_with_its_own_substep_branch():
+    from dualmotor_cli.experiments import experiments_dir
+    from dualmotor_cli.rack.params import _EXCLUSIVE
+
+    spec = cal.load_spec(experiments_dir() / "calibration" / "thesis-mechanisms.yaml")  # valid for every choice
+    mech = spec.parameters[-1]
+    assert mech.key == cal.MECHANISM and {f"rack.{k}" for k in _EXCLUSIVE} <= set(mech.choices)
+    assert "rack.encoder_noise_enabled" in mech.choices
+
+
 @pytest.mark.parametrize(
     "text, match",
     [
@@ -44,6 +54,7 @@ def test_the_projects_calibration_file_is_valid_and_keeps_the_total_mass():
         ("switches: [rack.mesh_damping_ratio]\n", "switches.rack.mesh_damping_ratio: a switch is"),
         ("switches: [rack.nope_enabled]\n", "rack.nope_enabled: unknown key"),
         ("switches: rack.current_loop_enabled\n", "switches: expected a list"),
+        ("switches: [controller.x_enabled]\n", "controller.x_enabled: unknown key|a mechanism is a rack key"),
     ],
 )
 def test_bad_calibration_files_are_one_line_errors_naming_the_key(tmp_path, text, match):
@@ -68,20 +79,36 @@ def test_members_are_paired_across_candidates_and_member_0_is_the_candidate():
     assert all(1.0 <= v["a"] <= 100.0 and 0.0 <= v["b"] <= 1.0 for v in edge)
 
 
-def test_a_switch_is_chosen_per_candidate_and_shared_by_its_members(tmp_path):
+def test_the_mechanism_choice_switches_at_most_one_on_and_its_members_share_it(tmp_path):
     spec = cal.load_spec(write(tmp_path, "parameters:\n  rack.mesh_damping_ratio: {low: 0.2, high: 1.0}\n"
-                                         "switches: [rack.current_loop_enabled]\nmembers: 4\n"))  # fmt: skip
-    sw = spec.parameters[-1]
-    assert (sw.key, sw.switch) == ("rack.current_loop_enabled", True)
-    for choice in (0.0, 1.0):
-        members = cal.member_values(spec, {"rack.mesh_damping_ratio": 0.5, sw.key: choice})
-        assert {m[sw.key] for m in members} == {choice}  # never perturbed
+                                         "switches: [rack.motor_friction_enabled, rack.encoder_noise_enabled]\n"
+                                         "members: 4\n"))  # fmt: skip
+    mech = spec.parameters[-1]
+    assert (mech.key, mech.choices) == (cal.MECHANISM, ("rack.motor_friction_enabled", "rack.encoder_noise_enabled"))
+    for choice, on in ((0.0, set()), (1.0, {"rack.motor_friction_enabled"}), (2.0, {"rack.encoder_noise_enabled"})):
+        members = cal.member_values(spec, {"rack.mesh_damping_ratio": 0.5, cal.MECHANISM: choice})
+        assert {m[cal.MECHANISM] for m in members} == {choice}  # never perturbed
         assert len({m["rack.mesh_damping_ratio"] for m in members}) == 4  # the float one is
-        sets = spec.sets(members[1])
-        assert f"rack.current_loop_enabled={bool(choice)!r}" in sets
-    assert "rack.current_loop_enabled" not in cal._ensemble_yaml(spec, members[0])["ensemble"]["parameters"]
-    text = cal._rack_yaml(spec, {"rack.mesh_damping_ratio": 0.5, sw.key: 1.0}, 0.5, "s")
-    assert "current_loop_enabled: true" in text and "mesh_damping_ratio: 0.5" in text
+        values = spec.config_values(members[1])
+        assert {k for k in mech.choices if values[k] is True} == on
+        assert all(values[k] is False for k in set(mech.choices) - on)
+    assert cal.MECHANISM not in cal._ensemble_yaml(spec, members[0])["ensemble"]["parameters"]
+    text = cal._rack_yaml(spec, {"rack.mesh_damping_ratio": 0.5, cal.MECHANISM: 2.0}, 0.5, "s")
+    assert "encoder_noise_enabled: true" in text and "motor_friction_enabled: false" in text
+    assert cal.default_point(spec)[cal.MECHANISM] == 0.0  # the default rack has every mechanism off
+    assert "rack.encoder_noise_enabled (its parameters" in cal._param_row(spec, cal.MECHANISM, 2.0)
+    assert "| none (" in cal._param_row(spec, cal.MECHANISM, 0.0)
+
+
+def test_a_mechanism_whose_range_ends_are_invalid_when_on_is_named(tmp_path):
+    # the motors' stiction ratio 4 leaves the rail less breakaway than Coulomb once motor friction is on
+    text = (
+        "parameters:\n  rack.motor_friction_stiction_ratio: {low: 1.5, high: 4.0}\n"
+        "  rack.friction_rail_fraction: {low: 0.7, high: 0.75}\nswitches: [rack.motor_friction_enabled]\n"
+    )
+    with pytest.raises(ConfigError, match="with rack.motor_friction_enabled on") as exc:
+        cal.load_spec(write(tmp_path, text))
+    assert "\n" not in str(exc.value)
 
 
 def test_each_member_runs_every_calibration_experiment_with_its_own_values_and_columns():
