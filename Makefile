@@ -50,7 +50,7 @@ JOBS       ?=
 SWEEP_ARGS ?=
 JOBS_OPT   := $(if $(JOBS),--jobs $(JOBS))
 
-# The thesis suite (chapter 6) over an ensemble of 32 racks drawn from experiments/uncertainty.yaml, with its
+# The thesis suite (chapter 6) over an ensemble of 64 racks drawn from experiments/uncertainty.yaml, with its
 # report, into results/reproduce/: run directories, summary.csv (a member column and the drawn values),
 # ensemble.csv, report.md/.html and the figures (docs/sweeps.md, Ensembles). Starts from scratch; RESUME=1
 # continues one that was killed; SEED=N draws another ensemble.

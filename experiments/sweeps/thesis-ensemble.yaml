@@ -1,22 +1,24 @@
-# The thesis suite (chapter 6) over an ensemble of 32 racks drawn from experiments/uncertainty.yaml: every
+# The thesis suite (chapter 6) over an ensemble of 64 racks drawn from experiments/uncertainty.yaml: every
 # unidentified parameter varies, and each member runs every setting (paired comparisons).
 #   make reproduce   (= dualmotor sweep experiments/sweeps/thesis-ensemble.yaml --out results/reproduce --report)
 # Format: docs/sweeps.md. summary.csv has a `member` column and one column per drawn key; ensemble.csv the
 # members; sweep.yaml the ensemble expanded. The single-run suite is thesis.yaml (make reproduce-quick).
 #
 # What each member runs (kept small so the suite fits in ~90 s on 2 cores): the experiments of the five findings
-# on all 32 members -- limit-cycle, step, cosine and the weight with its 1 s edges in both cases, one run each
-# (the members, each with its own scenario.seed, take the place of thesis.yaml's three repetitions) -- and the report's other material on the
-# first members only (a scrambled Sobol' sequence's first 2^k points are balanced too): the weight as a true
-# step on 8, the edge times, the pulses of several magnitudes and the stiffness ramp on 4.
+# on all 64 members -- limit-cycle, step, cosine and the weight with its 1 s edges in both cases, one run each
+# (the members, each with its own scenario.seed, take the place of thesis.yaml's three repetitions) -- and the
+# report's other material on the first members only (a scrambled Sobol' sequence's first 2^k points are
+# balanced too): the weight as a true step on 8, the edge times, the pulses of several magnitudes and the
+# stiffness ramp on 4.
 name: thesis-ensemble
-description: Thesis chapter 6 over 32 racks drawn from experiments/uncertainty.yaml -- limit cycles (fig. 6.1),
+description: Thesis chapter 6 over 64 racks drawn from experiments/uncertainty.yaml -- limit cycles (fig. 6.1),
   finite-jerk step (figs. 6.2-6.3), cosine (figs. 6.4-6.5), 140 N weight applied and removed with
   sign(τ_m2(0)) = ±sign(F_D) (figs. 6.6-6.15) on every member; the weight as a true step on 8 members; edge
   times, smooth pulses of several magnitudes and the stiffness ramp (section 8.1) on 4.
 
 ensemble:
-  members: 32
+  # 64: with 32, a redraw moved claim fractions by up to 0.156; with 64 by 0.094 (docs/calibration.md)
+  members: 64
   seed: 0                      # dualmotor sweep ... --seed N draws another ensemble
   sampler: sobol
   parameters: from uncertainty.yaml   # relative to the experiments directory
