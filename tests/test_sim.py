@@ -184,7 +184,8 @@ def test_command_delay_and_current_loop(delay):
     applied = df["tau_m1_applied_permille"].to_numpy()
     k = np.arange(n)
     t_on = (k - k0 - delay) * 1e-3
-    expected = np.where(t_on > 0, c * (1.0 - np.exp(-np.maximum(t_on, 0) / 0.3e-3)), 0.0)
+    tau_s = rack.current_loop_time_constant_ms * 1e-3
+    expected = np.where(t_on > 0, c * (1.0 - np.exp(-np.maximum(t_on, 0) / tau_s)), 0.0)
     assert np.allclose(applied, expected, rtol=1e-9, atol=1e-9)
     assert np.all(df["tau_m2_applied_permille"] == 0.0)
     # the INT measurement is the applied torque rounded

@@ -18,7 +18,16 @@ from dualmotor_cli.rack.friction import (
     stribeck_n,
 )
 
-RP = rack_numeric(RackParams())
+#: The closed forms below are written for a pre-sliding of 10 N/um with elastic fraction 0.9 (z_ba = 3.33 um) and a
+#: rail share of 0.9, the default rack's values before the calibrated defaults of 2026-12-20: pinned here.
+REFERENCE = dict(
+    friction_presliding_stiffness_n_per_um=10.0,
+    friction_presliding_damping_ratio=1.0,
+    friction_presliding_elastic_fraction=0.9,
+    friction_stribeck_velocity_mm_s=2.0,
+    friction_rail_fraction=0.9,
+)
+RP = rack_numeric(RackParams(**REFERENCE))
 DT = 1e-3 / 20  # the simulator's default substep
 
 
@@ -35,7 +44,7 @@ def lugre_step(v, z, share, sigma1, rp, dt, zp=0.0):
 
 def _curve(v_abs: float) -> float:
     """F(v) = F_C + (F_S - F_C) exp(-|v|/v_S) + F_v |v| + F_q v^2 from the defaults in their user units."""
-    p = RackParams()
+    p = RackParams(**REFERENCE)
     v_mm = v_abs * 1e3
     return (
         p.friction_coulomb_n
@@ -103,7 +112,7 @@ def test_lugre_steady_sliding_gives_share_of_curve(v, body):
 
 def test_lugre_presliding_is_a_spring():
     share, sigma1 = RP.share_c, RP.sigma1_c
-    assert RP.z_ba == pytest.approx(RackParams().friction_presliding_elastic_fraction * 37.0 / 1e7)
+    assert RP.z_ba == pytest.approx(REFERENCE["friction_presliding_elastic_fraction"] * 37.0 / 1e7)
     v = 1e-4  # 5 nm per substep: 400 substeps (2 um) stay below z_ba = 3.33 um
     z = 0.0
     for _ in range(400):

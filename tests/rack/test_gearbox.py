@@ -87,7 +87,7 @@ def test_free_rotor_pinion_mode_has_the_two_mass_frequency():
     rp = _rp(gearbox_damping_ratio=0.0)
     m_r = rp.m_1 - rp.m_p
     omega = mode_frequency_rad_s(rp.k_gear, m_r, rp.m_p)
-    assert omega == pytest.approx(math.sqrt(3e7 * (1 / 69.5 + 1 / 0.5)))
+    assert omega == pytest.approx(math.sqrt(3e7 * (1 / (RackParams().motor1_mass_kg - 0.5) + 1 / 0.5)))
     states = np.array(_run(_mid_gap(rp, wind_1_m=1e-6), rp, 4000))
     wind = states[:, IDX["x_1_m"]] - states[:, IDX["xp_1_m"]]
     crossings = np.flatnonzero(np.diff(np.sign(wind)) != 0)

@@ -71,7 +71,13 @@ def test_force_sign_matches_contact_side(delta, rate):
 
 
 def test_rack_numeric_mesh_damping_from_reduced_mass():
-    p = RackParams(mesh_damping_ratio=0.5)
+    p = RackParams(
+        mesh_damping_ratio=0.5,
+        mesh_stiffness_n_per_um=30.0,
+        cart_mass_kg=243.0,
+        motor1_mass_kg=70.0,
+        motor2_mass_kg=70.0,
+    )
     rp = rack_numeric(p)
     mu1 = 70.0 * 243.0 / 313.0
     assert rp.k_mesh == pytest.approx(30e6)

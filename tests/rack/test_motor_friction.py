@@ -106,7 +106,12 @@ def _free_motor1_travel_um(n, force_n, **kw):
 def test_a_motor_holds_a_force_between_its_shared_and_its_own_breakaway(model):
     # shared curve: motor 1 breaks away at 0.1 F_S = 5.55 N; own stiction: at 3 x 0.1 x 37 = 11.1 N
     n = 1000  # 50 ms
-    kw = dict(friction_model=model, friction_rail_fraction=0.8, motor_friction_stiction_ratio=3.0)
+    kw = dict(
+        friction_model=model,
+        friction_rail_fraction=0.8,
+        motor_friction_stiction_ratio=3.0,
+        friction_presliding_stiffness_n_per_um=10.0,  # the breakaway deflection below is F_S / 10 N/um
+    )
     shared = _free_motor1_travel_um(n, 8.0, **kw)
     own = _free_motor1_travel_um(n, 8.0, motor_friction_enabled=True, **kw)
     above = _free_motor1_travel_um(n, 13.0, motor_friction_enabled=True, **kw)

@@ -80,7 +80,9 @@ def _karnopp_rigid(start_mm, f_ext_n):
 def test_breakaway_force_at_a_position_follows_the_sinusoid(start_mm, factor):
     """At x = λ/4 - φ/k (the crest) the rail's breakaway is 1.2 times nominal, at the trough 0.8 times."""
     rp = rack_numeric(RackParams())
-    f_hold = (0.1 + 0.9 * factor) * rp.f_break  # rigid: motors' 0.1 nominal, rail's 0.9 times the factor
+    f_hold = (
+        1.0 - rp.share_c + rp.share_c * factor
+    ) * rp.f_break  # rigid: motors' share nominal, the rail's times the factor
     v_below, _ = _karnopp_rigid(start_mm, 0.99 * f_hold)
     v_above, _ = _karnopp_rigid(start_mm, 1.01 * f_hold)
     assert v_below == 0.0 and v_above > 0.0
