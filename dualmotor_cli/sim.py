@@ -38,6 +38,7 @@ from .control.feedforward import friction_magnitude_permille, sign_fric_s, sign_
 from .control.params import ControllerNumeric
 from .control.pi import integral_gain_permille_per_mm, integral_update_permille, proportional_part_permille
 from .control.velocity import velocity_lowpass_mm_s, velocity_unfiltered_mm_s
+from .rack._jit import FASTMATH
 from .rack.dynamics import position_lead_s, rack_substep
 from .rack.gearbox import check_substep
 from .rack.motor import current_loop_coefficients
@@ -96,8 +97,8 @@ class SimulationDiverged(RuntimeError):
         self.status, self.k = status, k
 
 
-# fastmath without nnan/ninf: the divergence checks must still see NaN and inf.
-_FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
+# fastmath without nnan/ninf: the divergence checks must still see NaN and inf (one definition, rack/_jit.py).
+_FASTMATH = FASTMATH
 
 
 #: Signature of every strategy's step function: (sig, prm, mem) -> (tau_m1, tau_m2).

@@ -12,6 +12,7 @@ import math
 
 from numba import njit
 
+from ._jit import FASTMATH
 from .friction import karnopp_friction_n, lugre_alpha, lugre_force_n, lugre_peak_update, lugre_z_update
 from .gearbox import gearbox_force_n
 from .mesh import mesh_force_n
@@ -42,7 +43,7 @@ def _body_step(x, v, z, zp, f_other, share, sigma1, inv_mass, rp, dt):
     return x + dt * v_new, v_new, z, zp
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, fastmath=FASTMATH)  # a call, not inlined (rack/_jit.py)
 def _substep_own_friction(s, x_c, v_c, z_c, zp_c, v_1, v_2, f_1, f_2, t_1, t_2, f_cart, rp, dt_s):
     """The three bodies' step when each carries its own friction curve (``rack.motor_friction_enabled``).
 
@@ -75,7 +76,7 @@ def position_lead_s(rp, dt_s):
     return 0.0 if (rp.rigid > 0.0 and rp.fric_on == 0.0) else 0.5 * dt_s
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, fastmath=FASTMATH)  # a call, not inlined (rack/_jit.py)
 def _rail_varying_bodies(s, f_1, f_2, t_1, t_2, f_cart, rp, dt_s):
     """The bodies' part of :func:`rack_substep` with friction and gaps varying along the rail (:mod:`.rail`).
 
@@ -226,7 +227,7 @@ def _pinion_step(wind_m, v_rotor, delta_m, vp, v_cart, xp, half_gap, c_gear, c_m
     return xp + dt_s * vp_new, vp_new, fg, 0.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, fastmath=FASTMATH)  # a call, not inlined (rack/_jit.py)
 def _geared_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl):
     """:func:`rack_substep` with gearbox compliance (:mod:`.gearbox`): rotor - gearbox - pinion - mesh - cart.
 

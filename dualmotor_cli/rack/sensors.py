@@ -11,6 +11,7 @@ from collections import namedtuple
 
 from numba import njit
 
+from ._jit import FASTMATH
 from .encoder_noise import CHANNEL_LINEAR, noise_ticks
 
 #: Readings at t = 0 the controller measures from: encoder ticks, and the motors' start positions for the
@@ -73,7 +74,7 @@ def sensor_zero(obs0, rp):
     )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, fastmath=FASTMATH)  # a call, not inlined (rack/_jit.py)
 def noisy_linear_mm(obs, rp, zero, k):
     """The cart position [mm] the linear encoder reports at sample ``k`` with its tick-level noise on.
 
