@@ -55,7 +55,9 @@ def test_standard_normal_is_standard_normal_and_uncorrelated():
     assert abs(np.corrcoef(z, w)[0, 1]) < 4 * se  # another seed, another sequence
 
 
-@pytest.mark.parametrize("rms", [0.3, 1.0, 2.5])
+@pytest.mark.parametrize(
+    "rms", [0.3, pytest.param(1.0, marks=pytest.mark.slow), pytest.param(2.5, marks=pytest.mark.slow)]
+)
 def test_readings_of_a_standing_cart_have_the_floored_gaussian_statistics(rms):
     """At 0.37 ticks from a tick edge the reading is floor(0.37 + rms Z): its mean and sd in closed form."""
     rp = rack_numeric(RackParams(encoder_noise_enabled=True, encoder_noise_ticks_rms=rms))
@@ -72,6 +74,7 @@ def test_readings_of_a_standing_cart_have_the_floored_gaussian_statistics(rms):
         assert sd == pytest.approx(math.sqrt(rms**2 + 1.0 / 12.0), rel=0.01)  # Sheppard's correction
 
 
+@pytest.mark.slow
 def test_unquantised_readings_carry_the_set_rms():
     rp = rack_numeric(RackParams(encoder_noise_enabled=True, encoder_noise_ticks_rms=0.5, quantization_enabled=False))
     r = _readings_ticks(rp, 12.3 * S_LIN) - 12.3

@@ -154,6 +154,7 @@ def test_energy_of_the_free_gearbox_is_conserved_undamped_and_falls_with_damping
         assert e[100] / e[0] == pytest.approx(decay, rel=0.15)
 
 
+@pytest.mark.slow
 def test_impacts_with_gearbox_and_mesh_damping_never_add_energy():
     """A pinion flying into its flank (no drive, no friction): physical energy at rest-to-rest does not grow."""
     rp = _rp(gearbox_damping_ratio=0.05)
