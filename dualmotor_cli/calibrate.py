@@ -98,6 +98,8 @@ class Parameter:
 
 MOTOR_MASS = "motor_mass_kg"
 MECHANISM = "mechanism"
+#: Targets counted as missed when a candidate's identification cannot run at all (more than the five there are).
+UNIDENTIFIABLE = 10
 
 
 @dataclass(frozen=True)
@@ -346,15 +348,32 @@ class CalibrationResult:
 
 
 def _identification(spec: CalibrationSpec, values: Mapping[str, float]) -> tuple[bool, list[dict]]:
+    """Quick ``identify all`` on a candidate: (every target met, the checks).
+
+    A rack whose identification cannot even run (its friction experiment rattles, say) misses every target: one
+    check that says why, counted as :data:`UNIDENTIFIABLE` targets missed, so the search treats it as the worst
+    infeasible candidate instead of stopping the study.
+    """
+    from .identify.common import IdentificationError
     from .identify.report import identify_simulated
 
-    res = identify_simulated(sets=spec.sets(values), quick=True, behaviour=False)
+    try:
+        res = identify_simulated(sets=spec.sets(values), quick=True, behaviour=False)
+    except IdentificationError as exc:
+        why = " ".join(str(exc).split())[:200]
+        return False, [{"quantity": f"identification impossible: {why}", "identified": None,
+                        "thesis": None, "pass": False, "missed": UNIDENTIFIABLE}]  # fmt: skip
     checks = [
         {"quantity": c["quantity"], "identified": c["identified"], "thesis": c["thesis"], "pass": c["pass"]}
         for c in res.checks
         if c.get("pass") is not None
     ]
     return res.all_pass, checks
+
+
+def _missed(checks: list[dict]) -> int:
+    """How many identification targets a candidate misses (an unidentifiable one: all of them)."""
+    return sum(c.get("missed", 1) for c in checks if c["pass"] is False)
 
 
 def _rack_yaml(
@@ -450,7 +469,7 @@ def calibrate(
                 # <= 0 feasible; the number of targets missed otherwise
                 ok, checks = _identification(spec, values)
                 trial.set_user_attr("identification", checks)
-                trial.set_user_attr("constraint", [float(sum(c["pass"] is False for c in checks))])
+                trial.set_user_attr("constraint", [float(_missed(checks))])
             if on_trial is not None:
                 on_trial(trial.number, score, values)
             return score
@@ -541,7 +560,8 @@ def report_text(result: CalibrationResult, spec: CalibrationSpec) -> str:
     else:
         lines.append("Not evaluated (--no-validate).")
     lines += ["", "## Identification targets (quick `identify all`)", ""]
-    lines += [f"- {c['quantity']}: {c['identified']:.4g} (thesis {c['thesis']:.4g}): "
+    lines += [f"- {c['quantity']}: FAIL" if c["identified"] is None else
+              f"- {c['quantity']}: {c['identified']:.4g} (thesis {c['thesis']:.4g}): "
               f"{'pass' if c['pass'] else 'FAIL'}" for c in result.identification]  # fmt: skip
     return "\n".join(lines) + "\n"
 
