@@ -43,6 +43,38 @@ def _body_step(x, v, z, zp, f_other, share, sigma1, inv_mass, rp, dt):
     return x + dt * v_new, v_new, z, zp
 
 
+@njit(cache=True, inline="always")
+def _three_bodies(
+    s, x_c, v_c, z_c, zp_c, f_1, f_2, t_1, t_2, f_cart, h_1, h_2, share_c, share_m, sigma1s, fr_c, fr_m, rp, dt_s
+):
+    """Cart and both motors through their meshes, each with its friction: the one three-body step.
+
+    ``h_1, h_2`` are the half-gaps, ``share_c``, ``share_m`` the cart's and each motor's friction shares,
+    ``sigma1s = (cart, motor 1, motor 2)`` the bristle damping, and ``fr_c``, ``fr_m`` the friction parameters of
+    the cart and of the motors.  The uniform rail and the rail variation differ only in these arguments.  (The
+    motor-friction branch keeps its own copy: routed through here, its records changed in the last bits, since
+    fastmath contracts the constant share 1 differently.)
+    """
+    x_1, x_2, v_1, v_2 = s.x_1_m, s.x_2_m, s.v_1_m_s, s.v_2_m_s
+    fm_1 = mesh_force_n(x_1 - x_c, v_1 - v_c, h_1, rp.k_mesh, rp.c_mesh_1)
+    fm_2 = mesh_force_n(x_2 - x_c, v_2 - v_c, h_2, rp.k_mesh, rp.c_mesh_2)
+    x_c, v_c, z_c, zp_c = _body_step(
+        x_c, v_c, z_c, zp_c, f_cart + fm_1 + fm_2, share_c, sigma1s[0], rp.inv_m_c, fr_c, dt_s
+    )
+    x_1, v_1, z_1, zp_1 = _body_step(
+        x_1, v_1, s.z_1_m, s.zp_1_m, f_1 - fm_1, share_m, sigma1s[1], rp.inv_m_1, fr_m, dt_s
+    )
+    x_2, v_2, z_2, zp_2 = _body_step(
+        x_2, v_2, s.z_2_m, s.zp_2_m, f_2 - fm_2, share_m, sigma1s[2], rp.inv_m_2, fr_m, dt_s
+    )
+    return RackState(
+        x_c_m=x_c, v_c_m_s=v_c, x_1_m=x_1, v_1_m_s=v_1, x_2_m=x_2, v_2_m_s=v_2,
+        tau_1_permille=t_1, tau_2_permille=t_2,
+        z_c_m=z_c, z_1_m=z_1, z_2_m=z_2, zp_c_m=zp_c, zp_1_m=zp_1, zp_2_m=zp_2,
+        xp_1_m=s.xp_1_m, vp_1_m_s=s.vp_1_m_s, xp_2_m=s.xp_2_m, vp_2_m_s=s.vp_2_m_s,
+    )  # fmt: skip
+
+
 @njit(cache=True, fastmath=FASTMATH)  # a call, not inlined (rack/_jit.py)
 def _substep_own_friction(s, x_c, v_c, z_c, zp_c, v_1, v_2, f_1, f_2, t_1, t_2, f_cart, rp, dt_s):
     """The three bodies' step when each carries its own friction curve (``rack.motor_friction_enabled``).
@@ -101,25 +133,13 @@ def _rail_varying_bodies(s, f_1, f_2, t_1, t_2, f_cart, rp, dt_s):
             z_c_m=z_c, z_1_m=s.z_1_m, z_2_m=s.z_2_m, zp_c_m=zp_c, zp_1_m=s.zp_1_m, zp_2_m=s.zp_2_m,
             xp_1_m=s.xp_1_m, vp_1_m_s=s.vp_1_m_s, xp_2_m=s.xp_2_m, vp_2_m_s=s.vp_2_m_s,
         )  # fmt: skip
-    x_1, x_2, v_1, v_2 = s.x_1_m, s.x_2_m, s.v_1_m_s, s.v_2_m_s
-    h_1 = half_gap_at_m(rp.half_gap_1, x_1 + rp.start_m, rp.gap_phi_1, rp)
-    h_2 = half_gap_at_m(rp.half_gap_2, x_2 + rp.start_m, rp.gap_phi_2, rp)
-    fm_1 = mesh_force_n(x_1 - x_c, v_1 - v_c, h_1, rp.k_mesh, rp.c_mesh_1)
-    fm_2 = mesh_force_n(x_2 - x_c, v_2 - v_c, h_2, rp.k_mesh, rp.c_mesh_2)
+    h_1 = half_gap_at_m(rp.half_gap_1, s.x_1_m + rp.start_m, rp.gap_phi_1, rp)
+    h_2 = half_gap_at_m(rp.half_gap_2, s.x_2_m + rp.start_m, rp.gap_phi_2, rp)
     share_c = rail_friction_share(rp.share_c, xg_c, rp)
     sigma1_c = rp.sigma1_c * math.sqrt(share_c / rp.share_c) if rp.share_c > 0.0 else 0.0
-    x_c, v_c, z_c, zp_c = _body_step(x_c, v_c, z_c, zp_c, f_cart + fm_1 + fm_2, share_c, sigma1_c, rp.inv_m_c, rp, dt_s)
-    x_1, v_1, z_1, zp_1 = _body_step(
-        x_1, v_1, s.z_1_m, s.zp_1_m, f_1 - fm_1, rp.share_m, rp.sigma1_1, rp.inv_m_1, rp, dt_s
-    )
-    x_2, v_2, z_2, zp_2 = _body_step(
-        x_2, v_2, s.z_2_m, s.zp_2_m, f_2 - fm_2, rp.share_m, rp.sigma1_2, rp.inv_m_2, rp, dt_s
-    )
-    return RackState(
-        x_c_m=x_c, v_c_m_s=v_c, x_1_m=x_1, v_1_m_s=v_1, x_2_m=x_2, v_2_m_s=v_2,
-        tau_1_permille=t_1, tau_2_permille=t_2,
-        z_c_m=z_c, z_1_m=z_1, z_2_m=z_2, zp_c_m=zp_c, zp_1_m=zp_1, zp_2_m=zp_2,
-        xp_1_m=s.xp_1_m, vp_1_m_s=s.vp_1_m_s, xp_2_m=s.xp_2_m, vp_2_m_s=s.vp_2_m_s,
+    return _three_bodies(
+        s, x_c, v_c, z_c, zp_c, f_1, f_2, t_1, t_2, f_cart, h_1, h_2,
+        share_c, rp.share_m, (sigma1_c, rp.sigma1_1, rp.sigma1_2), rp, rp, rp, dt_s,
     )  # fmt: skip
 
 
@@ -182,23 +202,9 @@ def rack_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, a
     if rp.mf_on > 0.0:
         return _substep_own_friction(s, x_c, v_c, z_c, zp_c, v_1, v_2, f_1, f_2, t_1, t_2, f_cart, rp, dt_s)
 
-    x_1, x_2 = s.x_1_m, s.x_2_m
-    fm_1 = mesh_force_n(x_1 - x_c, v_1 - v_c, rp.half_gap_1, rp.k_mesh, rp.c_mesh_1)
-    fm_2 = mesh_force_n(x_2 - x_c, v_2 - v_c, rp.half_gap_2, rp.k_mesh, rp.c_mesh_2)
-    x_c, v_c, z_c, zp_c = _body_step(
-        x_c, v_c, z_c, zp_c, f_cart + fm_1 + fm_2, rp.share_c, rp.sigma1_c, rp.inv_m_c, rp, dt_s
-    )
-    x_1, v_1, z_1, zp_1 = _body_step(
-        x_1, v_1, s.z_1_m, s.zp_1_m, f_1 - fm_1, rp.share_m, rp.sigma1_1, rp.inv_m_1, rp, dt_s
-    )
-    x_2, v_2, z_2, zp_2 = _body_step(
-        x_2, v_2, s.z_2_m, s.zp_2_m, f_2 - fm_2, rp.share_m, rp.sigma1_2, rp.inv_m_2, rp, dt_s
-    )
-    return RackState(
-        x_c_m=x_c, v_c_m_s=v_c, x_1_m=x_1, v_1_m_s=v_1, x_2_m=x_2, v_2_m_s=v_2,
-        tau_1_permille=t_1, tau_2_permille=t_2,
-        z_c_m=z_c, z_1_m=z_1, z_2_m=z_2, zp_c_m=zp_c, zp_1_m=zp_1, zp_2_m=zp_2,
-        xp_1_m=s.xp_1_m, vp_1_m_s=s.vp_1_m_s, xp_2_m=s.xp_2_m, vp_2_m_s=s.vp_2_m_s,
+    return _three_bodies(
+        s, x_c, v_c, z_c, zp_c, f_1, f_2, t_1, t_2, f_cart, rp.half_gap_1, rp.half_gap_2,
+        rp.share_c, rp.share_m, (rp.sigma1_c, rp.sigma1_1, rp.sigma1_2), rp, rp, rp, dt_s,
     )  # fmt: skip
 
 
