@@ -12,6 +12,8 @@ Analysis (one path for simulated and real logs, no knowledge of the reference ne
 3. *steady window* of a run: the longest stretch where v stays within ``steady_tol`` (relative, at least
    ``steady_tol_abs_mm_s``) of the median of the run's 50-90 % part; only its last ``window_fraction`` is used
    (the transients and the filter's memory of them have died there) and that must be ``min_steady_s`` long;
+   a window whose raw τ_totref scatters by more than ``max_tau_std_permille`` is not stationary either (the
+   pinions rattle through their gaps at a steady speed; ``friction_unsteady_runs`` counts them);
 4. stationary torque: τ_totref -- with both motors fed the same reference the logged motor references are
    τ_totref as INT (their mean is used) -- heavily low-passed by the first-order filter of eq. 4.2 with
    ``torque_filter_omega_rad_s``; its mean over the steady window; the speed is the mean v there;
@@ -46,6 +48,8 @@ DEFAULTS = {
     "steady_tol_abs_mm_s": 0.05,
     "window_fraction": 0.4,
     "min_steady_s": 0.2,
+    # a steady speed with a torque scatter of ~0.5 permille is a stationary point; a mesh rattle scatters ~100
+    "max_tau_std_permille": 20.0,
     "torque_filter_omega_rad_s": 20.0,
     "v_max_fit_mm_s": 200.0,
     "min_distinct_speeds": 7,
@@ -112,6 +116,7 @@ def stationary_points(log: pd.DataFrame, cfg: dict) -> tuple[pd.DataFrame, dict]
     tau_flt = first_order_lowpass(tau, cfg["torque_filter_omega_rad_s"])
     steady = np.zeros(v.size, dtype=bool)
     rows = []
+    unsteady = 0
     min_run = int(round(cfg["min_run_s"] * 1000))
     min_steady = int(round(cfg["min_steady_s"] * 1000))
     for sgn in (1.0, -1.0):
@@ -129,6 +134,9 @@ def stationary_points(log: pd.DataFrame, cfg: dict) -> tuple[pd.DataFrame, dict]
             i0 = i1 - int(cfg["window_fraction"] * (i1 - i0))
             if i1 - i0 < min_steady:
                 continue
+            if np.std(tau[i0:i1]) > cfg["max_tau_std_permille"]:
+                unsteady += 1
+                continue
             steady[i0:i1] = True
             rows.append(
                 {
@@ -144,6 +152,7 @@ def stationary_points(log: pd.DataFrame, cfg: dict) -> tuple[pd.DataFrame, dict]
         rows, columns=["t_start_s", "t_end_s", "v_mm_s", "tau_permille", "v_std_mm_s", "tau_std_permille"]
     )
     points = points.sort_values("t_start_s", kind="stable").reset_index(drop=True)
+    points.attrs["unsteady_runs"] = unsteady
     processed = pd.DataFrame(
         {
             "t_s": s.t_s,
@@ -163,6 +172,7 @@ def identify_friction(log: pd.DataFrame, *, source: str = "simulated rack", **se
 
     Returns values ``friction_poly1`` (2 coefficients), ``friction_poly2`` (3), highest power first, in
     permille with v in mm/s; ``friction_breakpoint_mm_s``; ``friction_points`` (number of stationary points);
+    ``friction_unsteady_runs`` (steps at a steady speed whose torque scattered, left out);
     ``friction_fit_consistent`` (the breakpoint is an intersection between the two groups).
 
     Raises
@@ -200,12 +210,17 @@ def identify_friction(log: pd.DataFrame, *, source: str = "simulated rack", **se
     if speeds.min() > fit.breakpoint or distinct < 10:
         warnings.append(f"few low speeds ({distinct} distinct speeds, the lowest {speeds.min():.2f} mm/s): "
                         "polynomial 1, the Stribeck part, rests on few points")  # fmt: skip
+    unsteady = int(points.attrs.get("unsteady_runs", 0))
+    if unsteady:
+        warnings.append(f"{unsteady} velocity step(s) held a steady speed with a torque scatter above "
+                        f"{cfg['max_tau_std_permille']:g} permille (a mesh rattle?): left out")  # fmt: skip
     points["used_in_fit"] = points.index.isin(use.index).astype(int)
     values = {
         "friction_poly1": list(fit.poly1),
         "friction_poly2": list(fit.poly2),
         "friction_breakpoint_mm_s": fit.breakpoint,
         "friction_points": int(len(use)),
+        "friction_unsteady_runs": unsteady,
         "friction_fit_consistent": fit.consistent,
         "friction_fit_rms_permille": fit.rms_residual,
     }

@@ -30,9 +30,32 @@ def result(rack):
 @pytest.mark.slow
 def test_every_stationary_point_is_the_rack_friction(result, rack):
     pts = result.tables["stationary_points"]
-    assert len(pts) == 50  # 25 speeds, both directions
+    # 25 speeds, both directions; on the default rack -0.5 mm/s is too short to settle after the soft
+    # pre-sliding's reversal (2 x 26 um at 0.5 mm/s), and at -10 mm/s the pinions rattle (left out, counted)
+    assert 47 <= len(pts) <= 50
+    assert len(pts) + result.values["friction_unsteady_runs"] <= 50
+    assert np.unique(np.round(pts["v_mm_s"].abs(), 1)).size == 25  # every speed in at least one direction
     assert (np.sign(pts["v_mm_s"]) == np.sign(pts["tau_permille"])).all()
     np.testing.assert_allclose(pts["tau_permille"].abs(), rack_curve_permille(rack, pts["v_mm_s"]), rtol=0.01)
+
+
+@pytest.mark.slow
+def test_a_steady_speed_with_a_scattering_torque_is_not_a_stationary_point(result):
+    """A rattle at a steady speed (torque swinging ±150 permille at 40 Hz) is left out and counted."""
+    log = result.log.copy()
+    pts = result.tables["stationary_points"]
+    row = pts.loc[(pts["v_mm_s"] - 20.0).abs().idxmin()]
+    t_s = log["t_ms"].to_numpy() / 1000.0
+    window = (t_s >= row["t_start_s"] - 0.5) & (t_s <= row["t_end_s"])
+    swing = np.round(150.0 * np.sin(2 * np.pi * 40.0 * t_s[window]))
+    for col in ("tau_m1_ref", "tau_m2_ref", "tau_totref"):
+        log.loc[window, col] = log.loc[window, col] + swing
+    res = identify_friction(log)
+    again = res.tables["stationary_points"]
+    assert len(again) == len(pts) - 1
+    assert (again["v_mm_s"] - 20.0).abs().min() > 1.0
+    assert res.values["friction_unsteady_runs"] == result.values["friction_unsteady_runs"] + 1
+    assert any("torque scatter" in w for w in res.warnings)
 
 
 @pytest.mark.slow
