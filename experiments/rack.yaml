@@ -7,16 +7,23 @@
 # calibration_targets (with the LuGre fix of docs/identification.md in the core) -- gaps +0.2/+0.3 %, friction
 # curve within 1.9 % of eq. 4.7 over 0-200 mm/s, static friction 144 vs 143 permille, b3 0.4986 vs 0.493, top
 # speed 287.7 vs 288 mm/s -- so none was changed.
+# Calibration of 2026-12-20 (issue 10): the parameters identification leaves free (experiments/uncertainty.yaml)
+# are the fit of `dualmotor calibrate` to the chapter-6 calibration claims (experiments/racks/thesis-calibrated.yaml,
+# study mean fraction 0.516), rounded to 4 digits; `dualmotor identify all` still meets every target with them
+# (docs/calibration.md). The hand-set values before the fit are kept as `--rack hand-set`
+# (experiments/racks/hand-set.yaml).
 rack:
   # --- bodies -------------------------------------------------------------------------------------------
   # Total effective mass from b3 = 0.493 permille per mm/s^2 (eq. 4.12) with both motors fed the same torque:
   # 2 * 0.388 N/permille * 0.493 * 1000 = 383 kg (derived). Split between cart and the two motors' reflected
   # rotor+gear inertia (m = J / (0.81655 mm)^2): a middle split; light motors make the rig rattle while
   # decelerating, heavy ones give large standstill limit cycles (exploratory study, docs/rack-model.md).
-  # Calibrated: the dynamic experiment (eqs. 4.10-4.12) gives back b3 = 0.4986 (+1.1 %).
-  cart_mass_kg: 243.0
-  motor1_mass_kg: 70.0
-  motor2_mass_kg: 70.0
+  # Calibrated: the dynamic experiment (eqs. 4.10-4.12) gives back b3 = 0.5096 (+3.3 %; +1.1 % on the hand-set rack).
+  # Fitted (issue 10): `dualmotor calibrate` chose 68.35 kg motors (the hand-set split before was 70 kg);
+  # experiments/racks/thesis-calibrated.yaml, docs/calibration.md. The total stays 383 kg.
+  cart_mass_kg: 246.3
+  motor1_mass_kg: 68.35
+  motor2_mass_kg: 68.35
 
   # --- backlash (thesis section 2.3, figure 2.4, eq. 2.1) ----------------------------------------------
   backlash_enabled: true
@@ -24,8 +31,11 @@ rack:
   # compression under the drag force, as any measurement through the encoders; left at the thesis's values.
   gap_motor1_um: 256.9          # thesis: Δp_1
   gap_motor2_um: 163.4          # thesis: Δp_2
-  mesh_stiffness_n_per_um: 30.0 # steel flank contact; gives a 120 Hz motor-on-cart mode
-  mesh_damping_ratio: 0.7       # well damped: below ~0.5 the meshes rattle on deceleration
+  # Fitted (issue 10, `dualmotor calibrate`): steel flank contact, ~120 Hz motor-on-cart mode; damping ratio
+  # 0.443 (hand-set 0.7 before). Below ~0.5 the meshes rattle more on deceleration: the cosine's gap crossings
+  # are a claim the fit still misses (docs/calibration.md).
+  mesh_stiffness_n_per_um: 27.6
+  mesh_damping_ratio: 0.443
   initial_flank_m1: 1           # thesis section 1.2: both motors start in contact
   initial_flank_m2: 1
 
@@ -35,23 +45,25 @@ rack:
   # quadratic -0.000233 -> -1.81e-4 N/(mm/s)^2 (derived from polynomial 2). The breakaway force is the
   # single-motor static friction, 143 permille on one motor = 55.5 N (section 4.4); the Stribeck decay from
   # it to Coulomb by ~5 mm/s reproduces polynomial 1.
-  # Calibrated: the friction experiment (velocity steps 0.5-200 mm/s) fits -3.912 v + 66.32 / -1.665e-4 v^2 +
-  # 0.3290 v + 48.42 switching at 4.22 mm/s, within 1.9 % of eq. 4.7 (a search over F_C, v_S, F_v, F_q reached
-  # only 1.6 %: an exponential Stribeck part cannot follow polynomial 1's straight line); the breakaway
-  # experiment (section 4.4, motor 2 dragged by the cart as it is after each coast-down) reads 144 permille.
+  # Calibrated: the friction experiment (velocity steps 0.5-200 mm/s) fits -3.686 v + 66.02 / -1.341e-4 v^2 +
+  # 0.3210 v + 48.83 switching at 4.29 mm/s, within 2.0 % of eq. 4.7 (2026-12-20; on the hand-set rack 1.9 %; a
+  # search over F_C, v_S, F_v, F_q reached only 1.6 %: an exponential Stribeck part cannot follow polynomial 1's
+  # straight line); the breakaway experiment (section 4.4, motor 2 dragged by the cart as it is after each
+  # coast-down) reads 142 permille (144 on the hand-set rack).
   friction_enabled: true
   friction_model: lugre
   friction_breakaway_n: 55.5
   friction_coulomb_n: 37.0
-  friction_stribeck_velocity_mm_s: 2.0
+  friction_stribeck_velocity_mm_s: 2.098   # fitted within 1.5-2.5 mm/s, where the friction curve still holds
   friction_viscous_n_per_mm_s: 0.2678
   friction_quadratic_n_per_mm2_s2: -1.808e-4
-  friction_rail_fraction: 0.9   # most friction on the rail: more in the motors brings the rattle back
-  # Pre-sliding: ~5 um of elastic deflection before breakaway (typical of profile rail guides); without it
-  # the cart sticks microns from target while the integrator winds slowly, unlike the thesis's ~1 s settling.
-  friction_presliding_stiffness_n_per_um: 10.0
-  friction_presliding_damping_ratio: 1.0
-  friction_presliding_elastic_fraction: 0.9
+  friction_rail_fraction: 0.948   # fitted; most friction on the rail: more in the motors brings the rattle back
+  # Pre-sliding (fitted, issue 10): F_C / σ0 = 26 um of pre-sliding deflection at 1.42 N/um (hand-set 10 N/um,
+  # 3.7 um, before). Without pre-sliding the cart sticks microns from target while the integrator winds slowly,
+  # unlike the thesis's ~1 s settling; the fit brings the no-compensation step near ~1 s and ~2 um of overshoot.
+  friction_presliding_stiffness_n_per_um: 1.423
+  friction_presliding_damping_ratio: 1.731
+  friction_presliding_elastic_fraction: 0.832
   friction_stick_velocity_mm_s: 1.0e-3   # Karnopp model only
   # Friction in the motors and gearboxes with its own stiction (rack/motor_friction.py), off until calibration
   # chooses it. Thesis section 6.1 ("the second motor added more friction") for the small limit cycles; section
@@ -72,7 +84,7 @@ rack:
 
   # --- drives (thesis section 2.1-2.2) ---------------------------------------------------------------------
   current_loop_enabled: true
-  current_loop_time_constant_ms: 0.3
+  current_loop_time_constant_ms: 0.303   # fitted (issue 10); a DC motor's L/R of a few tenths of a ms
   torque_limit_permille: 1000   # thesis table 2.1: INT permille, |tau| <= u_max
   # The torque available in the direction of motion falls linearly to zero at 330 mm/s, so both motors at full
   # torque balance the friction near 288 mm/s (thesis section 2.2: v_max ~ 288 mm/s). Calibrated: the full-torque

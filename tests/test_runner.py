@@ -161,7 +161,7 @@ def test_limit_cycle_is_removed_in_full_torque_control():
     _, torque = simulate("limit-cycle", *THESIS_SETS["lv_av"])
     ticks = torque["lc_p_peak_to_peak_mm"] / LIN_ENCODER_MM_PER_TICK
     assert torque["lc_p_peak_to_peak_ticks"] == pytest.approx(ticks)
-    assert ticks <= 1.5  # at or near the linear encoder's tick
+    assert ticks <= 2.0  # one tick either side: at the linear encoder's resolution (the behaviour target is 3)
     assert torque["lc_p_peak_to_peak_mm"] <= regular["lc_p_peak_to_peak_mm"]
     assert regular["lc_samples"] == 5001 and torque["lambda_min_applied"] == 1.0  # λ = 1 throughout
 

@@ -45,15 +45,16 @@ FEEDFORWARD_SETS: dict[str, dict] = {
         "friction_breakpoint_mm_s": 4.65,
         "dynamic_b": (-0.00244, -0.0120, 0.493),
     },
-    # identified on the default simulated rack by `dualmotor identify all` (2026-12-14; rack.yaml of that day,
-    # LuGre core with the Masing reload fix, see docs/identification.md): friction model from velocity steps at
-    # 0.5-200 mm/s (max. deviation from eq. 4.7: 1.9 % over 0-200 mm/s), b from four trajectories with this
-    # friction model fed forward (b3 = 0.4986 vs 0.4934 from the rack's 383 kg)
+    # identified on the default simulated rack by `dualmotor identify all` (2026-12-20: rack.yaml with the
+    # calibrated unidentified parameters of issue 10; LuGre core with the Masing reload fix, see
+    # docs/identification.md): friction model from velocity steps at 0.5-200 mm/s (max. deviation from eq. 4.7:
+    # 2.0 % over 0-200 mm/s), b from four trajectories with this friction model fed forward (b3 = 0.5096 vs
+    # 0.4934 from the rack's 383 kg: the softer pre-sliding adds start-of-motion transients)
     "identified": {
-        "friction_poly1_permille": (-3.912, 66.32),
-        "friction_poly2_permille": (-0.0001665, 0.3290, 48.42),
-        "friction_breakpoint_mm_s": 4.221,
-        "dynamic_b": (0.00759, -0.00592, 0.4986),
+        "friction_poly1_permille": (-3.686, 66.02),
+        "friction_poly2_permille": (-0.0001341, 0.3210, 48.83),
+        "friction_breakpoint_mm_s": 4.292,
+        "dynamic_b": (0.00765, -0.00531, 0.5096),
     },
 }
 

@@ -67,7 +67,8 @@ def test_raw_log_round_trip_gives_the_same_values(experiment, logs, cfg, tmp_pat
     for k, v in mem.items():
         assert got[k] == pytest.approx(v, rel=1e-12, abs=1e-12), k
     assert {"raw_log.csv", "processed.csv", "identified.json"} <= {p.name for p in out.iterdir()}
-    assert got["log"]["format"] == "raw" and got["warnings"] == []
+    # the default rack's pinions rattle at one friction step (-10 mm/s), which the analysis leaves out and says
+    assert got["log"]["format"] == "raw" and [w for w in got["warnings"] if "torque scatter" not in w] == []
     pd.testing.assert_frame_equal(read_raw_log(out / "raw_log.csv"), read_raw_log(logs[experiment]))
 
 

@@ -25,11 +25,23 @@ def log(rack):
 def test_b3_is_the_rack_total_mass(log, rack):
     res = identify_dynamic(log)
     b1, b2, b3 = res.values["b"]
-    assert b3 == pytest.approx(b3_from_mass(_mass(rack)), rel=0.03)
+    # +3.3 % on the default rack: its soft pre-sliding (1.4 N/um) adds start-of-motion transients (next test)
+    assert b3 == pytest.approx(b3_from_mass(_mass(rack)), rel=0.04)
     assert abs(b1) < 0.05 and abs(b2) < 0.05  # the friction model fed forward leaves little for them
     assert res.values["b_condition_number"] < 1e3
     for col in ("p_global_mm", "v_mm_s", "a_mm_s2", "tau_ref_hampel_permille", "tau_ref_fit_permille"):
         assert col in res.processed.columns
+
+
+@pytest.mark.slow
+def test_b3_bias_shrinks_with_stiffer_presliding(log, rack):
+    """The bias of b3 is the pre-sliding compliance: at 10 N/um (the hand-set rack's) it falls to ~1 %."""
+    stiff = replace(rack, friction_presliding_stiffness_n_per_um=10.0)
+    truth = b3_from_mass(_mass(rack))
+    soft_bias = identify_dynamic(log).values["b"][2] / truth - 1.0
+    stiff_bias = identify_dynamic(simulate_dynamic_log(stiff)).values["b"][2] / truth - 1.0
+    assert abs(stiff_bias) < 0.015
+    assert abs(stiff_bias) < abs(soft_bias)
 
 
 @pytest.mark.slow

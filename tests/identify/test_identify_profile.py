@@ -71,7 +71,9 @@ def test_round_trip_gives_the_same_values_within_the_calibration_tolerances(roun
     assert abs(b["b"][2] / a["b"][2] - 1) * 100 <= tg["dynamic_model_b3"]["tolerance_pct"]
     # and much closer than the tolerances: the twin is the rack, up to the identification's own bias
     assert b["gap_motor1_um"] == pytest.approx(a["gap_motor1_um"], abs=1.0) and dev < 2.5  # largest near 0 mm/s
-    assert b["b"][2] == pytest.approx(a["b"][2], rel=0.01) and b["top_speed_mm_s"] == pytest.approx(
+    # b3 of the sliding samples reads +2.5 % high with the default rack's soft pre-sliding (1.4 N/um; +0.3 % at
+    # 10 N/um, tests/identify/test_identify_dynamic.py), so the twin's mass carries it once more
+    assert b["b"][2] == pytest.approx(a["b"][2], rel=0.035) and b["top_speed_mm_s"] == pytest.approx(
         a["top_speed_mm_s"], rel=0.005
     )
 
@@ -86,7 +88,7 @@ def test_the_profile_is_the_rack_that_was_logged(round_trip):
     assert rb.friction_viscous_n_per_mm_s == pytest.approx(ra.friction_viscous_n_per_mm_s, rel=0.02)
     assert rb.friction_breakaway_n == pytest.approx(ra.friction_breakaway_n, rel=0.02)
     total = lambda r: r.cart_mass_kg + r.motor1_mass_kg + r.motor2_mass_kg  # noqa: E731
-    assert total(rb) == pytest.approx(total(ra), rel=0.01)
+    assert total(rb) == pytest.approx(total(ra), rel=0.035)  # b3's bias from the soft pre-sliding (above)
     assert rb.no_load_speed_mm_s == pytest.approx(ra.no_load_speed_mm_s, rel=0.01)
     assert rb.mesh_stiffness_n_per_um == ra.mesh_stiffness_n_per_um  # not identifiable: the base value
 

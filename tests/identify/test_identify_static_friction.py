@@ -18,7 +18,9 @@ def test_breakaway_with_motor2_dragged_is_the_whole_rack_breakaway(rack):
     assert v["static_friction_motor2_dragged"] == [True] * 5
     expected = rack.friction_breakaway_n / N_PER_PERMILLE  # rail and both motors
     for each in v["static_friction_each_permille"]:
-        assert expected <= each <= expected + 2.0  # the ramp moves on by ~1 permille while the cart gets going
+        # detected by displacement: the ramp moves on by ~1 permille while the cart gets going, and the soft
+        # pre-sliding's creep (1.4 N/um on the default rack) can reach the threshold ~1 permille early
+        assert expected - 2.0 <= each <= expected + 2.0
     assert v["static_friction_permille"] == pytest.approx(np.mean(v["static_friction_each_permille"]))
 
 
@@ -29,7 +31,7 @@ def test_first_ramp_away_from_motor2_overcomes_the_rail_and_motor1_only(rack):
     assert list(tab["motor2_dragged"]) == [0.0, 1.0]  # motor 2 runs ahead when the cart coasts to rest
     share = rack.friction_rail_fraction + 0.5 * (1.0 - rack.friction_rail_fraction)
     expected = share * rack.friction_breakaway_n / N_PER_PERMILLE
-    assert expected <= tab["tau_m1_permille"].iloc[0] <= expected + 2.0
+    assert expected - 2.0 <= tab["tau_m1_permille"].iloc[0] <= expected + 2.0  # as above
 
 
 def test_ramps_below_breakaway_or_no_ramp_are_errors(rack):

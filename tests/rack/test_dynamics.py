@@ -161,9 +161,12 @@ def test_friction_holds_below_breakaway_and_slides_above():
     cl = current_loop_coefficients(DT, rp.tau_cl, True)
     hold = rp.share_c * rp.f_break  # the cart moves away from both pinions: only its rail friction resists
     st = _run(_start(rp), rp, 10000, f_ext=0.6 * hold, cl=cl)
-    assert 0.0 < st[-1, XC] < 10e-6  # pre-sliding: a few um, then it holds
+    # pre-sliding: the rail's bristles deflect by f / σ0_rail (23 um on the default rack), then it holds
+    assert st[-1, XC] == pytest.approx(0.6 * hold / (rp.share_c * rp.sigma0), rel=0.1)
     assert abs(st[-1, VC]) < 1e-6
-    assert np.max(np.abs(st[5000:, XC] - st[-1, XC])) < 0.05e-6
+    # it holds: over the last 5 s the overdamped bristles creep by < 1 % of the deflection, ever more slowly
+    assert np.max(np.abs(st[5000:, XC] - st[-1, XC])) < 0.01 * st[-1, XC]
+    assert abs(st[-1, XC] - st[7500, XC]) < 0.5 * abs(st[7500, XC] - st[5000, XC])
     st = _run(_start(rp), rp, 10000, f_ext=1.3 * hold, cl=cl)
     assert st[-1, XC] > 1e-3 and st[-1, VC] > 1e-3  # breaks away and slides
 

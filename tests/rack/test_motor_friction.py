@@ -18,7 +18,7 @@ from dualmotor_cli.sim import run_prepared
 
 DT = 1e-3 / 20
 ON = dict(motor_friction_enabled=True, friction_rail_fraction=0.8, motor_friction_stiction_ratio=2.5)
-# F_S, F_C, F_v, F_q, σ0, elastic fraction of the default rack (SI)
+# F_S, F_C, F_v, F_q, σ0, elastic fraction of a rack (SI; the hand-set rack's, experiments/racks/hand-set.yaml)
 TOTALS = (55.5, 37.0, 267.8, -180.8, 1e7, 0.9)
 
 
@@ -111,6 +111,8 @@ def test_a_motor_holds_a_force_between_its_shared_and_its_own_breakaway(model):
         friction_rail_fraction=0.8,
         motor_friction_stiction_ratio=3.0,
         friction_presliding_stiffness_n_per_um=10.0,  # the breakaway deflection below is F_S / 10 N/um
+        friction_presliding_damping_ratio=1.0,  # the bristle damping of that rack: 50 ms let it slide 5 x that far
+        friction_presliding_elastic_fraction=0.9,
     )
     shared = _free_motor1_travel_um(n, 8.0, **kw)
     own = _free_motor1_travel_um(n, 8.0, motor_friction_enabled=True, **kw)
@@ -156,10 +158,11 @@ def test_halving_the_substep_with_motor_friction_on_changes_the_step_metrics_by_
     if not quantized:
         on.append("rack.torque_quantization_enabled=false")  # as tests/test_convergence.py: the integrator alone
     m = {n: runner.simulate_run(runner.resolve("step", sets=[f"simulation.substeps={n}", *on]))[1] for n in (20, 40)}
-    # IAE and peak error only: the overshoot (~13 um) and the settling time come from a stick-slip breakaway
-    # and move by 1-4 % / 1-9 % between 20, 40 and 80 substeps, as on the shared-curve rack at rail fraction 0.8
-    # (8.5 / 10.8 / 10.9 um): a threshold event, not the integrator's error
-    for name in ("iae_mm_s", "max_abs_error_mm"):
+    # IAE within 1 %; the overshoot (~13 um) and the settling time come from a stick-slip breakaway and move by
+    # 1-4 % / 1-9 % between 20, 40 and 80 substeps, as on the shared-curve rack at rail fraction 0.8 (8.5 / 10.8 /
+    # 10.9 um): a threshold event, not the integrator's error. With the default rack's mesh damping (0.443) the
+    # peak error is one too: 72.5 / 73.7 / 73.0 um at 20 / 40 / 80 substeps (0.2 % apart at a damping of 0.7)
+    for name, tol in (("iae_mm_s", 0.01), ("max_abs_error_mm", 0.02)):
         a, b = m[20][name], m[40][name]
         assert a is not None and b is not None, f"{name} undefined: the step did not settle"
-        assert abs(a - b) <= 0.01 * max(abs(a), abs(b)), f"{name}: {a} (20 substeps) vs {b} (40)"
+        assert abs(a - b) <= tol * max(abs(a), abs(b)), f"{name}: {a} (20 substeps) vs {b} (40)"

@@ -1,0 +1,15 @@
+# The default rack before the calibration of issue 10 (2026-12-20): the identified values of experiments/rack.yaml
+# with the unidentified parameters set by hand (exploratory study, docs/rack-model.md), as they were from
+# 2026-12-14. Kept so that earlier results reproduce: `--rack hand-set`. Every other key is experiments/rack.yaml's.
+rack:
+  friction_presliding_stiffness_n_per_um: 10.0
+  friction_presliding_damping_ratio: 1.0
+  friction_presliding_elastic_fraction: 0.9
+  friction_stribeck_velocity_mm_s: 2.0
+  friction_rail_fraction: 0.9
+  mesh_stiffness_n_per_um: 30.0
+  mesh_damping_ratio: 0.7
+  current_loop_time_constant_ms: 0.3
+  motor1_mass_kg: 70.0
+  motor2_mass_kg: 70.0
+  cart_mass_kg: 243.0
