@@ -4,7 +4,7 @@ VENV    ?= .venv
 BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
 
-.PHONY: demo test test-fast lint format bench bench-large install clean clean-cache reproduce reproduce-quick sweep ci-report
+.PHONY: demo test test-fast lint format bench bench-large install clean clean-cache reproduce reproduce-around reproduce-quick sweep ci-report
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -62,6 +62,14 @@ reproduce: $(STAMP)
 	$(if $(RESUME),,rm -rf $(REPRODUCE_OUT))
 	$(BIN)/dualmotor sweep experiments/sweeps/thesis-ensemble.yaml --out $(REPRODUCE_OUT) --report \
 		$(if $(RESUME),--resume) $(if $(SEED),--seed $(SEED)) $(JOBS_OPT) $(SWEEP_ARGS)
+
+# reproduce-around: the same suite over 64 racks drawn around the default (calibrated) rack, ±10 % of each range
+# (experiments/sweeps/thesis-ensemble-around-default.yaml), into results/reproduce-around/.
+REPRODUCE_AROUND_OUT ?= results/reproduce-around
+reproduce-around: $(STAMP)
+	$(if $(RESUME),,rm -rf $(REPRODUCE_AROUND_OUT))
+	$(BIN)/dualmotor sweep experiments/sweeps/thesis-ensemble-around-default.yaml --out $(REPRODUCE_AROUND_OUT) \
+		--report $(if $(RESUME),--resume) $(if $(SEED),--seed $(SEED)) $(JOBS_OPT) $(SWEEP_ARGS)
 
 reproduce-quick: $(STAMP)
 	$(if $(RESUME),,rm -rf $(REPRODUCE_QUICK_OUT))

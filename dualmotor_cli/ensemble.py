@@ -31,6 +31,12 @@ dimension per parameter, which the distributions map to values by their inverse 
 
 A parameter may carry **derived** keys, each ``offset + scale * value``: the mass split, for instance, draws the
 motor mass and derives the cart's, so that the total mass fixed by the identified b3 holds in every member.
+
+:func:`around` turns the plausible ranges into an ensemble **around one rack** (``spread_around_default`` of a
+sweep's ensemble): each parameter becomes a normal centred on that rack's value, truncated to its range, with a
+standard deviation of ``spread`` times the range (times the value itself for a log-uniform scale parameter);
+an integer parameter is held at the rack's value.  That is the small ensemble ``dualmotor calibrate`` judges
+each candidate on, as a sweep.
 """
 
 from __future__ import annotations
@@ -52,6 +58,7 @@ __all__ = [
     "Ensemble",
     "Parameter",
     "Sampler",
+    "around",
     "draw",
     "member_sets",
     "table_csv",
@@ -149,6 +156,43 @@ class Ensemble:
     def keys(self) -> tuple[str, ...]:
         """Every key a member sets: the drawn ones in order, then the derived ones."""
         return (*(p.key for p in self.parameters), *(d.key for p in self.parameters for d in p.derived))
+
+
+def around(parameters: Sequence[Parameter], centre: Mapping[str, float], spread: float) -> tuple[Parameter, ...]:
+    """The parameters as truncated normals around ``centre`` (key -> the rack's value), ``spread`` wide.
+
+    ``sd = spread (high - low)`` for a uniform or bounded normal parameter, ``spread * value`` for a log-uniform
+    one (a relative spread, as its range spans decades) or an unbounded normal; an integer parameter is held at
+    its (rounded) value.  The range still truncates every draw, and derived keys stay derived.
+
+    Raises
+    ------
+    ValueError
+        ``spread <= 0``, a key missing from ``centre``, or a centre outside its parameter's range (the message
+        names the key).
+    """
+    if not spread > 0:
+        raise ValueError(f"spread must be > 0, got {spread!r}")
+    out = []
+    for p in parameters:
+        if p.key not in centre:
+            raise ValueError(f"{p.key}: no value to centre on")
+        c = float(centre[p.key])
+        lo, hi = p.low, p.high
+        if (lo is not None and c < lo) or (hi is not None and c > hi):
+            raise ValueError(f"{p.key}: the rack's {c!r} lies outside the range [{lo}, {hi}]")
+        note = f"around {c:.6g} (spread {spread:g})" + (f"; {p.source}" if p.source else "")
+        dist = Distribution(p.dist)
+        if dist is Distribution.integer:
+            k = float(round(c))
+            out.append(Parameter(p.key, Distribution.integer, low=k, high=k, derived=p.derived, source=note))
+            continue
+        if dist is Distribution.loguniform or lo is None or hi is None:
+            sd = spread * abs(c) if c != 0 else spread * (p.sd or 1.0)
+        else:
+            sd = spread * (hi - lo)
+        out.append(Parameter(p.key, Distribution.normal, low=lo, high=hi, mean=c, sd=sd, derived=p.derived, source=note))
+    return tuple(out)
 
 
 def _round(x: float, digits: int) -> float:

@@ -124,3 +124,45 @@ def test_to_plain_lists_every_parameter_with_the_seed():
         },
     }  # fmt: skip
     assert math.isclose(E.draw(_ens(p, members=4))[0]["j"], 5.0 - E.draw(_ens(p, members=4))[0]["k"])
+
+
+# --- around one rack ------------------------------------------------------------------------------------------
+
+
+def test_around_a_rack_each_parameter_is_a_truncated_normal_at_its_value():
+    params = (
+        E.Parameter("rack.friction_rail_fraction", "uniform", low=0.8, high=1.0),
+        E.Parameter("rack.mesh_stiffness_n_per_um", "loguniform", low=10.0, high=100.0),
+        E.Parameter("rack.command_delay_samples", "integer", low=1, high=2),
+        E.Parameter("rack.motor1_mass_kg", "uniform", low=9.0, high=70.0,
+                    derived=(E.Derived("rack.cart_mass_kg", -2.0, 383.0),)),  # fmt: skip
+    )
+    centre = {"rack.friction_rail_fraction": 0.95, "rack.mesh_stiffness_n_per_um": 30.0,
+              "rack.command_delay_samples": 2, "rack.motor1_mass_kg": 68.0}  # fmt: skip
+    rail, mesh, delay, mass = E.around(params, centre, 0.1)
+    assert (rail.dist, rail.mean, rail.sd, rail.low, rail.high) == ("normal", 0.95, pytest.approx(0.02), 0.8, 1.0)
+    assert (mesh.mean, mesh.sd) == (30.0, pytest.approx(3.0))  # relative for a scale parameter
+    assert (delay.dist, delay.low, delay.high) == ("integer", 2.0, 2.0)  # held at the rack's value
+    assert mass.derived == params[3].derived and mass.high == 70.0
+    rows = E.draw(E.Ensemble(members=256, seed=3, sampler="sobol", parameters=(rail, mesh, delay, mass)))
+    r = np.array([row["rack.friction_rail_fraction"] for row in rows])
+    m = np.array([row["rack.motor1_mass_kg"] for row in rows])
+    assert r.min() >= 0.8 and r.max() <= 1.0 and abs(np.median(r) - 0.95) < 0.005
+    assert abs(np.std(r) - 0.02) < 0.004  # 2.5 sd inside the range: barely truncated
+    assert m.max() <= 70.0 and np.median(m) < 68.0  # truncated at 70 kg, 0.33 sd above the centre
+    assert all(row["rack.cart_mass_kg"] == pytest.approx(383.0 - 2 * row["rack.motor1_mass_kg"]) for row in rows)
+    assert {row["rack.command_delay_samples"] for row in rows} == {2}
+
+
+@pytest.mark.parametrize(
+    ("centre", "spread", "needle"),
+    [
+        ({"rack.friction_rail_fraction": 0.7}, 0.1, "rack.friction_rail_fraction: the rack's 0.7 lies outside"),
+        ({}, 0.1, "rack.friction_rail_fraction: no value to centre on"),
+        ({"rack.friction_rail_fraction": 0.9}, 0.0, "spread must be > 0"),
+    ],
+)
+def test_around_refuses_a_centre_outside_the_range_a_missing_one_and_no_spread(centre, spread, needle):
+    p = E.Parameter("rack.friction_rail_fraction", "uniform", low=0.8, high=1.0)
+    with pytest.raises(ValueError, match=needle):
+        E.around((p,), centre, spread)

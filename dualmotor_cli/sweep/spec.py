@@ -86,6 +86,13 @@ class EnsembleSection:
     seed: int = _f(0, "the sampler's seed (dualmotor sweep --seed overrides it)", min=0)
     sampler: Sampler = _f(Sampler.sobol, "sobol (scrambled), lhs or random")
     member_key: str | None = _f(None, "a key each member's index m is set to (e.g. scenario.seed: its own jitter)")
+    spread_around_default: float | None = _f(
+        None,
+        "draw each parameter around the default rack's value instead of over its range: a normal with sd = this "
+        "x the range (x the value, log-uniform keys), truncated to the range",
+        gt=0,
+        max=1,
+    )
 
 
 @dataclass(frozen=True)
@@ -448,12 +455,31 @@ def _ensemble(section: EnsembleSection, check: _Checker, exp_dir, seed: int | No
     from ..experiments import names
 
     _check_ranges(params, where, prefix, names(exp_dir)[0], exp_dir)
+    if section.spread_around_default is not None:
+        params = _around_default(params, section.spread_around_default, check, exp_dir)
     return ensmod.Ensemble(
         members=section.members,
         seed=section.seed if seed is None else seed,
         sampler=section.sampler,
         parameters=params,
     )
+
+
+def _around_default(params, spread: float, check: _Checker, exp_dir) -> tuple[ensmod.Parameter, ...]:
+    """``spread_around_default``: the parameters centred on the default rack's values (the experiments
+    directory's base files, as a run without overrides composes them)."""
+    from ..experiments import names
+    from .plan import Resolver
+
+    cfg = Resolver(exp_dir).resolve(names(exp_dir)[0], [])
+    centre = {}
+    for p in params:
+        section, name = p.key.split(".", 1)
+        centre[p.key] = getattr(getattr(cfg, section), name)
+    try:
+        return ensmod.around(params, centre, spread)
+    except ValueError as exc:
+        raise check.fail("ensemble.spread_around_default", str(exc)) from None
 
 
 def _parameters(entries: Mapping[str, EnsembleParameter], check: _Checker, prefix: str):

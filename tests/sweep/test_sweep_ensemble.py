@@ -6,6 +6,7 @@ import csv
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from sweep_helpers import invoke, read_rows, write_sweep
@@ -105,6 +106,31 @@ def test_parameters_from_an_uncertainty_file_of_the_experiments_directory(tmp_pa
     assert X.names(d) == ["step"]  # uncertainty.yaml is not an experiment
 
 
+def test_an_ensemble_around_the_default_rack_is_centred_on_its_values(tmp_path):
+    """spread_around_default: members scatter around rack.yaml's values, inside the uncertainty file's ranges."""
+    data = ens_sweep(members=32, params="from uncertainty.yaml")
+    data["ensemble"]["spread_around_default"] = 0.1
+    spec = sw.load_sweep(write_sweep(tmp_path, data))
+    wide = sw.load_sweep(write_sweep(tmp_path, ens_sweep(members=32, params="from uncertainty.yaml"), "wide.yaml"))
+    from dualmotor_cli import runner
+
+    rack = runner.resolve("step").rack
+    ranges = {p.key: (p.low, p.high) for p in wide.ensemble.parameters}
+    for p in spec.ensemble.parameters:
+        name = p.key.split(".", 1)[1]
+        values = [row[p.key] for row in spec.draws]
+        lo, hi = ranges[p.key]
+        assert all(lo <= v <= hi for v in values), p.key
+        if p.dist == "integer":
+            assert set(values) == {getattr(rack, name)}
+            continue
+        spread_wide = np.std([row[p.key] for row in wide.draws])
+        assert np.std(values) < 0.5 * spread_wide, p.key  # narrower than over the whole range
+        assert abs(np.median(values) - getattr(rack, name)) < p.sd, p.key  # within a sd (the 70 kg end truncates)
+    # the sweep.yaml copy records the centred normals, so the run directory reproduces them
+    assert E.to_plain(spec.ensemble)["parameters"]["rack.mesh_damping_ratio"]["mean"] == rack.mesh_damping_ratio
+
+
 def test_the_repository_uncertainty_file_covers_the_unidentified_parameters():
     params = {p.key: p for p in sw.load_uncertainty(exp_dir=REPO_EXPERIMENTS)}
     for key in (
@@ -193,6 +219,18 @@ def test_the_copy_of_the_sweep_file_lists_the_ensemble_and_draws_the_same_member
             "ensemble.members: members 1 and 2 draw the same values",
         ),
         ({"members": 2, "parameters": {}}, "ensemble.parameters: expected at least one parameter"),
+        (
+            {"members": 2, "parameters": PARAMS, "spread_around_default": 0.0},
+            "ensemble.spread_around_default: must be > 0, got 0.0",
+        ),
+        (
+            {"members": 2, "parameters": PARAMS, "spread_around_default": "wide"},
+            "ensemble.spread_around_default: expected",
+        ),
+        (  # the default rack's 68.35 kg motors lie outside 5-15 kg
+            {"members": 2, "parameters": PARAMS, "spread_around_default": 0.1},
+            "ensemble.spread_around_default: rack.motor1_mass_kg: the rack's 68.35 lies outside the range [5.0, 15.0]",
+        ),
         ({"members": 2}, "ensemble.parameters: missing required key"),
     ],
 )  # fmt: skip
