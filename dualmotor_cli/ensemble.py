@@ -191,7 +191,8 @@ def around(parameters: Sequence[Parameter], centre: Mapping[str, float], spread:
             sd = spread * abs(c) if c != 0 else spread * (p.sd or 1.0)
         else:
             sd = spread * (hi - lo)
-        out.append(Parameter(p.key, Distribution.normal, low=lo, high=hi, mean=c, sd=sd, derived=p.derived, source=note))
+        normal = Parameter(p.key, Distribution.normal, low=lo, high=hi, mean=c, sd=sd, derived=p.derived, source=note)
+        out.append(normal)
     return tuple(out)
 
 

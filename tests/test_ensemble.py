@@ -134,8 +134,9 @@ def test_around_a_rack_each_parameter_is_a_truncated_normal_at_its_value():
         E.Parameter("rack.friction_rail_fraction", "uniform", low=0.8, high=1.0),
         E.Parameter("rack.mesh_stiffness_n_per_um", "loguniform", low=10.0, high=100.0),
         E.Parameter("rack.command_delay_samples", "integer", low=1, high=2),
-        E.Parameter("rack.motor1_mass_kg", "uniform", low=9.0, high=70.0,
-                    derived=(E.Derived("rack.cart_mass_kg", -2.0, 383.0),)),  # fmt: skip
+        E.Parameter(
+            "rack.motor1_mass_kg", "uniform", low=9.0, high=70.0, derived=(E.Derived("rack.cart_mass_kg", -2.0, 383.0),)
+        ),  # fmt: skip
     )
     centre = {"rack.friction_rail_fraction": 0.95, "rack.mesh_stiffness_n_per_um": 30.0,
               "rack.command_delay_samples": 2, "rack.motor1_mass_kg": 68.0}  # fmt: skip
