@@ -6,11 +6,10 @@ and the sweep's copy ``sweep.yaml`` keeps the section.  The verdicts judge each 
 (:mod:`.verdicts`), and the tables pool members like repetitions.  A results directory without members is
 one member (``None``).
 
-What this module reads, most specific first: the run's own ``member`` (:class:`.load.Run` sets it once the
-ensemble keys are pooled by :mod:`.load`), the summary row's ``member`` cell, then the values of the drawn keys
-in the run's configuration (one member per distinct combination).  :func:`pool_members` makes the drawn keys
-pooled rather than context keys and adds ``member`` to each run's pooled values; it does nothing that
-:mod:`.load` has done already, so it is safe to call twice.
+A run's member is its :attr:`.load.Run.member`, which :mod:`.load` reads from the summary row's ``member``
+cell.  Where none was recorded (a directory without a summary), :func:`pool_members` numbers the distinct
+combinations of the drawn keys' values in the runs' configurations and sets it; it also makes the drawn keys
+pooled rather than context keys and adds ``member`` to each run's pooled values.  It is idempotent.
 """
 
 from __future__ import annotations
@@ -44,25 +43,9 @@ def ensemble_keys(res: Results) -> tuple[str, ...]:
     return tuple(str(k) for k in params) if isinstance(params, dict) else ()
 
 
-def _int(x: Any) -> int | None:
-    if x is None or isinstance(x, bool):
-        return None
-    try:
-        f = float(str(x).strip())
-    except ValueError:
-        return None
-    return int(f) if f.is_integer() else None
-
-
 def member_of(run: Run) -> int | None:
-    """The run's ensemble member: its ``member``, its summary row's, its pooled ``member``; None if none."""
-    m = getattr(run, "member", None)
-    if m is not None:
-        return int(m)
-    m = _int(run.row.get(MEMBER_KEY)) if run.row else None
-    if m is not None:
-        return m
-    return next((_int(v) for k, v in run.pooled if k == MEMBER_KEY), None)
+    """The run's ensemble member (:attr:`.load.Run.member`); None outside an ensemble."""
+    return run.member
 
 
 def pool_members(res: Results) -> Results:
@@ -86,7 +69,7 @@ def pool_members(res: Results) -> Results:
             combos[id(r)] = tuple(repr(flat.get(k)) for k in keys)
         numbering = {c: i for i, c in enumerate(sorted(set(combos.values())))}
         for r in unknown:
-            r.pooled = (*r.pooled, (MEMBER_KEY, numbering[combos[id(r)]]))
+            r.member = numbering[combos[id(r)]]
     for r in res.runs:
         m = member_of(r)
         if m is not None and all(k != MEMBER_KEY for k, _ in r.pooled):
