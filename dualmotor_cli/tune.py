@@ -143,7 +143,7 @@ def ensemble_members(
         A bad uncertainty file (naming the key and the file).
     """
     from . import ensemble as ensmod
-    from .sweep.spec import load_uncertainty
+    from .sweep.ensemble_spec import load_uncertainty
 
     params = load_uncertainty(uncertainty, exp_dir=exp_dir)
     rows = ensmod.draw(ensmod.Ensemble(members=n, seed=seed, sampler="sobol", parameters=params))

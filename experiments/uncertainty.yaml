@@ -14,7 +14,7 @@
 # fraction of 0.8 fails its no-compensation step and weight checks -- that is what the ensemble is for.
 #
 # Format: parameters: {<dotted configuration key>: {dist, low/high (or mean/sd), derived, source}}, validated by
-# dualmotor_cli.sweep.spec.UncertaintyFile; `dualmotor list parameters rack` lists the keys with their units.
+# dualmotor_cli.sweep.ensemble_spec.UncertaintyFile; `dualmotor list parameters rack` lists the keys with their units.
 # dist: uniform | loguniform (for scale parameters over decades) | normal | integer (every whole number of
 # [low, high]). derived: other keys set from the drawn value as offset + scale * value.
 #

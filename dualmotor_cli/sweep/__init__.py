@@ -30,6 +30,7 @@ from .engine import (
     run_specs,
     run_sweep,
 )
+from .ensemble_spec import EnsembleParameter, EnsembleSection, UncertaintyFile, load_uncertainty
 from .executors import (
     EXECUTORS,
     DaskExecutor,
@@ -61,17 +62,13 @@ from .spec import (
     RUN_COLUMNS,
     STRATEGY_PLACEHOLDER,
     Block,
-    EnsembleParameter,
-    EnsembleSection,
     RunSpec,
     Sweep,
     SweepEntry,
     SweepFile,
-    UncertaintyFile,
     default_out_dir,
     expand,
     load_sweep,
-    load_uncertainty,
     parse_sweep,
     sweep_copy_text,
 )
