@@ -109,7 +109,10 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
 
 
 def stationary_points(log: pd.DataFrame, cfg: dict) -> tuple[pd.DataFrame, dict]:
-    """The stationary (speed, torque) points of the velocity steps in a log, and the per-sample signals."""
+    """The stationary (speed, torque) points of the velocity steps in a log, and the per-sample signals.
+
+    ``points.attrs["unsteady_runs"]`` counts the steady-speed windows left out for their torque scatter.
+    """
     s = signals(log)
     v = lowpass_zero_phase(s.v_uflt_mm_s, cfg["velocity_lowpass_hz"])
     tau = 0.5 * (s.tau_m1_ref + s.tau_m2_ref)
