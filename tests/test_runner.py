@@ -149,6 +149,18 @@ def simulate(experiment, *sets):
     return runner.simulate_run(runner.resolve(experiment, sets=list(sets)))
 
 
+def test_the_hand_set_profile_gives_back_the_default_rack_before_the_calibration():
+    """--rack hand-set with its feed-forward is the default of commit c22e482, whose step gave these metrics."""
+    repo = Path(__file__).resolve().parents[1]
+    cfg = runner.resolve("step", [repo / "docs/examples/hand-set-controller.yaml"], rack="hand-set")
+    _, m = runner.simulate_run(cfg)
+    assert m["iae_mm_s"] == pytest.approx(0.004365222175227903, rel=1e-9)
+    assert m["max_abs_error_mm"] == pytest.approx(0.003145741270000001, rel=1e-9)
+    assert m["settling_time_s"] == pytest.approx(0.28074229804536444, rel=1e-9)
+    _, now = simulate("step")
+    assert now["iae_mm_s"] != pytest.approx(m["iae_mm_s"], rel=0.01)  # the default rack is another rack now
+
+
 def test_analysis_section_appears_in_the_config_only_when_set():
     assert "analysis" not in runner.resolve("step").plain()
     assert runner.resolve("limit-cycle").plain()["analysis"]["limit_cycle_from_s"] == 5.0

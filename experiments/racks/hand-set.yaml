@@ -1,6 +1,8 @@
 # The default rack before the calibration of issue 10 (2026-12-20): the identified values of experiments/rack.yaml
 # with the unidentified parameters set by hand (exploratory study, docs/rack-model.md), as they were from
-# 2026-12-14. Kept so that earlier results reproduce: `--rack hand-set`. Every other key is experiments/rack.yaml's.
+# 2026-12-14. Kept so that earlier results reproduce, with the feed-forward identified on it:
+#   --rack hand-set --config docs/examples/hand-set-controller.yaml
+# Every other key is experiments/rack.yaml's.
 rack:
   friction_presliding_stiffness_n_per_um: 10.0
   friction_presliding_damping_ratio: 1.0
