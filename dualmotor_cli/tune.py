@@ -564,5 +564,9 @@ def write_outputs(res: TuneResult) -> list[Path]:
     return files
 
 
-# The targets of one tuned configuration live in their own module; importable from here as before.
-from .tune_targets import evaluate_targets  # noqa: E402
+def evaluate_targets(*args, **kwargs) -> str:
+    """:func:`dualmotor_cli.tune_targets.evaluate_targets`: the targets of one tuned configuration live in their
+    own module, which imports this one (so it is imported here only when called)."""
+    from .tune_targets import evaluate_targets as evaluate
+
+    return evaluate(*args, **kwargs)

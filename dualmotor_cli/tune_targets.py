@@ -19,7 +19,7 @@ import numpy as np
 from .chapter6.verdicts import wilson
 from .tune import CASES, WINDOWS, _num, _ratio, _settle, candidate_sets, ensemble_members, run_candidate
 
-__all__ = ["COMPARISONS", "TARGET_CASES", "evaluate_targets"]
+__all__ = ["COMPARISONS", "TARGET_CASES", "evaluate_targets", "targets_report"]
 
 
 #: Chapter 6's five comparisons (figures 6.1-6.15): (name, case, metric keys whose mean is compared).
@@ -88,10 +88,23 @@ def evaluate_targets(
         }  # fmt: skip
     finally:
         ex.close()
+    text = targets_report(name, Path(config_file).name, params, runs, members)
+    atomic_write_text(Path(out_dir) / "targets.md", text)
+    return text
+
+
+def targets_report(name: str, config_name: str, params: Mapping, runs: Mapping[str, Mapping], members: int) -> str:
+    """The targets table of ``runs`` (``{"none": ..., "ls_av": ..., name: ...}``, each ``{(member, case):
+    metrics or None}`` as :func:`.tune.run_candidate` returns them).
+
+    A member with a failed run (metrics None) loses every comparison it is in, and the copper sums leave it out
+    (the report names it), so one undefined run does not turn the energy into NaN.
+    """
     none, lsav, cand = runs["none"], runs["ls_av"], runs[name]
     ms = range(members)
+    failed = sorted({m for res in runs.values() for (m, _), met in res.items() if met is None and m < members})
     lines = [
-        f"# Targets of `{name}` ({Path(config_file).name}) on {members} ensemble members",
+        f"# Targets of `{name}` ({config_name}) on {members} ensemble members",
         "",
         "Fractions are over paired members, with 95 % Wilson intervals.  Parameters: "
         + ", ".join(f"`{k}` = {v:.4g}" for k, v in params.items())
@@ -134,14 +147,16 @@ def evaluate_targets(
         flags = [x <= 1.2 for x in r]
         lines.append(f"| normalised IAE {case} ≤ 1.2 (mean over members) | mean {mean:.3g}; ≤ 1.2 in {_frac(flags)} "
                      f"| {'yes' if mean <= 1.2 else 'no'} |")  # fmt: skip
-    cu = {k: sum(_metric(v, m, c, "copper_loss_proxy") for m in ms for c, _, _ in CASES) for k, v in runs.items()}
+    complete = [m for m in ms if m not in failed]
+    cu = {k: sum(_metric(v, m, c, "copper_loss_proxy") for m in complete for c, _, _ in CASES) for k, v in runs.items()}
     flags = [
         sum(_metric(cand, m, c, "copper_loss_proxy") for c, _, _ in CASES)
         <= 2 * sum(_metric(none, m, c, "copper_loss_proxy") for c, _, _ in CASES)
         for m in ms
     ]
-    ratio = cu[name] / cu["none"]
-    lines.append(f"| copper loss ≤ 2 × none's (sum over step, cosine, weight) | {ratio:.3g} × none; ≤ 2 in "
+    ratio = cu[name] / cu["none"] if cu["none"] else math.nan
+    over = f" (over the {len(complete)} members without a failed run)" if failed else ""
+    lines.append(f"| copper loss ≤ 2 × none's (sum over step, cosine, weight) | {ratio:.3g} × none{over}; ≤ 2 in "
                  f"{_frac(flags)} | {'yes' if ratio <= 2 else 'no'} |")  # fmt: skip
     wins = 0
     rows = []
@@ -164,12 +179,13 @@ def evaluate_targets(
         )  # fmt: skip
         for k, v in runs.items()
     }
+    if failed:
+        lines += ["", f"Members with a failed run (its comparisons count as lost; the run's log is in its directory): "
+                  f"{', '.join(map(str, failed))}."]  # fmt: skip
     lines += ["", "The weight's sign per case on member 0 (the case is sign(τ_m2(t_on)) relative to the force, "
               "thesis section 6.2): " + "; ".join(f"{k}: {v}" for k, v in signs.items()) + ".", ""]  # fmt: skip
     lines += ["", "## The five comparisons with λ_s sign/av (won: in more than half of the members)", "",
               "| comparison | measured | |", "| --- | --- | --- |", *rows, "", "## Energy", "",
               "Copper-loss proxy summed over step, cosine and both weight cases, all members, relative to none: "
-              + ", ".join(f"{k} {cu[k] / cu['none']:.3g}" for k in runs) + ".", ""]  # fmt: skip
-    text = "\n".join(lines)
-    atomic_write_text(Path(out_dir) / "targets.md", text)
-    return text
+              + ", ".join(f"{k} {cu[k] / cu['none']:.3g}" for k in runs) + f"{over}.", ""]  # fmt: skip
+    return "\n".join(lines)
