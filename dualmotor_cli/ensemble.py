@@ -188,7 +188,7 @@ def around(parameters: Sequence[Parameter], centre: Mapping[str, float], spread:
             out.append(Parameter(p.key, Distribution.integer, low=k, high=k, derived=p.derived, source=note))
             continue
         if dist is Distribution.loguniform or lo is None or hi is None:
-            sd = spread * abs(c) if c != 0 else spread * (p.sd or 1.0)
+            sd = spread * abs(c) if c != 0 else spread * p.sd  # c = 0: only an unbounded normal, which has sd
         else:
             sd = spread * (hi - lo)
         normal = Parameter(p.key, Distribution.normal, low=lo, high=hi, mean=c, sd=sd, derived=p.derived, source=note)

@@ -185,13 +185,10 @@ def _around_default(params, spread: float, check: FileErrors, exp_dir) -> tuple[
     """``spread_around_default``: the parameters centred on the default rack's values (the experiments
     directory's base files, as a run without overrides composes them)."""
     from ..experiments import names
-    from .plan import Resolver
+    from .plan import Resolver, config_value
 
     cfg = Resolver(exp_dir).resolve(names(exp_dir)[0], [])
-    centre = {}
-    for p in params:
-        section, name = p.key.split(".", 1)
-        centre[p.key] = getattr(getattr(cfg, section), name)
+    centre = {p.key: config_value(cfg, p.key) for p in params}
     try:
         return ensmod.around(params, centre, spread)
     except ValueError as exc:
