@@ -85,6 +85,10 @@ strategy:
     # T_g: the reference must have rested this long before the compensation acts (a weight is hung on a resting
     # cart, section 6.2; the step ends in the friction change of the cart stopping). 0: always
     compensation_gate_s: 0.0
+    # σ̂_0: the compensation's force estimate adds the pre-sliding friction σ̂_0 (p - p_ref) at rest, so that the
+    # friction holding a resting cart is not countered as a disturbance (LuGre's σ_0, Canudas de Wit et al. 1995;
+    # experiments/uncertainty.yaml spans 1-100 N/um). 0: off, the estimate is d̂ alone (the behaviour before)
+    observer_presliding_stiffness_n_per_um: 0.0
     # `dualmotor tune contact-keeping` varies these within [low, high] (config.validate_tunable: inside the
     # parameters' valid values)
     tunable:
@@ -98,3 +102,4 @@ strategy:
       compensation_time_constant_s: [0.05, 5.0]
       compensation_deadband_permille: [0.0, 150.0]
       compensation_gate_s: [0.0, 1.5]
+      observer_presliding_stiffness_n_per_um: [0.0, 100.0]

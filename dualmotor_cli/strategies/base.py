@@ -50,7 +50,7 @@ N_SIG = 24
 
 MEM_LAMBDA = 0
 MEM_SIGN = 1
-N_MEM = 9
+N_MEM = 10
 
 
 @dataclass(frozen=True)

@@ -35,7 +35,10 @@ With D = 2 (τ_totref - c dz_b(d̂ - d̂_slow)) the total demand (what the motor
 the controller's own demand; c > 0 adds the classical disturbance-observer compensation of d̂'s changes faster
 than T_c, d̂_slow a first-order lag of d̂, shrunk by the dead zone dz_b(x) = sign(x) max(|x| - b, 0) so that the
 static-friction transients of starting and stopping are left to the PI; with a gate T_g > 0 nothing is countered,
-and d̂_slow = d̂, until the reference has rested for T_g, so a stopping cart's friction change is never countered)
+and d̂_slow = d̂, until the reference has rested for T_g, so a stopping cart's friction change is never countered;
+with σ̂_0 > 0 the countered estimate is d̂_c = d̂ + Q[(1 - min(1, |v_flt|/v_f)) σ̂_0 (p - p_ref)/(2 k_F)], d̂ plus
+the pre-sliding friction of a resting cart (LuGre's bristle spring, Canudas de Wit et al. 1995), so the friction
+holding the cart against the PI is not countered as a force: docs/strategies.md derives it)
 and s = ±1 the direction the controlling
 motor pushes, the controlling motor c and the other motor o get
 
@@ -54,7 +57,8 @@ motor pushes, the controlling motor c and the other motor o get
 
 Recorded: λ = P / P_0 clipped to [0, 1] (the degree of opposition), sign_trqctrl the sign of motor 2's torque
 while the motors pull against each other (as the bias strategies record it).  Memory: mem[2] v_Q, mem[3] d̂,
-mem[4] s, mem[5] the controlling motor (1 or 2), mem[6] P, mem[7] d̂_slow, mem[8] the reference's rest time [s].
+mem[4] s, mem[5] the controlling motor (1 or 2), mem[6] P, mem[7] d̂_slow, mem[8] the reference's rest time [s],
+mem[9] the filtered pre-sliding term.
 """
 
 from __future__ import annotations
@@ -64,7 +68,7 @@ from dataclasses import dataclass
 
 from numba import njit
 
-from ..constants import SAMPLE_TIME_S
+from ..constants import N_PER_PERMILLE, SAMPLE_TIME_S
 from ..defaults import from_yaml, param
 from ._common import opposing_sign
 from .base import (
@@ -74,6 +78,7 @@ from .base import (
     SIG_ENC_DIFF1,
     SIG_ENC_DIFF2,
     SIG_K,
+    SIG_P_ERROR,
     SIG_TAU1_MEAS,
     SIG_TAU2_MEAS,
     SIG_TAU_FRIC,
@@ -123,11 +128,16 @@ class ContactKeepingParams:
         "the compensation acts only once the reference has rested this long (0: always); until then d̂_slow = d̂",
         min=0,
     )
+    observer_presliding_stiffness_n_per_um: float = param(
+        "N/um",
+        "σ̂_0: at rest the compensated force estimate adds the pre-sliding friction σ̂_0 (p - p_ref) (0: off)",
+        min=0,
+    )
 
 
 # positions in prm (declaration order; tests/strategies/test_contact_keeping.py checks them)
-P_P0, P_PMIN, P_KAPPA, P_HYST, P_T_MS, P_W, P_B3, P_VF, P_GAP1, P_GAP2, P_COMP, P_TC, P_DB, P_GATE = range(14)
-M_VQ, M_DHAT, M_S, M_CTRL, M_P, M_DSLOW, M_REST = 2, 3, 4, 5, 6, 7, 8
+P_P0, P_PMIN, P_KAPPA, P_HYST, P_T_MS, P_W, P_B3, P_VF, P_GAP1, P_GAP2, P_COMP, P_TC, P_DB, P_GATE, P_SIGMA = range(15)
+M_VQ, M_DHAT, M_S, M_CTRL, M_P, M_DSLOW, M_REST, M_SPRING = 2, 3, 4, 5, 6, 7, 8, 9
 
 
 @njit(cache=True, inline="always")
@@ -201,19 +211,25 @@ def contact_keeping_step(sig, prm, mem):
         mem[M_CTRL] = 1.0
         mem[M_DSLOW] = 0.0
         mem[M_REST] = 0.0
+        mem[M_SPRING] = 0.0
     v_q, d_hat = observer_update(mem[M_VQ], mem[M_DHAT], v, fric, tau_mean, prm[P_B3], prm[P_T_MS] * 1e-3, h_s)
     mem[M_VQ] = v_q
     mem[M_DHAT] = d_hat
+    # the force the compensation counters: d̂ plus the pre-sliding friction the observer leaves out at rest,
+    # σ̂_0 (p - p_ref) per motor (p - p_ref = -e), through the same filter Q; with σ̂_0 = 0 this is d̂
+    spring = (1.0 - ramp) * prm[P_SIGMA] * (-sig[SIG_P_ERROR] * 1e3) / (2.0 * N_PER_PERMILLE)
+    mem[M_SPRING] += (1.0 - math.exp(-h_s / (prm[P_T_MS] * 1e-3))) * (spring - mem[M_SPRING])
+    d_comp = d_hat + mem[M_SPRING]
 
     # the compensation counters d̂'s fast part only: d̂ - d̂_slow, d̂_slow a first-order lag of T_c; the dead
     # zone keeps it off the friction transients of starting and stopping (static friction enters d̂ at rest)
-    mem[M_DSLOW] += (1.0 - math.exp(-h_s / prm[P_TC])) * (d_hat - mem[M_DSLOW])
+    mem[M_DSLOW] += (1.0 - math.exp(-h_s / prm[P_TC])) * (d_comp - mem[M_DSLOW])
     # the gate: while the reference moves and for P_GATE after it rests, nothing is countered and the baseline
     # follows d̂, so the friction change of the cart coming to rest is never taken for a disturbance
     mem[M_REST] = mem[M_REST] + h_s if (sig[SIG_V_TRAJ] == 0.0 and sig[SIG_A_TRAJ] == 0.0) else 0.0
     if mem[M_REST] < prm[P_GATE]:
-        mem[M_DSLOW] = d_hat
-    demand = 2.0 * (sig[SIG_TAU_TOTREF] - prm[P_COMP] * dead_zone(d_hat - mem[M_DSLOW], prm[P_DB]))
+        mem[M_DSLOW] = d_comp
+    demand = 2.0 * (sig[SIG_TAU_TOTREF] - prm[P_COMP] * dead_zone(d_comp - mem[M_DSLOW], prm[P_DB]))
     w = prm[P_W]
     z = (1.0 - w) * demand - w * 2.0 * d_hat
     s = direction_with_hysteresis(mem[M_S], z, prm[P_HYST])

@@ -28,7 +28,8 @@ def test_parameter_positions_match_the_step_function():
     assert idx["observer_friction_velocity_mm_s"] == ck.P_VF
     assert (idx["gap_motor1_um"], idx["gap_motor2_um"]) == (ck.P_GAP1, ck.P_GAP2)
     assert idx["disturbance_compensation"] == ck.P_COMP and idx["compensation_time_constant_s"] == ck.P_TC
-    assert idx["compensation_deadband_permille"] == ck.P_DB
+    assert idx["compensation_deadband_permille"] == ck.P_DB and idx["compensation_gate_s"] == ck.P_GATE
+    assert idx["observer_presliding_stiffness_n_per_um"] == ck.P_SIGMA
 
 
 @pytest.mark.parametrize("band", [0.0, 0.5, 72.0])
@@ -187,3 +188,46 @@ def test_the_gate_holds_the_compensation_off_until_the_reference_has_rested(step
         t1, t2, _, _ = st0(tau_totref=0.0, tau1_meas=0.0, tau2_meas=0.0, enc_diff1=0.0, enc_diff2=-0.1634,
                            tau_fric=65.0, v_flt=50.0 if moving else 0.0, v_traj=50.0 if moving else 0.0)  # fmt: skip
     assert abs(t1 + t2) > 10.0
+
+
+def _rest_sums(stepper, sigma_hat, tau_hold, p_error_mm, n=2000):
+    """c = 1, no gate, no dead zone, T_c = 100 s (d̂_slow stays near 0): at rest the motors hold ``tau_hold``
+    (per motor) with the position error ``p_error_mm``; returns the last sample's t1 + t2 - 2 τ_totref."""
+    st = stepper(S, **{**TEST_PARAMS, "disturbance_compensation": 1.0, "compensation_time_constant_s": 100.0,
+                       "observer_presliding_stiffness_n_per_um": sigma_hat})  # fmt: skip
+    for k in range(n):
+        h = tau_hold * min(1.0, k / 500.0)  # the holding torque grows over 0.5 s
+        t1, t2, _, _ = st(tau_totref=h, tau1_meas=h, tau2_meas=h, enc_diff1=0.0, enc_diff2=-0.1634,
+                          p_error=p_error_mm * h / tau_hold)  # fmt: skip
+    return t1 + t2 - 2.0 * tau_hold
+
+
+def test_presliding_term_leaves_the_friction_holding_a_resting_cart_alone(stepper):
+    """Pre-sliding friction (LuGre, σ_0): a resting cart pushed with τ_h per motor and no external force deflects
+    by Δp = 2 k_F τ_h / σ_0.  The observer alone reads -τ_h (the whole holding load) and the compensation counters
+    it (the sum departs by ~2 τ_h); with σ̂_0 = σ_0 the estimate is the closed form 0 and nothing is countered.
+    An external force that leaves the cart where it is (Δp = 0) is countered alike with and without the term."""
+    from dualmotor_cli.constants import N_PER_PERMILLE
+
+    sigma0, tau_h = 5.0, 40.0
+    dp_um = 2.0 * N_PER_PERMILLE * tau_h / sigma0
+    without = _rest_sums(stepper, 0.0, tau_h, -dp_um * 1e-3)
+    with_term = _rest_sums(stepper, sigma0, tau_h, -dp_um * 1e-3)
+    assert without == pytest.approx(2.0 * tau_h, rel=0.05)  # fights the friction: the PI's holding torque doubled
+    assert abs(with_term) < 0.02 * tau_h
+    # a force held at the reference (no deflection): the term adds nothing, the force is countered either way
+    assert _rest_sums(stepper, sigma0, tau_h, 0.0) == _rest_sums(stepper, 0.0, tau_h, 0.0)
+
+
+def test_presliding_term_is_off_at_zero_and_fades_with_speed(stepper):
+    """The YAML default is σ̂_0 = 0 (off); moving faster than v_f the term is 0 even at σ̂_0 = 50 N/um."""
+    base = {**TEST_PARAMS, "disturbance_compensation": 0.8}
+    a = stepper(S, **base)
+    b = stepper(S, **{**base, "observer_presliding_stiffness_n_per_um": 0.0})
+    c = stepper(S, **{**base, "observer_presliding_stiffness_n_per_um": 50.0})
+    for _ in range(600):
+        sig = dict(tau_totref=30.0, tau1_meas=30.0, tau2_meas=30.0, enc_diff1=0.0, enc_diff2=-0.1634,
+                   p_error=0.002, v_flt=5.0, v_traj=5.0, tau_fric=40.0)  # fmt: skip
+        ra, rb, rc = a(**sig), b(**sig), c(**sig)
+        assert ra == rb == rc  # |v_flt| = 5 mm/s > v_f = 1 mm/s: the term is off
+    assert c.mem[ck.M_SPRING] == 0.0
