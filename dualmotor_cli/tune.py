@@ -161,6 +161,47 @@ def open_storage(url: str):
         raise cfgmod.ConfigError(f"cannot open storage {url!r}: {type(exc).__name__}: {msg}", key="--storage") from None
 
 
+def start_params(
+    config_file: str | os.PathLike, strategy: str, space: Mapping[str, tuple[float, float]]
+) -> dict[str, float]:
+    """The first candidate of a new study (``--start FILE``): FILE's values of the tuned parameters.
+
+    FILE is a ``--config`` file such as an earlier tuning's ``best.yaml``: ``strategy: {name: S, S: {...}}``.
+    Tuned parameters it leaves out are drawn by the sampler.
+
+    Raises
+    ------
+    ConfigError
+        FILE unreadable or not YAML, another strategy, none of the tuned parameters, a value outside its range.
+    """
+    import yaml
+
+    src = str(config_file)
+    try:
+        data = yaml.safe_load(Path(config_file).read_text(encoding="utf-8")) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        raise cfgmod.ConfigError(f"cannot read: {type(exc).__name__}", key="--start", source=src) from None
+    st = data.get("strategy") if isinstance(data, dict) else None
+    if not isinstance(st, dict) or st.get("name", strategy) != strategy or not isinstance(st.get(strategy), dict):
+        raise cfgmod.ConfigError(f"expected a strategy.{strategy} section", key="strategy", source=src)
+    section = st[strategy]
+    out = {}
+    for name, (lo, hi) in space.items():
+        if name not in section:
+            continue
+        value = section[name]
+        if isinstance(value, bool) or not isinstance(value, int | float) or not lo <= value <= hi:
+            raise cfgmod.ConfigError(
+                f"expected a number in the tuned range [{lo:g}, {hi:g}], got {value!r}",
+                key=f"strategy.{strategy}.{name}",
+                source=src,
+            )
+        out[name] = float(value)
+    if not out:
+        raise cfgmod.ConfigError(f"sets none of the tuned parameters ({', '.join(space)})", key="--start", source=src)
+    return out
+
+
 # ---------------------------------------------------------------------------------------------------------
 # Runs and scores
 # ---------------------------------------------------------------------------------------------------------
@@ -301,12 +342,14 @@ def tune(
     jobs: int | None = None,
     scheduler: str | None = None,
     on_trial: Callable[[int, int, dict | None], None] | None = None,
+    start: Mapping[str, float] | None = None,
 ) -> TuneResult:
     """Run ``trials`` complete trials (counting those of an earlier session) and write the outputs.
 
     ``storage`` is an optuna URL (default ``sqlite:///OUT/study.db``); ``study_name`` defaults to
     ``tune-STRATEGY``.  ``extra_sets`` apply to every run (e.g. shorter durations).  ``on_trial(done, total,
-    trial)`` reports progress.  Validate the inputs first (:func:`tunable_space`, :func:`open_storage`): this
+    trial)`` reports progress.  ``start`` (:func:`start_params`) is the first candidate of a new study (a resumed
+    study has had it already).  Validate the inputs first (:func:`tunable_space`, :func:`open_storage`): this
     writes into ``out_dir``.
     """
     import optuna
@@ -339,6 +382,8 @@ def tune(
     )
     study.set_user_attr("strategy", strategy)
     study.set_user_attr("objectives", list(OBJECTIVES))
+    if start and not study.get_trials(deepcopy=False):
+        study.enqueue_trial(dict(start))
     for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):  # a killed session's trial
         study.tell(t.number, state=TrialState.FAIL)
         study.enqueue_trial(t.params)  # (skip_if_exists would see the failed trial itself and skip it)

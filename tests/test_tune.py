@@ -107,11 +107,41 @@ def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, args, needle)
     assert not out.exists()
 
 
+@pytest.mark.parametrize(
+    ("text", "needle"),
+    [
+        ("strategy: {name: thesis, thesis: {tau_trqctrl_permille: 50}}", "expected a strategy.contact-keeping"),
+        ("strategy: {name: contact-keeping, contact-keeping: {fade_gain: 9.0}}", "contact-keeping.fade_gain"),
+        ("strategy: {name: contact-keeping, contact-keeping: {fade_gain: fast}}", "expected a number"),
+        ("strategy: {name: contact-keeping, contact-keeping: {gap_motor1_um: 250}}", "sets none of the tuned"),
+        ("strategy: [unclosed", "cannot read"),
+    ],
+)
+def test_a_bad_start_file_is_one_line_exit_2_and_writes_nothing(tmp_path, text, needle):
+    start = tmp_path / "start.yaml"
+    start.write_text(text + "\n")
+    out = tmp_path / "out"
+    res = cli.invoke(app, ["tune", "contact-keeping", "--start", str(start), "--out", str(out)])
+    assert res.exit_code == 2, res.output
+    lines = [ln for ln in res.output.splitlines() if ln.strip()]
+    assert len(lines) == 1 and needle in lines[0] and str(start) in lines[0] and "Traceback" not in res.output
+    assert not out.exists()
+
+
+def test_start_params_take_the_files_tuned_values_only(tmp_path):
+    start = tmp_path / "best.yaml"
+    start.write_text("strategy:\n  name: contact-keeping\n  contact-keeping: {fade_gain: 0.5, gap_motor1_um: 250}\n")
+    space = tune.tunable_space("contact-keeping")
+    assert tune.start_params(start, "contact-keeping", space) == {"fade_gain": 0.5}
+
+
 @pytest.mark.slow
 def test_tiny_tune_writes_its_files_and_resumes_from_sqlite(tmp_path):
     out = tmp_path / "t"
     args = ["tune", "contact-keeping", "--members", "1", "--out", str(out), "--jobs", "1", *TINY]
-    res = cli.invoke(app, [*args, "--trials", "2"])
+    start = tmp_path / "start.yaml"
+    start.write_text("strategy:\n  name: contact-keeping\n  contact-keeping: {fade_gain: 0.25, preload_permille: 60}\n")
+    res = cli.invoke(app, [*args, "--trials", "2", "--start", str(start)])
     assert res.exit_code == 0, res.output
     for name in ("pareto.csv", "best.yaml", "pareto.png", "report.md", "study.db"):
         assert (out / name).is_file(), name
@@ -138,6 +168,8 @@ def test_tiny_tune_writes_its_files_and_resumes_from_sqlite(tmp_path):
     study = optuna.load_study(study_name="tune-contact-keeping", storage=f"sqlite:///{out / 'study.db'}")
     states = {t.number: t.state.name for t in study.trials}
     assert states[killed.number] == "FAIL"
+    first = study.trials[0].params  # --start: the new study's first candidate is the file's
+    assert (first["fade_gain"], first["preload_permille"]) == (0.25, 60.0)
     assert study.trials[-1].state.name == "COMPLETE" and study.trials[-1].params == killed.params
     # best.yaml works as --config
     res = cli.invoke(app, ["run", "step", "--config", str(out / "best.yaml"), "--duration", "0.05", "--out",

@@ -2,7 +2,8 @@
 
 Exit codes: 0 done; 1 the tuning failed (a no-compensation run failed, too many candidates failed); 2 bad input
 (nothing written): an unknown strategy, a parameter not declared tunable, a range outside the parameter's valid
-values, ``--trials 0``, a storage URL that cannot be opened; 130 interrupted (the study resumes: run it again).
+values, ``--trials 0``, a storage URL that cannot be opened, a ``--start`` file that sets no tuned parameter or
+one outside its range; 130 interrupted (the study resumes: run it again).
 """
 
 from __future__ import annotations
@@ -83,6 +84,14 @@ _Targets = Annotated[
         help="then check best.yaml against none and λ_s sign/av on MEMBERS members: OUT/targets.md",
     ),
 ]
+_Start = Annotated[
+    Path | None,
+    typer.Option(
+        "--start",
+        metavar="FILE",
+        help="a --config file (e.g. an earlier best.yaml) whose values are a new study's first candidate",
+    ),
+]
 _Jobs = Annotated[int | None, typer.Option("--jobs", "-j", min=1, help="worker processes (default: all cores)")]
 
 
@@ -103,6 +112,7 @@ def tune(
     jobs: _Jobs = None,
     scheduler: SchedulerOpt = None,
     targets: _Targets = None,
+    start: _Start = None,
 ) -> None:
     """Tune STRATEGY's parameters declared `tunable:` in experiments/strategy.yaml (optuna, multi-objective).
 
@@ -132,6 +142,7 @@ def tune(
         declared = tunemod.tunable_space(strategy, sets=sets)
         chosen = {k: (v if v is not None else declared.get(k, (0.0, 0.0))) for k, v in ranges.items()}
         space = tunemod.tunable_space(strategy, chosen, sets=sets) if chosen else declared
+        first = tunemod.start_params(start, strategy, space) if start is not None else None
         tunemod.ensemble_members(1, seed, uncertainty=uncertainty)  # a bad uncertainty file fails here
         if storage is not None:
             tunemod.open_storage(storage)
@@ -166,7 +177,7 @@ def tune(
                 strategy, out_dir, trials=trials, space=space, members=members, seed=seed, uncertainty=uncertainty,
                 storage=storage,
                 study_name=study_name, sampler=str(sampler), extra_sets=sets, executor=str(executor), jobs=jobs,
-                scheduler=scheduler, on_trial=on_trial,
+                scheduler=scheduler, on_trial=on_trial, start=first,
             )  # fmt: skip
     except sweepmod.ExecutorError as exc:
         raise fail(str(exc)) from None
