@@ -33,6 +33,12 @@ COMPARISONS = (
 TARGET_CASES = (*CASES, ("limit-cycle", "limit-cycle", ()))
 
 
+def _nanstat(fn, values) -> float:
+    """``fn`` (np.nanmedian, np.nanmean) of ``values``; NaN, without numpy's warning, when every value is NaN."""
+    arr = np.asarray(values, dtype=float)
+    return float(fn(arr)) if np.isfinite(arr).any() else math.nan
+
+
 def _frac(flags: Sequence[bool]) -> str:
     k, n = sum(flags), len(flags)
     lo, hi = wilson(k, n)
@@ -117,7 +123,7 @@ def targets_report(name: str, config_name: str, params: Mapping, runs: Mapping[s
         for w in WINDOWS:
             key = f"{w}_max_abs_error_mm"
             flags = [_metric(cand, m, case, key) < _metric(none, m, case, key) for m in ms]
-            med = float(np.nanmedian([_ratio(_metric(cand, m, case, key), _metric(none, m, case, key)) for m in ms]))
+            med = _nanstat(np.nanmedian, [_ratio(_metric(cand, m, case, key), _metric(none, m, case, key)) for m in ms])
             ok = sum(flags) >= 0.8 * members
             lines.append(f"| max error {case.split('-')[1]} / {w}: beats none in ≥ 80 % | {_frac(flags)}; median "
                          f"ratio to none {med:.3g} | {'yes' if ok else 'no'} |")  # fmt: skip
@@ -138,12 +144,12 @@ def targets_report(name: str, config_name: str, params: Mapping, runs: Mapping[s
                 for m in ms
             ]
             flags = [a < b for a, b in pairs]
-            med = float(np.nanmedian([_ratio(a, b) for a, b in pairs]))
+            med = _nanstat(np.nanmedian, [_ratio(a, b) for a, b in pairs])
             lines.append(f"| (same force, not a target) max error F {'> 0' if positive else '< 0'} / {w}: beats none "
                          f"| {_frac(flags)}; median ratio {med:.3g} | |")  # fmt: skip
     for case in ("step", "cosine"):
         r = [_ratio(_metric(cand, m, case, "region_iae_mm_s"), _metric(none, m, case, "region_iae_mm_s")) for m in ms]
-        mean = float(np.nanmean(r))
+        mean = _nanstat(np.nanmean, r)
         flags = [x <= 1.2 for x in r]
         lines.append(f"| normalised IAE {case} ≤ 1.2 (mean over members) | mean {mean:.3g}; ≤ 1.2 in {_frac(flags)} "
                      f"| {'yes' if mean <= 1.2 else 'no'} |")  # fmt: skip
@@ -187,5 +193,6 @@ def targets_report(name: str, config_name: str, params: Mapping, runs: Mapping[s
     lines += ["", "## The five comparisons with λ_s sign/av (won: in more than half of the members)", "",
               "| comparison | measured | |", "| --- | --- | --- |", *rows, "", "## Energy", "",
               "Copper-loss proxy summed over step, cosine and both weight cases, all members, relative to none: "
-              + ", ".join(f"{k} {cu[k] / cu['none']:.3g}" for k in runs) + f"{over}.", ""]  # fmt: skip
+              + ", ".join(f"{k} {cu[k] / cu['none'] if cu['none'] else math.nan:.3g}" for k in runs)
+              + f"{over}.", ""]  # fmt: skip
     return "\n".join(lines)

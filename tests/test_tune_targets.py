@@ -63,3 +63,12 @@ def test_a_failed_run_of_a_reference_setting_takes_its_member_out_of_the_copper_
     text = targets_report("ck", "best.yaml", {}, runs, 3)
     assert "1.5 × none (over the 2 members without a failed run)" in _row(text, "| copper loss")
     assert "Members with a failed run" in text and ": 1." in text
+
+
+def test_every_member_failing_is_a_table_of_losses_not_a_crash():
+    """Found when a candidate's every run was rejected (a bad --set value): the copper sums were 0 / 0."""
+    runs = {"none": _runs(2, 1.0, 100.0), "ls_av": _runs(2, 2.0, 200.0), "ck": dict.fromkeys(_runs(2, 1.0, 1.0))}
+    text = targets_report("ck", "best.yaml", {}, runs, 2)
+    assert "0/2 = 0%" in _row(text, "| max error same / applied")
+    assert _row(text, "| copper loss").endswith("| no |")
+    assert "Members with a failed run" in text and "0, 1" in text
