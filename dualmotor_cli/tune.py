@@ -112,6 +112,18 @@ def tunable_space(
     return cfgmod.validate_tunable({k: list(v) for k, v in ranges.items()}, cls, prefix="--param")
 
 
+def check_sets(strategy: str, space: Mapping[str, tuple[float, float]], sets: Sequence[str]) -> None:
+    """ConfigError if a ``--set`` fixes a tuned parameter: it would override every candidate's value."""
+    for expr in sets:
+        path, _ = cfgmod.parse_set(expr)
+        if len(path) == 3 and path[:2] == ["strategy", strategy] and path[2] in space:
+            raise cfgmod.ConfigError(
+                f"{'.'.join(path)} is tuned, so this would override every candidate's value; "
+                "leave it out of --set, or out of the tuned parameters (--param)",
+                key="--set",
+            )
+
+
 def parse_param_range(text: str) -> tuple[str, tuple[float, float] | None]:
     """``NAME`` or ``NAME=LOW:HIGH`` (``--param``); ValueError on anything else."""
     name, sep, rng = text.partition("=")
@@ -359,6 +371,7 @@ def tune(
 
     if trials < 1:
         raise cfgmod.ConfigError(f"must be >= 1, got {trials}", key="--trials")
+    check_sets(strategy, space, extra_sets)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     url = storage or f"sqlite:///{(out / STUDY_FILE).resolve()}"

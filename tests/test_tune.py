@@ -96,6 +96,8 @@ def test_score_of_the_baseline_is_one():
         (["contact-keeping", "--storage", "sqlite:////no/such/dir/study.db"], "cannot open storage"),
         (["contact-keeping", "--storage", "nosuchdb://x"], "cannot open storage"),
         (["no-such-strategy"], "unknown strategy"),
+        (["contact-keeping", "--set", "strategy.contact-keeping.fade_gain=0.5"], "is tuned"),
+        (["contact-keeping", "--param", "fade_gain", "--set", "strategy.contact-keeping.fade_gain=0.5"], "is tuned"),
     ],
 )
 def test_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, args, needle):

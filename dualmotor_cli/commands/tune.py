@@ -3,7 +3,7 @@
 Exit codes: 0 done; 1 the tuning failed (a no-compensation run failed, too many candidates failed); 2 bad input
 (nothing written): an unknown strategy, a parameter not declared tunable, a range outside the parameter's valid
 values, ``--trials 0``, a storage URL that cannot be opened, a ``--start`` file that sets no tuned parameter or
-one outside its range; 130 interrupted (the study resumes: run it again).
+one outside its range, a ``--set`` of a tuned parameter; 130 interrupted (the study resumes: run it again).
 """
 
 from __future__ import annotations
@@ -142,6 +142,7 @@ def tune(
         declared = tunemod.tunable_space(strategy, sets=sets)
         chosen = {k: (v if v is not None else declared.get(k, (0.0, 0.0))) for k, v in ranges.items()}
         space = tunemod.tunable_space(strategy, chosen, sets=sets) if chosen else declared
+        tunemod.check_sets(strategy, space, sets)
         first = tunemod.start_params(start, strategy, space) if start is not None else None
         tunemod.ensemble_members(1, seed, uncertainty=uncertainty)  # a bad uncertainty file fails here
         if storage is not None:
