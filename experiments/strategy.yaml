@@ -64,31 +64,38 @@ strategy:
   # τ_o = -s P; the roles change hands (with hysteresis) instead of the controlling motor crossing its gap.
   # P = max(P_0 - κ s z, -s D/2, P_min - s D) with z = (1-w) D - 2 w d̂, d̂ a disturbance observer on the cart.
   contact-keeping:
-    # Tuned: `dualmotor tune contact-keeping --trials 40 --members 12` (docs/tuning.md), its best.yaml rounded and
-    # with the optional compensation off (c = 0.04 there; off it does as well on 32 members)
+    # P_0, P_min, κ, h and w: `dualmotor tune contact-keeping --trials 40 --members 12` (docs/tuning.md), its
+    # best.yaml rounded. The compensation (c, T_c, b, T_g, σ̂_0, and T = 50 ms): chosen on the seed-1 ensemble of
+    # 32 members and validated on seeds 0 and 2, where it meets every issue-12 target (docs/tuning.md, "The
+    # pre-sliding term"). With c = 0 the strategy is contact keeping alone (the default until 2026-12-20).
     preload_permille: 73.0       # P_0 at zero anticipated load (tuned; 143 = τ_trqctrl before tuning)
     preload_min_permille: 30.0   # the controlling motor stays pressed this hard until it hands over (tuned)
     fade_gain: 0.3               # κ: the opposition is gone at a load of P_0/κ ≈ 240 in the direction s (tuned)
     hysteresis_permille: 187.0   # h on z (total permille, ~73 N): roles change only on a clear reversal (tuned)
-    observer_time_constant_ms: 134.0  # T: 1.2 Hz, below the mesh and PI dynamics, above the weight's 1 s edges (tuned)
+    # T: 3.2 Hz, below the mesh and PI dynamics, above the weight's 1 s edges (134 ms tuned without compensation)
+    observer_time_constant_ms: 50.0
     observer_weight: 0.8         # w: the anticipated demand leans on the observer (tuned)
     observer_inertia_permille_per_mm_s2: 0.493   # b_3 of eq. 4.12 (thesis)
     observer_friction_velocity_mm_s: 1.0         # v_f: = δ_vmax of λ_v (section 5.1)
     gap_motor1_um: 256.9         # thesis section 2.3: Δp_1
     gap_motor2_um: 163.4         # thesis section 2.3: Δp_2
-    disturbance_compensation: 0.0  # c: 0 leaves the force on the cart to the controller (2 τ_totref); 1: full DOB
-    compensation_time_constant_s: 0.5  # T_c: the fast part of d̂ is countered, the PI's integral takes the rest
+    disturbance_compensation: 0.9  # c: 0 leaves the force on the cart to the controller (2 τ_totref); 1: full DOB
+    # T_c: only d̂'s changes faster than T_c are countered, the PI's integral takes the rest. 1000 s, longer than
+    # any experiment: what is countered stays countered while the cart rests. A short T_c hands the load back to
+    # the PI while static friction holds the cart, which pins the error outside the settling band (docs/tuning.md)
+    compensation_time_constant_s: 1000.0
     # b: only d̂'s changes beyond b per motor are countered. Static friction (143/2 ≈ 72 permille per motor at
     # breakaway, section 4.4) enters d̂ whenever the cart stops; a 140 N weight is 180 permille per motor
     # (140 N / (2 x 0.388 N/permille)). 0: every change (the behaviour before b existed)
-    compensation_deadband_permille: 0.0
+    compensation_deadband_permille: 20.0
     # T_g: the reference must have rested this long before the compensation acts (a weight is hung on a resting
     # cart, section 6.2; the step ends in the friction change of the cart stopping). 0: always
-    compensation_gate_s: 0.0
+    compensation_gate_s: 1.5
     # σ̂_0: the compensation's force estimate adds the pre-sliding friction σ̂_0 (p - p_ref) at rest, so that the
     # friction holding a resting cart is not countered as a disturbance (LuGre's σ_0, Canudas de Wit et al. 1995;
-    # experiments/uncertainty.yaml spans 1-100 N/um). 0: off, the estimate is d̂ alone (the behaviour before)
-    observer_presliding_stiffness_n_per_um: 0.0
+    # experiments/uncertainty.yaml spans 1-100 N/um, the default rack has 1.42). 0: off, the estimate is d̂ alone.
+    # 5: chosen as above; 2.5 meets every target too, 10 loses the weight's settling to λ_s, 0 the opposite case
+    observer_presliding_stiffness_n_per_um: 5.0
     # `dualmotor tune contact-keeping` varies these within [low, high] (config.validate_tunable: inside the
     # parameters' valid values)
     tunable:
@@ -99,7 +106,7 @@ strategy:
       observer_time_constant_ms: [2.0, 200.0]
       observer_weight: [0.0, 1.0]
       disturbance_compensation: [0.0, 1.0]
-      compensation_time_constant_s: [0.05, 5.0]
+      compensation_time_constant_s: [0.05, 1000.0]
       compensation_deadband_permille: [0.0, 150.0]
       compensation_gate_s: [0.0, 1.5]
       observer_presliding_stiffness_n_per_um: [0.0, 100.0]

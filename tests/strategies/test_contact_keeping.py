@@ -91,7 +91,8 @@ def test_hysteresis_switches_once_the_band_is_crossed():
     assert ck.direction_with_hysteresis(0.0, -1.0, 30.0) == -1.0
 
 
-#: Round numbers for the hand-made signals (not the tuned defaults): P_0 = τ_trqctrl, fade κ = 1, h = 30.
+#: Round numbers for the hand-made signals (not the tuned defaults): P_0 = τ_trqctrl, fade κ = 1, h = 30, and the
+#: compensation off (each compensation test turns on what it checks).
 TEST_PARAMS = dict(
     preload_permille=143.0,
     preload_min_permille=40.0,
@@ -99,6 +100,11 @@ TEST_PARAMS = dict(
     hysteresis_permille=30.0,
     observer_time_constant_ms=20.0,
     observer_weight=0.5,
+    disturbance_compensation=0.0,
+    compensation_time_constant_s=0.5,
+    compensation_deadband_permille=0.0,
+    compensation_gate_s=0.0,
+    observer_presliding_stiffness_n_per_um=0.0,
 )
 
 
