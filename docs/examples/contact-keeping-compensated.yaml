@@ -1,8 +1,9 @@
 # Contact keeping with its disturbance-observer compensation on: trial 55 of the issue-12 tuning (docs/tuning.md,
 # "Measured again"), the candidate that met the most targets on the seed-1 ensemble. Use it with
 #   dualmotor run weight --config docs/examples/contact-keeping-compensated.yaml
-# The committed defaults (experiments/strategy.yaml) keep the compensation off (c = 0): this one wins three of the
-# four weight windows against none in 30-32 of 32 members, but costs step IAE in a quarter of them.
+# It wins three of the four weight windows against none in 30-32 of 32 members, but costs step IAE in a quarter
+# of them. It predates the pre-sliding term (σ̂_0 = 0 here). The defaults (experiments/strategy.yaml) now have the
+# compensation on and meet every target (docs/tuning.md, "The pre-sliding term").
 strategy:
   name: contact-keeping
   contact-keeping:
@@ -16,3 +17,4 @@ strategy:
     fade_gain: 1.973386
     hysteresis_permille: 57.617089
     observer_weight: 0.904397
+    observer_presliding_stiffness_n_per_um: 0.0
