@@ -237,3 +237,17 @@ def test_presliding_term_is_off_at_zero_and_fades_with_speed(stepper):
         ra, rb, rc = a(**sig), b(**sig), c(**sig)
         assert ra == rb == rc  # |v_flt| = 5 mm/s > v_f = 1 mm/s: the term is off
     assert c.mem[ck.M_SPRING] == 0.0
+
+
+@pytest.mark.slow
+def test_default_compensation_halves_none_s_error_in_every_weight_window(run):
+    """Issue 12's weight target on the default rack: with its defaults (the compensation on, the pre-sliding term
+    σ̂_0 = 5 N/um) contact keeping's max error is below half of none's in each of the four windows (measured:
+    3.3 / 4.5 / 3.8 / 2.9 um against 51 / 15 / 14 / 16 um); over 32-member ensembles it beats none in 32/32
+    (docs/tuning.md)."""
+    for case in ("same", "opposite"):
+        _, none = run("weight", "strategy.name=none", f"scenario.force_sign_relative_to_motor2={case}")
+        _, ck_m = run("weight", "strategy.name=contact-keeping", f"scenario.force_sign_relative_to_motor2={case}")
+        for win in ("applied", "removed"):
+            key = f"{win}_max_abs_error_mm"
+            assert ck_m[key] < 0.5 * none[key], (case, win, ck_m[key], none[key])
