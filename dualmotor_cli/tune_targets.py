@@ -19,7 +19,7 @@ import numpy as np
 from .chapter6.verdicts import wilson
 from .tune import CASES, WINDOWS, _num, _ratio, _settle, candidate_sets, ensemble_members, run_candidate
 
-__all__ = ["COMPARISONS", "TARGET_CASES", "evaluate_targets", "targets_report"]
+__all__ = ["COMPARISONS", "TARGETS_HEADING", "TARGET_CASES", "evaluate_targets", "targets_report", "with_targets"]
 
 
 #: Chapter 6's five comparisons (figures 6.1-6.15): (name, case, metric keys whose mean is compared).
@@ -96,7 +96,23 @@ def evaluate_targets(
         ex.close()
     text = targets_report(name, Path(config_file).name, params, runs, members)
     atomic_write_text(Path(out_dir) / "targets.md", text)
+    report = Path(out_dir) / "report.md"
+    if report.is_file():  # a tuning's report: the table goes in it too
+        atomic_write_text(report, with_targets(report.read_text(encoding="utf-8"), text))
     return text
+
+
+#: The heading under which :func:`with_targets` puts the targets table into a tuning's ``report.md``.
+TARGETS_HEADING = "## best.yaml against the targets"
+
+
+def with_targets(report_md: str, targets_md: str) -> str:
+    """``report_md`` with ``targets_md`` as its last section (headings one level down), replacing an earlier one."""
+    head = report_md.split("\n" + TARGETS_HEADING + "\n", 1)[0].rstrip("\n")
+    body = [("#" + line if line.startswith("#") else line) for line in targets_md.strip("\n").splitlines()]
+    if body and body[0].startswith("## "):
+        body = body[1:]  # the targets file's own title: the section heading stands for it
+    return "\n".join([head, "", TARGETS_HEADING, "", *body, ""])
 
 
 def targets_report(name: str, config_name: str, params: Mapping, runs: Mapping[str, Mapping], members: int) -> str:

@@ -72,3 +72,16 @@ def test_every_member_failing_is_a_table_of_losses_not_a_crash():
     assert "0/2 = 0%" in _row(text, "| max error same / applied")
     assert _row(text, "| copper loss").endswith("| no |")
     assert "Members with a failed run" in text and "0, 1" in text
+
+
+def test_the_table_goes_into_a_tunings_report_once():
+    from dualmotor_cli.tune_targets import TARGETS_HEADING, with_targets
+
+    report = "# Tuning `ck`\n\n## Pareto front\n\n| a |\n"
+    runs = {"none": _runs(2, 1.0, 100.0), "ls_av": _runs(2, 2.0, 200.0), "ck": _runs(2, 0.5, 150.0)}
+    table = targets_report("ck", "best.yaml", {}, runs, 2)
+    once = with_targets(report, table)
+    assert once.startswith(report.rstrip("\n")) and once.count(TARGETS_HEADING) == 1
+    assert "| max error same / applied" in once and "### The five comparisons" in once
+    assert "# Targets of" not in once  # the file's own title gives way to the section heading
+    assert with_targets(once, table) == once  # a resumed tuning replaces the section, it does not add one
