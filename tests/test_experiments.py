@@ -51,6 +51,7 @@ def test_every_yaml_of_the_directory_is_an_experiment_builtins_first():
         assert rec.path is not None and rec.path.is_file() and rec.doc
 
 
+@pytest.mark.slow
 def test_a_yaml_only_experiment_runs_with_no_code_change(tmp_path):
     d = _base_dir(tmp_path)
     (d / "step100.yaml").write_text(STEP100)
@@ -128,6 +129,7 @@ def test_every_builtin_has_hints_that_resolve_and_write_to_the_given_directory(t
         assert len({c.hash() for c in configs}) == len(configs), rec.name  # every hint is a different run
 
 
+@pytest.mark.slow
 def test_weight_hints_cover_both_cases_for_every_setting():
     cases = {}
     for cmd in E.get("weight", REPO_EXPERIMENTS).hint_commands():

@@ -58,6 +58,7 @@ def test_figure_run_has_shared_panels_with_units():
     assert lo <= tail.min() and hi >= tail.max() and hi < 0.1
 
 
+@pytest.mark.slow
 def test_the_backlash_panels_and_no_force_panel_without_a_force():
     df = _frame()
     t = df["t_s"].to_numpy()

@@ -67,6 +67,7 @@ def missing_notes(md: str) -> list[tuple[str, list[str]]]:
     return notes
 
 
+@pytest.mark.slow
 def test_report_of_two_runs_has_tables_embedded_figures_and_says_what_is_missing(step_dir):
     md_path, html_path = report.write_report(step_dir, jobs=2)
     md, html = md_path.read_text(), html_path.read_text()

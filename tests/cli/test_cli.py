@@ -254,6 +254,7 @@ def test_verbose_and_log_file_are_global_options(tmp_path):
 HEAVY = ("numpy", "pandas", "numba", "scipy", "matplotlib", "dualmotor_cli.sim", "dualmotor_cli.run", "yaml")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("argv", "allowed"),
     [
@@ -288,6 +289,7 @@ def test_help_and_listings_import_nothing_heavy(argv, allowed):
     assert sorted(set(eval(res.stderr.strip().splitlines()[-1])) - set(allowed)) == []
 
 
+@pytest.mark.slow
 def test_sub_apps_load_on_use_and_their_one_line_help_is_theirs():
     import typer
 
@@ -325,6 +327,7 @@ def _readme_commands(doc: str = "README.md") -> list[list[str]]:
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("doc", ["README.md", "docs/usage.md"])
 def test_readme_gives_one_command_per_line_and_they_resolve(doc):
     from dualmotor_cli.experiments import registry

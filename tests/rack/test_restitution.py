@@ -88,7 +88,14 @@ def test_the_law_off_keeps_the_set_damping_ratio():
     assert rack_numeric(q).c_mesh_1 == pytest.approx(2.0 * mesh_damping_ratio(q) * math.sqrt(k * mu), rel=1e-12)
 
 
-@pytest.mark.parametrize("e", [0.05, 0.1, 0.2, 0.333, 0.5, 1.0])
+# the fast loop takes the ends and the middle; the full suite every coefficient
+_SLOW = pytest.mark.slow
+
+
+@pytest.mark.parametrize(
+    "e",
+    [0.05, pytest.param(0.1, marks=_SLOW), pytest.param(0.2, marks=_SLOW), 0.333, pytest.param(0.5, marks=_SLOW), 1.0],
+)
 @pytest.mark.parametrize("v0_mm_s", [2.0, 50.0])
 def test_two_bodies_leave_at_e_times_their_approach_speed(e, v0_mm_s):
     """The substep's impact, finely resolved (0.5 us, ~4000 substeps per contact): e within 2 %."""

@@ -349,6 +349,7 @@ def test_the_run_figure_draws_the_runs_settling_band(tmp_path, monkeypatch):
     assert bands == [0.002]
 
 
+@pytest.mark.slow
 def test_resolving_imports_neither_numpy_nor_the_core():
     code = (
         "import sys; from dualmotor_cli import run as runner; runner.resolve_section('rack'); "

@@ -110,7 +110,11 @@ def test_a_member_whose_weight_window_never_settles_counts_the_window_length():
         (["contact-keeping", "--param", "gap_motor1_um"], "not declared tunable"),
         (["contact-keeping", "--param", "preload_permille=-10:50"], "must be >= 0"),
         (["contact-keeping", "--trials", "0"], "--trials"),
-        (["contact-keeping", "--storage", "sqlite:////no/such/dir/study.db"], "cannot open storage"),
+        pytest.param(  # optuna's SQL storage imports SQLAlchemy: a second, in the full suite
+            ["contact-keeping", "--storage", "sqlite:////no/such/dir/study.db"],
+            "cannot open storage",
+            marks=pytest.mark.slow,
+        ),
         (["contact-keeping", "--storage", "nosuchdb://x"], "cannot open storage"),
         (["no-such-strategy"], "unknown strategy"),
         (["contact-keeping", "--set", "strategy.contact-keeping.fade_gain=0.5"], "is tuned"),
@@ -198,6 +202,7 @@ def test_tiny_tune_writes_its_files_and_resumes_from_sqlite(tmp_path):
     assert res.exit_code == 0, res.output
 
 
+@pytest.mark.slow
 def test_pareto_png_has_plain_tick_labels(tmp_path, monkeypatch):
     import matplotlib.figure
 
