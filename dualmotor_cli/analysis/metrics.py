@@ -494,9 +494,11 @@ def high_frequency_error_rms_mm(ts: pd.DataFrame, window_s: float = 0.05) -> flo
 def pushback_mm(ts: pd.DataFrame, window_s: float, *, delta_v_mm_s: float = 1e-10) -> float | None:
     """How far the cart is pushed back when torque control starts [mm] (thesis section 6.1, figure 6.2).
 
-    Torque control starts at the first sample with ``lambda > 0`` after the trajectory has moved
-    (``|v_traj_mm_s| >= delta_v_mm_s`` at an earlier sample); ``d`` is the sign of ``v_traj_mm_s`` at the
-    last moving sample before it.  Over ``t0 <= t_s <= t0 + window_s`` the push-back is the largest retreat
+    Torque control starts where ``lambda`` rises from 0 after the trajectory has begun to move
+    (``|v_traj_mm_s| >= delta_v_mm_s``): the first sample with ``lambda > 0`` whose predecessor had
+    ``lambda == 0``. A rising edge, not merely ``lambda > 0``, because λ_v is 1 at rest and still fading
+    out as the trajectory launches (eq. 5.3); that fade is not the start of torque control. ``d`` is the sign
+    of ``v_traj_mm_s`` at the last moving sample before it.  Over ``t0 <= t_s <= t0 + window_s`` the push-back is the largest retreat
     of the measured position against ``d`` from its furthest point so far:
     ``max_t (max_{t0<=s<=t} d·p_mm(s) - d·p_mm(t))``, 0.0 if the cart never moves backwards.  None if torque
     control never starts after a motion.
@@ -508,10 +510,12 @@ def pushback_mm(ts: pd.DataFrame, window_s: float, *, delta_v_mm_s: float = 1e-1
     if not moving.any():
         return None
     first_move = int(np.argmax(moving))
-    on = np.flatnonzero(_col(ts, "lambda")[first_move:] > 0)
-    if on.size == 0:
+    lam = _col(ts, "lambda")
+    rises = np.flatnonzero((lam[1:] > 0) & (lam[:-1] <= 0)) + 1
+    rises = rises[rises > first_move]
+    if rises.size == 0:
         return None
-    k0 = first_move + int(on[0])
+    k0 = int(rises[0])
     before = np.flatnonzero(moving[: k0 + 1])
     d = float(np.sign(v[before[-1]]))
     sel = (t >= t[k0]) & (t <= t[k0] + window_s)

@@ -456,6 +456,12 @@ def test_pushback_is_the_largest_retreat_against_the_motion_after_torque_control
     backwards = frame(3.0, v_traj_mm_s=lambda t: -v(t), p_mm=lambda t: -p(t), **{"lambda": lambda t: (t >= 1.2) * 1.0})
     assert metrics.pushback_mm(backwards, 0.5) == pytest.approx(3e-3, rel=1e-6)  # the motion's sign is taken
     assert metrics.pushback_mm(frame(3.0, v_traj_mm_s=v), 0.5) is None  # torque control never starts
+    # λ_v is 1 at rest and fades out as the trajectory launches: torque control starts at its rise at t = 1.2,
+    # not at the launch (where the cart only moves on)
+    fading = frame(
+        3.0, v_traj_mm_s=v, p_mm=p, **{"lambda": lambda t: np.where(t < 0.05, 1.0 - t / 0.05, 0.0) + (t >= 1.2)}
+    )
+    assert metrics.pushback_mm(fading, 0.5) == pytest.approx(3e-3, rel=1e-6)
 
 
 # --------------------------------------------------------------------------------------- disturbance
