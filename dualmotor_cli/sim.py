@@ -33,9 +33,21 @@ import numpy as np
 from numba import njit, typeof, types
 
 from . import defaults
-from .control.feedforward import friction_magnitude_permille, sign_fric_s, sign_fric_v, tau_dyn_permille
+from .control.feedforward import (
+    friction_magnitude_permille,
+    presliding_state,
+    sign_fric_s,
+    sign_fric_v,
+    tau_dyn_permille,
+)
 from .control.params import ControllerNumeric
-from .control.pi import integral_gain_permille_per_mm, integral_update_permille, proportional_part_permille
+from .control.pi import (
+    integral_gain_permille_per_mm,
+    integral_update_permille,
+    integration_held,
+    prefilter_update_mm_s,
+    proportional_part_permille,
+)
 from .control.velocity import velocity_lowpass_mm_s, velocity_unfiltered_mm_s
 from .rack.dynamics import position_lead_s, rack_substep
 from .rack.gearbox import check_substep
@@ -171,6 +183,10 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
     v_flt = 0.0
     i_part = 0.0
     sgn_f = 0.0
+    v_pf = 0.0  # the 2-DOF prefilter's state (velocity_structure prefilter)
+    e_v_prev = 0.0  # conditional integration's previous velocity error
+    z_ps = 0.0  # the presliding feed-forward's Dahl state
+    p_t_prev = traj[0, 0] if n > 0 else 0.0
     for k in range(n):
         # 1-2. the rack at t_k, its sensors, and the velocity estimate
         obs = observe(s, rp, lead)
@@ -188,18 +204,26 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
         s_t = traj[k, 4]
         e_p = p_t - p
         e_s = s_t - p
-        v_totref = cp.k_p * e_p * cp.pos_on + v_t * cp.vff_on
+        if cp.vel_struct == 1.0:  # 2-DOF: only the reference side goes through the prefilter
+            v_pf = prefilter_update_mm_s(v_pf, v_t, cp)
+            v_totref = cp.k_p * e_p * cp.pos_on + v_pf * cp.vff_on
+        else:
+            v_totref = cp.k_p * e_p * cp.pos_on + v_t * cp.vff_on
         e_v = v_totref - v_flt
         tau_p = proportional_part_permille(v_totref, v_flt, cp)
         tau_ref = tau_p + i_part
         tau_fric = 0.0
-        if cp.fric_on > 0.0:
+        if cp.fric_on > 0.0 and cp.ff_struct == 1.0:
+            z_ps = presliding_state(z_ps, p_t - p_t_prev, cp.x_ps)
+            tau_fric = z_ps * friction_magnitude_permille(abs(v_flt), cp)
+        elif cp.fric_on > 0.0:
             if cp.fric_sign_s > 0.0:
                 sgn = sign_fric_s(e_s, cp.delta1, cp.delta2)
             else:
                 sgn_f = sign_fric_v(v_t, sgn_f, cp.delta_v)
                 sgn = sgn_f
             tau_fric = sgn * friction_magnitude_permille(abs(v_flt), cp)
+        p_t_prev = p_t
         tau_dyn = 0.0
         if cp.dyn_on > 0.0:
             tau_dyn = tau_dyn_permille(p_t + rp.start_m * 1e3, v_t, a_t, cp.b1, cp.b2, cp.b3)
@@ -228,7 +252,9 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
             tau1 = tau_override[k, 0]
         if not math.isnan(tau_override[k, 1]):
             tau2 = tau_override[k, 1]
-        i_part = integral_update_permille(i_part, e_v, integral_gain_permille_per_mm(v_totref, cp), tau_tot, cp)
+        if not (cp.vel_struct == 2.0 and integration_held(e_v, e_v_prev, v_flt, tau_tot, cp)):
+            i_part = integral_update_permille(i_part, e_v, integral_gain_permille_per_mm(v_totref, cp), tau_tot, cp)
+        e_v_prev = e_v
 
         # 5. INT commands, saturated; transport delay to the drives
         c1 = drive_command_permille(tau1, rp)

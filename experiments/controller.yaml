@@ -7,12 +7,29 @@ controller:
   preset: table_4_5
   velocity_filter_omega_rad_s: 2000     # eq. 4.2
   velocity_feedforward_enabled: true    # v_totref = v_ref + v_traj (section 4.3)
+  # The velocity loop's structure (docs/control-structures.md). pi: eq. 4.3 as the thesis ran it (table 4.4/4.5);
+  # prefilter: 2-DOF, v_traj through a first-order prefilter, the feedback path untouched (Åström & Hägglund
+  # 2006, Advanced PID Control, sect. 3.4); conditional: hold the integral while |e_v| is above the band and
+  # shrinking, the approach after a reference step (ibid. sect. 3.5, conditional integration).
+  velocity_structure: pi
+  prefilter_time_constant_s: null       # null: K_v / K_i/v (0.107 s for table 4.4), cancels the PI's zero
+  integration_band_mm_s: 2.0            # our choice, tuned on ensemble seed 0 (docs/control-structures.md)
+  stiction_speed_mm_s: 0.5              # ~4 linear-encoder ticks per 1 ms filtered: below it the cart is held
+  # conditional's stiction hold, off: at mag_fric(0) = 66.8 permille (eq. 4.7, identified set) the cart stays
+  # stuck at 0.5-1 mm/s on the default rack, which breaks away at ~68 (docs/control-structures.md)
+  breakaway_torque_permille: null
   anti_windup_enabled: true             # eq. 4.3: the integral holds while τ_totref is saturated
   torque_limit_permille: 1000           # table 2.1: the drives' saturation, seen by the anti-windup
   friction_sign: v                      # sign_fric/v (eq. 4.9), the thesis's final choice (section 4.3, ch. 7)
   friction_delta1_mm: 0.01              # δ_1, δ_2 of sign_fric/s (eq. 4.8): not reported in the thesis
   friction_delta2_mm: 0.1
   delta_v_mm_s: 1.0e-10                 # section 3.3
+  # The friction feed-forward's structure (docs/control-structures.md). thesis: eqs. 4.7-4.9 as printed, the full
+  # mag_fric from the first sample the trajectory moves; presliding: mag_fric times a Dahl state driven by p_traj
+  # (Dahl 1968; Canudas de Wit et al. 1995, the LuGre model's pre-sliding), which reaches ±1 over the
+  # presliding distance, as the rack's bristles deflect before gross sliding.
+  feedforward_structure: thesis
+  presliding_distance_um: 38.0          # F_S / σ_0 of rack.yaml: 55.5 N / 1.468 N/um (the friction fit of 2026-12-22)
   # Feed-forward coefficients, the friction model of eq. 4.7 and b of eq. 4.12 (the keys friction_poly1_permille,
   # friction_poly2_permille, friction_breakpoint_mm_s, dynamic_b override single values):
   #   identified: what `dualmotor identify all` found on the default simulated rack (control/params.py lists the

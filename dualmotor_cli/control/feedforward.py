@@ -44,3 +44,21 @@ def sign_fric_s(e_s_mm, delta1_mm, delta2_mm):
 def tau_dyn_permille(p_globtraj_mm, v_traj_mm_s, a_traj_mm_s2, b1, b2, b3):
     """Dynamic model, eq. 4.10: τ_dyn = b1 p_globtraj + b2 v_traj + b3 a_traj."""
     return b1 * p_globtraj_mm + b2 * v_traj_mm_s + b3 * a_traj_mm_s2
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def presliding_state(z, dp_traj_mm, x_ps_mm):
+    """Dahl's pre-sliding state on the trajectory, dz/dp = (1 - z sign(dp)) / x_ps (Dahl 1968), clipped to [-1, 1].
+
+    z multiplies mag_fric: it reaches ±1 over about x_ps = F_S / σ_0 of trajectory travel, as the rack's bristles
+    (LuGre, Canudas de Wit et al. 1995) deflect before gross sliding, and holds its value while p_traj stands.
+    """
+    if dp_traj_mm == 0.0:
+        return z
+    sgn = 1.0 if dp_traj_mm > 0.0 else -1.0
+    z = z + dp_traj_mm / x_ps_mm * (1.0 - z * sgn)
+    if z > 1.0:
+        return 1.0
+    if z < -1.0:
+        return -1.0
+    return z

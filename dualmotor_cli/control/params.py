@@ -15,6 +15,15 @@ from ..defaults import from_yaml, param
 
 PI_VARIANTS = ("plain", "gain_scheduled", "reference_weight")
 FRICTION_SIGNS = ("v", "s")
+#: Velocity-loop structures (``controller.velocity_structure``, docs/control-structures.md): the PI of eq. 4.3;
+#: a 2-DOF PI whose reference path goes through a first-order prefilter (Åström & Hägglund 2006, sect. 3.4);
+#: conditional integration (Åström & Hägglund 2006, sect. 3.5) that also stops while static friction holds the
+#: cart at the break-away torque.
+VELOCITY_STRUCTURES = ("pi", "prefilter", "conditional")
+#: Feed-forward structures (``controller.feedforward_structure``): eqs. 4.7/4.12 as the thesis ran them, or the
+#: friction term built up over the pre-sliding distance as the trajectory moves (Dahl 1968; Canudas de Wit et al.
+#: 1995), so that it does not give the full break-away torque the instant the trajectory starts.
+FEEDFORWARD_STRUCTURES = ("thesis", "presliding")
 
 #: Tunings of tables 4.1-4.5 (chapter 4).  ``table_4_5`` (cascade with friction feed-forward) is the one the
 #: thesis used in chapters 5-6.
@@ -85,6 +94,22 @@ class ControllerParams:
     beta_v: float | None = param(
         "", "reference weight β_v (eq. 4.4, table 4.3: 0.65; null: 1, no weighting)", min=0, max=1, default=None
     )
+    # --- structure of the velocity loop beyond the thesis (docs/control-structures.md) ---------------------
+    velocity_structure: str = param(
+        "", "velocity loop: pi (eq. 4.3), prefilter (2-DOF), conditional (integration)", choices=VELOCITY_STRUCTURES
+    )
+    prefilter_time_constant_s: float | None = param(
+        "s", "prefilter T_f on v_traj (null: K_v / K_i/v, the PI's zero cancelled)", min=0, max=1.0
+    )
+    integration_band_mm_s: float = param(
+        "mm/s", "conditional: integrate only while |e_v| <= this band", gt=0, max=1000.0
+    )
+    stiction_speed_mm_s: float = param(
+        "mm/s", "|v_flt| below which static friction is taken to hold the cart", gt=0, max=10.0
+    )
+    breakaway_torque_permille: float | None = param(
+        "permille", "conditional: hold while the cart is held at this torque (null: no such hold)", gt=0, max=1000.0
+    )
     anti_windup_enabled: bool = param("", "stop integrating while τ_totref is saturated (eq. 4.3)")
     torque_limit_permille: float = param("permille", "saturation seen by the anti-windup", gt=0)
     # --- friction feed-forward (eqs. 4.6-4.9) --------------------------------------------------------
@@ -110,6 +135,14 @@ class ControllerParams:
         "mm/s", "speed where eq. 4.7 switches polynomials (null: from `feedforward`)", min=0
     )
     delta_v_mm_s: float = param("mm/s", "δ_v of eq. 4.9 and section 3.3", gt=0)
+    feedforward_structure: str = param(
+        "",
+        "friction feed-forward: thesis (eqs. 4.7-4.9) or presliding (Dahl state on p_traj)",
+        choices=FEEDFORWARD_STRUCTURES,
+    )
+    presliding_distance_um: float = param(
+        "um", "trajectory travel over which the presliding feed-forward reaches mag_fric (F_S / σ_0)", gt=0, max=1000.0
+    )
     # --- dynamic-model feed-forward (eq. 4.10) ------------------------------------------------------
     dynamic_ff_enabled: bool = param("", "dynamic model feed-forward τ_dyn (eq. 4.10)")
     dynamic_b: tuple[float, float, float] | None = param(
@@ -141,6 +174,13 @@ def with_feedforward(c: ControllerParams, name: str) -> ControllerParams:
     return replace(c, feedforward=name, **FEEDFORWARD_SETS[name])
 
 
+def prefilter_time_constant_s(c: ControllerParams) -> float:
+    """T_f of the 2-DOF prefilter: the configured one, or K_v / K_i/v, which cancels the PI's zero (eq. 4.3)."""
+    if c.prefilter_time_constant_s is not None:
+        return c.prefilter_time_constant_s
+    return c.k_v_permille_per_mm_s / c.k_iv_permille_per_mm if c.k_iv_permille_per_mm > 0 else 0.0
+
+
 def _floats(t):
     """Every field as a float, so the numba core has one fixed signature."""
     return type(t)(*map(float, t))
@@ -152,6 +192,7 @@ ControllerNumeric = namedtuple(
         "h", "pos_on", "vff_on", "k_p", "alpha_v", "pi_variant", "k_v", "k_iv", "k_iv_slope", "k_iv_offset",
         "beta_v", "aw_on", "tau_lim", "fric_on", "fric_sign_s", "delta1", "delta2",
         "p1_1", "p1_0", "p2_2", "p2_1", "p2_0", "v_break", "delta_v", "dyn_on", "b1", "b2", "b3",
+        "vel_struct", "alpha_pf", "ci_band", "stick_v", "tau_break", "ff_struct", "x_ps",
     ],
 )  # fmt: skip
 
@@ -159,6 +200,7 @@ ControllerNumeric = namedtuple(
 def controller_numeric(c: ControllerParams) -> ControllerNumeric:
     """Convert :class:`ControllerParams` to the float tuple of the numba core (thesis units: mm, s, permille)."""
     h = SAMPLE_TIME_S
+    t_f = prefilter_time_constant_s(c)
     return _floats(
         ControllerNumeric(
             h=h,
@@ -189,5 +231,12 @@ def controller_numeric(c: ControllerParams) -> ControllerNumeric:
             b1=c.dynamic_b[0],
             b2=c.dynamic_b[1],
             b3=c.dynamic_b[2],
+            vel_struct=float(VELOCITY_STRUCTURES.index(c.velocity_structure)),
+            alpha_pf=math.exp(-h / t_f) if t_f > 0 else 0.0,
+            ci_band=c.integration_band_mm_s,
+            stick_v=c.stiction_speed_mm_s,
+            tau_break=0.0 if c.breakaway_torque_permille is None else c.breakaway_torque_permille,
+            ff_struct=float(FEEDFORWARD_STRUCTURES.index(c.feedforward_structure)),
+            x_ps=c.presliding_distance_um * 1e-3,
         )
     )

@@ -29,3 +29,31 @@ def integral_update_permille(i_permille, e_v_mm_s, k_iv, tau_totref_permille, cn
     if cn.aw_on > 0.0 and abs(tau_totref_permille) >= cn.tau_lim:
         return i_permille
     return i_permille + k_iv * cn.h * e_v_mm_s
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def prefilter_update_mm_s(v_pf_mm_s, v_traj_mm_s, cn):
+    """2-DOF prefilter on the reference side: v_pf(k) = α_f v_pf(k-1) + (1 - α_f) v_traj(k), α_f = exp(-h/T_f).
+
+    Only the trajectory's velocity goes through it; K_p e_p and v_flt (the feedback) do not, so the response to a
+    disturbance is the PI's.  T_f = K_v / K_i/v makes the reference path K_i/v / s: the PI's zero is cancelled.
+    """
+    return cn.alpha_pf * v_pf_mm_s + (1.0 - cn.alpha_pf) * v_traj_mm_s
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def integration_held(e_v_mm_s, e_v_prev_mm_s, v_flt_mm_s, tau_totref_permille, cn):
+    """Conditional integration: True while the integral should hold.
+
+    It holds while |e_v| exceeds the band and is shrinking: the approach after a reference step is the
+    proportional part's job, and what the integral gathers there comes out as overshoot (Åström & Hägglund 2006,
+    sect. 3.5).  A growing or standing error (a disturbance, a load the P part alone balances) is integrated, so
+    the disturbance path keeps the full integral and no steady error is trapped outside the band.  With a
+    break-away estimate (``tau_break`` > 0) it also holds while static friction holds the cart (|v_flt| below the
+    stiction speed) with τ_totref already at that estimate in the direction of e_v.
+    """
+    if abs(e_v_mm_s) > cn.ci_band and e_v_mm_s * (e_v_mm_s - e_v_prev_mm_s) < 0.0:
+        return True
+    if cn.tau_break > 0.0 and abs(v_flt_mm_s) < cn.stick_v and tau_totref_permille * e_v_mm_s > 0.0:
+        return abs(tau_totref_permille) >= cn.tau_break
+    return False
