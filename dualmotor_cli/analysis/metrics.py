@@ -470,6 +470,39 @@ def velocity_overshoot_pct(ts: pd.DataFrame, v_ref_mm_s: float) -> float | None:
     return 100.0 * max(0.0, peak - abs(v_ref_mm_s)) / abs(v_ref_mm_s)
 
 
+#: The launch window after motion starts, and the arrival window centred on arrival [s] (figure 4.13: the
+#: regulator works as the cart launches and as it stops).
+LAUNCH_WINDOW_S = 0.3
+ARRIVAL_WINDOW_S = 0.5
+
+
+def regulator_torque_windows_permille(ts: pd.DataFrame, *, delta_v_mm_s: float = 1e-10) -> dict:
+    """RMS of the torque the regulator adds, τ_totref − τ_ff [‰], at launch and at arrival (figure 4.13).
+
+    Motion starts at the first sample with |v_traj| ≥ δ_v and arrives at the last one.  ``launch`` is the RMS over
+    the samples in [t_start, t_start + 0.3 s], ``arrival`` over [t_arrive − 0.25 s, t_arrive + 0.25 s].  Each is
+    None without a moving sample; ``arrival`` is None as well while the trajectory still moves at the end.
+    """
+    require_columns(ts, ("t_s", "v_traj_mm_s", "tau_totref_permille", "tau_ff_permille"))
+    t = _time(ts)
+    moving = np.abs(_col(ts, "v_traj_mm_s")) >= delta_v_mm_s
+    reg = _col(ts, "tau_totref_permille") - _col(ts, "tau_ff_permille")
+    out = {"launch_regulator_torque_rms_permille": None, "arrival_regulator_torque_rms_permille": None}
+    if not moving.any():
+        return out
+
+    def rms(lo, hi):
+        sel = (t >= lo - 1e-12) & (t <= hi + 1e-12)
+        return finite_or_none(np.sqrt(np.mean(reg[sel] ** 2))) if sel.any() else None
+
+    k0 = int(np.argmax(moving))
+    k1 = moving.size - 1 - int(np.argmax(moving[::-1]))
+    out["launch_regulator_torque_rms_permille"] = rms(t[k0], t[k0] + LAUNCH_WINDOW_S)
+    if k1 < moving.size - 1:
+        out["arrival_regulator_torque_rms_permille"] = rms(t[k1] - ARRIVAL_WINDOW_S / 2, t[k1] + ARRIVAL_WINDOW_S / 2)
+    return out
+
+
 def high_frequency_error_rms_mm(ts: pd.DataFrame, window_s: float = 0.05) -> float | None:
     """RMS of ``p_error_mm`` minus its centred moving average over ``window_s`` [mm]: the error's oscillation.
 

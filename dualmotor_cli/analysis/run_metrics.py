@@ -49,8 +49,9 @@ def analysis_metrics(ts: pd.DataFrame, cfg: Any, info: ForceInfo | None = None) 
     ``force_n``, ``t_on_s``, ``t_off_s``, ``rise_s``, ``fall_s``, ``profile``, ``seed``), ``disturbance_case``,
     ``torque_reversals_demanded`` (:func:`metrics.torque_reversals` of ``tau_ff_permille``), ``hf_error_rms_mm``
     (:func:`metrics.high_frequency_error_rms_mm`), ``velocity_overshoot_pct`` (a velocity step's,
-    :func:`metrics.velocity_overshoot_pct`; None for other trajectories) and ``pushback_mm``
-    (:func:`metrics.pushback_mm` over :data:`PUSHBACK_WINDOW_S`).  With a force applied and removed:
+    :func:`metrics.velocity_overshoot_pct`; None for other trajectories) ``pushback_mm``
+    (:func:`metrics.pushback_mm` over :data:`PUSHBACK_WINDOW_S`), ``launch_regulator_torque_rms_permille`` and
+    ``arrival_regulator_torque_rms_permille`` (:func:`metrics.regulator_torque_windows_permille`).  With a force applied and removed:
     :func:`metrics.disturbance_metrics` and :func:`metrics.backlash_traversal_metrics`.  With
     ``analysis.limit_cycle_from_s``: ``lc_*`` from :func:`metrics.limit_cycle_metrics` and
     ``lc_p_peak_to_peak_ticks``.  With ``analysis.stiffness``: :func:`metrics.stiffness_metrics` over
@@ -105,6 +106,8 @@ def analysis_metrics(ts: pd.DataFrame, cfg: Any, info: ForceInfo | None = None) 
             else None
         ),
     }
+    # the regulator's torque at launch and arrival (figure 4.13)
+    out.update(metmod.regulator_torque_windows_permille(ts, delta_v_mm_s=cfg.trajectory.delta_v_mm_s))
     if sc.force_n != 0 and sc.t_on_s <= t[-1]:
         if info.tau_m2_at_on_permille is None:
             k_on = int(np.searchsorted(t, sc.t_on_s - 1e-9))
