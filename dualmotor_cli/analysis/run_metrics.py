@@ -51,7 +51,8 @@ def analysis_metrics(ts: pd.DataFrame, cfg: Any, info: ForceInfo | None = None) 
     (:func:`metrics.high_frequency_error_rms_mm`), ``velocity_overshoot_pct`` (a velocity step's,
     :func:`metrics.velocity_overshoot_pct`; None for other trajectories) ``pushback_mm``
     (:func:`metrics.pushback_mm` over :data:`PUSHBACK_WINDOW_S`), ``launch_regulator_torque_rms_permille`` and
-    ``arrival_regulator_torque_rms_permille`` (:func:`metrics.regulator_torque_windows_permille`).  With a force applied and removed:
+    ``arrival_regulator_torque_rms_permille`` (:func:`metrics.regulator_torque_windows_permille`).  With a force
+    applied and removed:
     :func:`metrics.disturbance_metrics` and :func:`metrics.backlash_traversal_metrics`.  With
     ``analysis.limit_cycle_from_s``: ``lc_*`` from :func:`metrics.limit_cycle_metrics` and
     ``lc_p_peak_to_peak_ticks``.  With ``analysis.stiffness``: :func:`metrics.stiffness_metrics` over
