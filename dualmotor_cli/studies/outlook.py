@@ -1,0 +1,193 @@
+"""Beyond the thesis, outlook items 3 and 4 (section 8.1): the velocity-loop and feed-forward structures of
+:mod:`dualmotor_cli.control` judged over an ensemble, member by member against table 4.4/4.5's PI and eqs.
+4.7/4.12 (docs/control-structures.md).
+
+Every structure meets the same members (:func:`.tune.ensemble_members`, paired comparisons): velocity steps to
+0.5-200 mm/s with table 4.1's loop (``velocity_overshoot_pct``), and the step, the cosine and the 140 N weight in
+both cases with the thesis's cascade (table 4.5).  :func:`evaluate` writes ``outlook.md``, the targets table with
+fractions and 95 % Wilson intervals::
+
+    python -m dualmotor_cli.studies.outlook OUT --members 32 --seed 7
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from ..analysis.numbers import number_or_nan, settling_or_window_s
+from ..chapter6.verdicts import fraction_text, wilson
+from .sweep.executors import DEFAULT_EXECUTION, Execution
+from .tune.objectives import MEMBER_RUNS, WINDOWS, ratio_to_baseline
+from .tune.study import ensemble_members, run_candidate
+
+__all__ = ["REFERENCES_MM_S", "STRUCTURES", "cases", "evaluate", "outlook_report"]
+
+#: The velocity references of the overshoot target [mm/s] (table 4.1's low ones overshoot in the thesis).
+REFERENCES_MM_S = (0.5, 1.0, 2.0, 5.0, 20.0, 200.0)
+#: A velocity step long enough for the slowest reference's overshoot to show (its t90 is ~0.6 s).
+VELOCITY_STEP_S = 2.0
+#: The structures compared: label -> overrides.  ``pi`` with ``thesis`` is the baseline.
+STRUCTURES: dict[str, tuple[str, ...]] = {
+    "pi": ("controller.velocity_structure=pi", "controller.feedforward_structure=thesis"),
+    "prefilter": ("controller.velocity_structure=prefilter",),
+    "conditional": ("controller.velocity_structure=conditional",),
+    "presliding ff": ("controller.feedforward_structure=presliding",),
+}
+BASELINE = "pi"
+
+
+def cases() -> tuple[tuple[str, str, tuple[str, ...]], ...]:
+    """One member's runs: the velocity steps, then the step, the cosine and both weight cases."""
+    vel = tuple(
+        (
+            f"velocity {v:g}",
+            "velocity-step",
+            (f"trajectory.velocity_mm_s={v!r}", f"simulation.duration_s={VELOCITY_STEP_S!r}"),
+        )
+        for v in REFERENCES_MM_S
+    )
+    return (*vel, *MEMBER_RUNS)
+
+
+def _m(res: Mapping, m: int, case: str, key: str) -> float:
+    if key.endswith("_settling_time_s"):
+        return settling_or_window_s(res.get((m, case)) or {}, key.split("_", 1)[0])
+    return number_or_nan((res.get((m, case)) or {}).get(key))
+
+
+def _frac(flags: Sequence[bool], rule: float | None = 0.8) -> str:
+    k, n = sum(flags), len(flags)
+    if not n:
+        return "n/a"
+    lo, hi = wilson(k, n)
+    return f"{k}/{n} = {fraction_text(k, n, rule, percent=True)} [{lo:.0%}, {hi:.0%}]"
+
+
+def evaluate(
+    out_dir: str | os.PathLike,
+    *,
+    members: int = 32,
+    seed: int = 7,
+    uncertainty: str | os.PathLike | None = None,
+    structures: Sequence[str] = tuple(STRUCTURES),
+    execution: Execution = DEFAULT_EXECUTION,
+) -> str:
+    """Run every structure on ``members`` members into ``out_dir`` (resuming), write ``outlook.md``, return it."""
+    from ..util.fileio import atomic_write_text
+    from .sweep.executors import make_executor
+
+    mem = ensemble_members(members, seed, uncertainty=uncertainty)
+    out = Path(out_dir)
+    ex = make_executor(execution.executor, jobs=execution.jobs, scheduler=execution.scheduler)
+    ex.start()
+    try:
+        runs = {
+            s: run_candidate(out / s.replace(" ", "-"), s, STRUCTURES[s], mem, (), ex, cases())
+            for s in dict.fromkeys((BASELINE, *structures))
+        }
+    finally:
+        ex.close()
+    text = outlook_report(runs, members, seed)
+    atomic_write_text(out / "outlook.md", text)
+    return text
+
+
+def outlook_report(runs: Mapping[str, Mapping], members: int, seed: int) -> str:
+    """The targets table of every structure against :data:`BASELINE` on the same members."""
+    base = runs[BASELINE]
+    ms = range(members)
+    lines = [
+        f"# Outlook items 3 and 4 on {members} ensemble members (seed {seed})",
+        "",
+        "Fractions over paired members with 95 % Wilson intervals; ratios are member by member to the PI "
+        "(table 4.4/4.5) with the thesis's feed-forward (eqs. 4.7/4.12).",
+        "",
+        "| target | structure | measured | met |",
+        "| --- | --- | --- | --- |",
+    ]
+    for name, res in runs.items():
+        flags = [
+            all(_m(res, m, f"velocity {v:g}", "velocity_overshoot_pct") <= 2.0 for v in REFERENCES_MM_S) for m in ms
+        ]
+        worst = {
+            v: _nanmedian([_m(res, m, f"velocity {v:g}", "velocity_overshoot_pct") for m in ms])
+            for v in REFERENCES_MM_S
+        }
+        med = ", ".join(f"{v:g}: {x:.2f}" for v, x in worst.items())
+        ok = sum(flags) >= 0.8 * members
+        lines.append(f"| overshoot ≤ 2 % at every reference in ≥ 80 % | {name} | {_frac(flags)}; median % by "
+                     f"reference {med} | {'yes' if ok else 'no'} |")  # fmt: skip
+    for name, res in runs.items():
+        if name == BASELINE:
+            continue
+        for what in ("max_abs_error_mm", "settling_time_s"):
+            flags = []
+            ratios = []
+            for m in ms:
+                rs = [
+                    ratio_to_baseline(_m(res, m, c, f"{w}_{what}"), _m(base, m, c, f"{w}_{what}"))
+                    for c in ("weight-same", "weight-opposite")
+                    for w in WINDOWS
+                ]
+                ratios.extend(rs)
+                flags.append(all(r <= 1.1 for r in rs))
+            ok = sum(flags) >= 0.8 * members
+            lines.append(f"| weight {what.split('_')[0] if what.startswith('settling') else 'max error'} ≤ 1.1 × PI, "
+                         f"all four cases, in ≥ 80 % | {name} | {_frac(flags)}; median ratio {_nanmedian(ratios):.3g} "
+                         f"| {'yes' if ok else 'no'} |")  # fmt: skip
+        for case, lim in (("step", 0.8), ("cosine", 0.9)):
+            r = [ratio_to_baseline(_m(res, m, case, "region_iae_mm_s"), _m(base, m, case, "region_iae_mm_s")) for m in ms]
+            mean = _nanmean(r)
+            lines.append(f"| {case} region IAE ≤ {lim} × PI (mean ratio) | {name} | mean {mean:.3g}; ≤ {lim} in "
+                         f"{_frac([x <= lim for x in r], None)} | {'yes' if mean <= lim else 'no'} |")  # fmt: skip
+        for window in ("launch", "arrival"):
+            key = f"{window}_regulator_torque_rms_permille"
+            r = [ratio_to_baseline(_m(res, m, c, key), _m(base, m, c, key)) for m in ms for c in ("step", "cosine")]
+            mean = _nanmean(r)
+            lines.append(f"| {window} regulator torque ≤ 0.5 × PI (step and cosine, mean ratio) | {name} | mean "
+                         f"{mean:.3g}; ≤ 0.5 in {_frac([x <= 0.5 for x in r], None)} | "
+                         f"{'yes' if mean <= 0.5 else 'no'} |")  # fmt: skip
+    failed = sorted({(n, m, c) for n, res in runs.items() for (m, c), v in res.items() if v is None})
+    if failed:
+        lines += ["", f"Failed runs (they count as misses): {failed[:20]}" + (" ..." if len(failed) > 20 else "")]
+    lines.append("")
+    return "\n".join(lines)
+
+
+def _nanmedian(x) -> float:
+    a = np.asarray(x, dtype=float)
+    return float(np.nanmedian(a)) if np.isfinite(a).any() else math.nan
+
+
+def _nanmean(x) -> float:
+    a = np.asarray(x, dtype=float)
+    a = a[np.isfinite(a)]
+    return float(a.mean()) if a.size else math.nan
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m dualmotor_cli.studies.outlook OUT [--members N] [--seed S] [--structures a,b]``."""
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m dualmotor_cli.studies.outlook")
+    ap.add_argument("out")
+    ap.add_argument("--members", type=int, default=32)
+    ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--structures", default=",".join(STRUCTURES))
+    a = ap.parse_args(argv)
+    names = [s.strip() for s in a.structures.split(",") if s.strip()]
+    unknown = [s for s in names if s not in STRUCTURES]
+    if unknown:
+        print(f"--structures: unknown structure {unknown[0]!r} (choose from {', '.join(STRUCTURES)})")
+        return 2
+    print(evaluate(a.out, members=a.members, seed=a.seed, structures=names))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
