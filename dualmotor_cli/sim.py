@@ -187,6 +187,7 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
     e_v_prev = 0.0  # conditional integration's previous velocity error
     z_ps = 0.0  # the presliding feed-forward's Dahl state
     p_t_prev = traj[0, 0] if n > 0 else 0.0
+    ff_lead = int(cp.ff_preview)
     for k in range(n):
         # 1-2. the rack at t_k, its sensors, and the velocity estimate
         obs = observe(s, rp, lead)
@@ -203,6 +204,7 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
         a_t = traj[k, 2]
         s_t = traj[k, 4]
         e_p = p_t - p
+        k_ff = min(k + ff_lead, n - 1)  # the feed-forward reads the trajectory ahead by the drives' delay
         e_s = s_t - p
         if cp.vel_struct == 1.0:  # 2-DOF: only the reference side goes through the prefilter
             v_pf = prefilter_update_mm_s(v_pf, v_t, cp)
@@ -220,13 +222,15 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
             if cp.fric_sign_s > 0.0:
                 sgn = sign_fric_s(e_s, cp.delta1, cp.delta2)
             else:
-                sgn_f = sign_fric_v(v_t, sgn_f, cp.delta_v)
+                sgn_f = sign_fric_v(traj[k_ff, 1], sgn_f, cp.delta_v)
                 sgn = sgn_f
             tau_fric = sgn * friction_magnitude_permille(abs(v_flt), cp)
         p_t_prev = p_t
         tau_dyn = 0.0
         if cp.dyn_on > 0.0:
-            tau_dyn = tau_dyn_permille(p_t + rp.start_m * 1e3, v_t, a_t, cp.b1, cp.b2, cp.b3)
+            tau_dyn = tau_dyn_permille(
+                traj[k_ff, 0] + rp.start_m * 1e3, traj[k_ff, 1], traj[k_ff, 2], cp.b1, cp.b2, cp.b3
+            )
         tau_ff = tau_fric + tau_dyn
         tau_tot = tau_ref + tau_ff
 

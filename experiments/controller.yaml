@@ -29,6 +29,9 @@ controller:
   # (Dahl 1968; Canudas de Wit et al. 1995, the LuGre model's pre-sliding), which reaches ±1 over the
   # presliding distance, as the rack's bristles deflect before gross sliding.
   feedforward_structure: thesis
+  # The trajectory is known ahead: the feed-forward may read it this many samples early, to make up for the
+  # command's delay to the drives (rack.command_delay_samples, 1) and the current loop (0.27 ms). 0: the thesis.
+  feedforward_preview_samples: 0
   presliding_distance_um: 38.0          # F_S / σ_0 of rack.yaml: 55.5 N / 1.468 N/um (the friction fit of 2026-12-22)
   # Feed-forward coefficients, the friction model of eq. 4.7 and b of eq. 4.12 (the keys friction_poly1_permille,
   # friction_poly2_permille, friction_breakpoint_mm_s, dynamic_b override single values):

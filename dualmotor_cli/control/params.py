@@ -140,6 +140,9 @@ class ControllerParams:
         "friction feed-forward: thesis (eqs. 4.7-4.9) or presliding (Dahl state on p_traj)",
         choices=FEEDFORWARD_STRUCTURES,
     )
+    feedforward_preview_samples: int = param(
+        "samples", "the feed-forward reads the trajectory this many samples ahead (0: the thesis)", min=0, max=10
+    )
     presliding_distance_um: float = param(
         "um", "trajectory travel over which the presliding feed-forward reaches mag_fric (F_S / σ_0)", gt=0, max=1000.0
     )
@@ -192,7 +195,7 @@ ControllerNumeric = namedtuple(
         "h", "pos_on", "vff_on", "k_p", "alpha_v", "pi_variant", "k_v", "k_iv", "k_iv_slope", "k_iv_offset",
         "beta_v", "aw_on", "tau_lim", "fric_on", "fric_sign_s", "delta1", "delta2",
         "p1_1", "p1_0", "p2_2", "p2_1", "p2_0", "v_break", "delta_v", "dyn_on", "b1", "b2", "b3",
-        "vel_struct", "alpha_pf", "ci_band", "stick_v", "tau_break", "ff_struct", "x_ps",
+        "vel_struct", "alpha_pf", "ci_band", "stick_v", "tau_break", "ff_struct", "x_ps", "ff_preview",
     ],
 )  # fmt: skip
 
@@ -238,5 +241,6 @@ def controller_numeric(c: ControllerParams) -> ControllerNumeric:
             tau_break=0.0 if c.breakaway_torque_permille is None else c.breakaway_torque_permille,
             ff_struct=float(FEEDFORWARD_STRUCTURES.index(c.feedforward_structure)),
             x_ps=c.presliding_distance_um * 1e-3,
+            ff_preview=c.feedforward_preview_samples,
         )
     )
