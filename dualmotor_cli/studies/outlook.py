@@ -141,7 +141,8 @@ def outlook_report(runs: Mapping[str, Mapping], members: int, seed: int) -> str:
                          f"all four cases, in ≥ 80 % | {name} | {_frac(flags)}; median ratio {_nanmedian(ratios):.3g} "
                          f"| {'yes' if ok else 'no'} |")  # fmt: skip
         for case, lim in (("step", 0.8), ("cosine", 0.9)):
-            r = [ratio_to_baseline(_m(res, m, case, "region_iae_mm_s"), _m(base, m, case, "region_iae_mm_s")) for m in ms]
+            key = "region_iae_mm_s"
+            r = [ratio_to_baseline(_m(res, m, case, key), _m(base, m, case, key)) for m in ms]
             mean = _nanmean(r)
             lines.append(f"| {case} region IAE ≤ {lim} × PI (mean ratio) | {name} | mean {mean:.3g}; ≤ {lim} in "
                          f"{_frac([x <= lim for x in r], None)} | {'yes' if mean <= lim else 'no'} |")  # fmt: skip
