@@ -75,7 +75,9 @@ def _velocity_step(v, *sets):
 def test_neutral_settings_of_the_structures_give_the_pi_record_exactly():
     pi = _velocity_step(20).timeseries.to_numpy()
     wide = _velocity_step(20, "controller.velocity_structure=conditional", "controller.integration_band_mm_s=1000")
-    passthrough = _velocity_step(20, "controller.velocity_structure=prefilter", "controller.prefilter_time_constant_s=0")
+    passthrough = _velocity_step(
+        20, "controller.velocity_structure=prefilter", "controller.prefilter_time_constant_s=0"
+    )
     assert np.array_equal(pi, wide.timeseries.to_numpy())
     assert np.array_equal(pi, passthrough.timeseries.to_numpy())
 
