@@ -23,6 +23,9 @@ strategy:
     initial_sign: none           # sign(τ_m2(0)) relative to the disturbance (section 6.2): none | same | opposite
     # Eqs. 5.3/5.4 as printed give λ = 0 at the stationary point; the text wants λ = 1 there (docs).
     lambda_as_printed: false
+    # What motor 1 takes over as motor 2 enters torque control (chapter 7): none (eq. 5.1 as printed), total
+    # (τ_m1 = 2 τ_totref - τ_m2: the sum stays the regular demand) or feedforward (motor 2's share of τ_ff)
+    handover: none
     # `dualmotor tune thesis`: τ_trqctrl and the δ thresholds of λ_s (eq. 5.4, δ_pmin also of eq. 5.6); the
     # controller's δ_1 = 0.01, δ_2 = 0.1 mm lie inside
     tunable:

@@ -52,6 +52,8 @@ from .base import (
     SIG_DELTA1,
     SIG_DELTA2,
     SIG_E_S,
+    SIG_TAU_FF,
+    SIG_TAU_LIM,
     SIG_TAU_TOTREF,
     SIG_V_TRAJ,
     Strategy,
@@ -59,6 +61,8 @@ from .base import (
 
 SWITCHINGS = ("none", "v", "s")
 SIGNS = ("av", "s")
+#: What motor 1 takes over as motor 2 enters torque control (chapter 7's suggestions; docs/control-structures.md).
+HANDOVERS = ("none", "total", "feedforward")
 
 
 @dataclass(frozen=True)
@@ -85,6 +89,12 @@ class ThesisParams:
         choices=INITIAL_SIGNS,
     )
     lambda_as_printed: bool = param("", "true: eqs. 5.3/5.4 as printed (λ = 0 at rest); see docs")
+    handover: str = param(
+        "",
+        "motor 1 takes over what motor 2 stops giving: none (eq. 5.1), total (τ_m1 = 2 τ_totref - τ_m2) or "
+        "feedforward (τ_m1 = τ_totref + λ |sign| τ_ff)",
+        choices=HANDOVERS,
+    )
 
     def __post_init__(self):
         if self.delta_vmax_mm_s <= self.delta_vmin_mm_s:
@@ -98,7 +108,7 @@ class ThesisParams:
 
 
 # positions in prm (declaration order of ThesisParams; tests/strategies/test_thesis.py checks them)
-P_SWITCHING, P_SIGN, P_TAU, P_VMIN, P_VMAX, P_PMIN, P_PMAX, P_DV, P_DA, P_INIT, P_PRINTED = range(11)
+P_SWITCHING, P_SIGN, P_TAU, P_VMIN, P_VMAX, P_PMIN, P_PMAX, P_DV, P_DA, P_INIT, P_PRINTED, P_HANDOVER = range(12)
 
 
 # ----------------------------------------------------------------------------------- the equations
@@ -148,6 +158,24 @@ def sign_trqctrl_s(e_s_mm, delta_pmin, previous):
     return previous
 
 
+@njit(cache=True, inline="always")
+def tau_m1_handover(tau_totref, tau_m2, lam, sign_trqctrl, tau_ff, mode, tau_lim):
+    """Motor 1's torque: τ_totref (mode 0, eq. 5.1); 2 τ_totref - τ_m2, so the sum stays the two motors' regular
+    demand (mode 1, chapter 7: motor 1 gets the torque motor 2 stops giving); τ_totref + λ |sign| τ_ff, motor 2's
+    share of the feed-forward only (mode 2).  Modes 1-2 are clipped to ±τ_lim."""
+    if mode == 1.0:
+        t = 2.0 * tau_totref - tau_m2
+    elif mode == 2.0:
+        t = tau_totref + lam * abs(sign_trqctrl) * tau_ff
+    else:
+        return tau_totref
+    if t > tau_lim:
+        return tau_lim
+    if t < -tau_lim:
+        return -tau_lim
+    return t
+
+
 # ---------------------------------------------------------------------------------------- the step
 
 
@@ -175,7 +203,8 @@ def thesis_step(sig, prm, mem):
     mem[MEM_LAMBDA] = lam
     mem[MEM_SIGN] = sgn
     t = sig[SIG_TAU_TOTREF]
-    return t, tau_m2_eq51(t, lam, sgn, prm[P_TAU])
+    t2 = tau_m2_eq51(t, lam, sgn, prm[P_TAU])
+    return tau_m1_handover(t, t2, lam, sgn, sig[SIG_TAU_FF], prm[P_HANDOVER], sig[SIG_TAU_LIM]), t2
 
 
 STRATEGY = Strategy(

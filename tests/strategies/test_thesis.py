@@ -44,7 +44,8 @@ def test_parameter_positions_match_the_step_function():
         thesis.P_DA,
     ]
     assert (idx["initial_sign"], idx["lambda_as_printed"]) == (thesis.P_INIT, thesis.P_PRINTED)
-    assert len(idx) == 11
+    assert idx["handover"] == thesis.P_HANDOVER
+    assert len(idx) == 12
 
 
 def test_defaults_are_the_thesis_values_with_tau_trqctrl_identified():
