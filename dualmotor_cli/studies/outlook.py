@@ -31,12 +31,20 @@ __all__ = ["REFERENCES_MM_S", "STRUCTURES", "cases", "evaluate", "outlook_report
 REFERENCES_MM_S = (0.5, 1.0, 2.0, 5.0, 20.0, 200.0)
 #: A velocity step long enough for the slowest reference's overshoot to show (its t90 is ~0.6 s).
 VELOCITY_STEP_S = 2.0
-#: The structures compared: label -> overrides.  ``pi`` with ``thesis`` is the baseline.
-STRUCTURES: dict[str, tuple[str, ...]] = {
-    "pi": ("controller.velocity_structure=pi", "controller.feedforward_structure=thesis"),
-    "prefilter": ("controller.velocity_structure=prefilter",),
-    "conditional": ("controller.velocity_structure=conditional",),
-    "presliding ff": ("controller.feedforward_structure=presliding",),
+_LS_AV = ("strategy.name=thesis", "strategy.thesis.switching=s", "strategy.thesis.sign=av")
+#: The structures compared: label -> (overrides, the label of the baseline it is judged against).  The baselines
+#: are table 4.4/4.5's PI with eqs. 4.7/4.12 without compensation (``pi``) and with the thesis's λ_s sign/av.
+STRUCTURES: dict[str, tuple[tuple[str, ...], str]] = {
+    "pi": (("controller.velocity_structure=pi", "controller.feedforward_structure=thesis"), "pi"),
+    "prefilter": (("controller.velocity_structure=prefilter",), "pi"),
+    "conditional": (("controller.velocity_structure=conditional",), "pi"),
+    "presliding ff": (("controller.feedforward_structure=presliding",), "pi"),
+    "λ_s sign/av": (_LS_AV, "λ_s sign/av"),
+    "λ_s + handover": ((*_LS_AV, "strategy.thesis.handover=total"), "λ_s sign/av"),
+    "λ_s + handover + conditional": (
+        (*_LS_AV, "strategy.thesis.handover=total", "controller.velocity_structure=conditional"),
+        "λ_s sign/av",
+    ),
 }
 BASELINE = "pi"
 
@@ -86,10 +94,8 @@ def evaluate(
     ex = make_executor(execution.executor, jobs=execution.jobs, scheduler=execution.scheduler)
     ex.start()
     try:
-        runs = {
-            s: run_candidate(out / s.replace(" ", "-"), s, STRUCTURES[s], mem, (), ex, cases())
-            for s in dict.fromkeys((BASELINE, *structures))
-        }
+        names = dict.fromkeys(n for s in structures for n in (STRUCTURES[s][1], s))
+        runs = {s: run_candidate(out / _dirname(s), s, STRUCTURES[s][0], mem, (), ex, cases()) for s in names}
     finally:
         ex.close()
     text = outlook_report(runs, members, seed)
@@ -97,15 +103,19 @@ def evaluate(
     return text
 
 
+def _dirname(label: str) -> str:
+    return label.replace("λ_s", "ls").replace("/", "").replace("+", "").replace(" ", "-").replace("--", "-")
+
+
 def outlook_report(runs: Mapping[str, Mapping], members: int, seed: int) -> str:
-    """The targets table of every structure against :data:`BASELINE` on the same members."""
-    base = runs[BASELINE]
+    """The targets table of every structure against its baseline (:data:`STRUCTURES`) on the same members."""
     ms = range(members)
     lines = [
         f"# Outlook items 3 and 4 on {members} ensemble members (seed {seed})",
         "",
-        "Fractions over paired members with 95 % Wilson intervals; ratios are member by member to the PI "
-        "(table 4.4/4.5) with the thesis's feed-forward (eqs. 4.7/4.12).",
+        "Fractions over paired members with 95 % Wilson intervals; ratios are member by member to the baseline: "
+        "the PI (table 4.4/4.5) with the thesis's feed-forward (eqs. 4.7/4.12), without compensation or with the "
+        "thesis's λ_s sign/av.",
         "",
         "| target | structure | measured | met |",
         "| --- | --- | --- | --- |",
@@ -123,8 +133,11 @@ def outlook_report(runs: Mapping[str, Mapping], members: int, seed: int) -> str:
         lines.append(f"| overshoot ≤ 2 % at every reference in ≥ 80 % | {name} | {_frac(flags)}; median % by "
                      f"reference {med} | {'yes' if ok else 'no'} |")  # fmt: skip
     for name, res in runs.items():
-        if name == BASELINE:
+        if STRUCTURES[name][1] == name:
             continue
+        base = runs[STRUCTURES[name][1]]
+        bname = STRUCTURES[name][1]
+        name = f"{name} (vs {bname})"  # noqa: PLW2901 - the row's label
         for what in ("max_abs_error_mm", "settling_time_s"):
             flags = []
             ratios = []
@@ -148,11 +161,12 @@ def outlook_report(runs: Mapping[str, Mapping], members: int, seed: int) -> str:
                          f"{_frac([x <= lim for x in r], None)} | {'yes' if mean <= lim else 'no'} |")  # fmt: skip
         for window in ("launch", "arrival"):
             key = f"{window}_regulator_torque_rms_permille"
-            r = [ratio_to_baseline(_m(res, m, c, key), _m(base, m, c, key)) for m in ms for c in ("step", "cosine")]
-            mean = _nanmean(r)
-            lines.append(f"| {window} regulator torque ≤ 0.5 × PI (step and cosine, mean ratio) | {name} | mean "
-                         f"{mean:.3g}; ≤ 0.5 in {_frac([x <= 0.5 for x in r], None)} | "
-                         f"{'yes' if mean <= 0.5 else 'no'} |")  # fmt: skip
+            for case in ("step", "cosine"):
+                r = [ratio_to_baseline(_m(res, m, case, key), _m(base, m, case, key)) for m in ms]
+                mean = _nanmean(r)
+                lines.append(f"| {window} regulator torque ≤ 0.5 × PI, {case} (mean ratio) | {name} | mean "
+                             f"{mean:.3g}; ≤ 0.5 in {_frac([x <= 0.5 for x in r], None)} | "
+                             f"{'yes' if mean <= 0.5 else 'no'} |")  # fmt: skip
     failed = sorted({(n, m, c) for n, res in runs.items() for (m, c), v in res.items() if v is None})
     if failed:
         lines += ["", f"Failed runs (they count as misses): {failed[:20]}" + (" ..." if len(failed) > 20 else "")]
@@ -179,7 +193,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("out")
     ap.add_argument("--members", type=int, default=32)
     ap.add_argument("--seed", type=int, default=7)
-    ap.add_argument("--structures", default=",".join(STRUCTURES))
+    ap.add_argument("--structures", default=",".join(STRUCTURES), help="comma-separated labels of STRUCTURES")
     a = ap.parse_args(argv)
     names = [s.strip() for s in a.structures.split(",") if s.strip()]
     unknown = [s for s in names if s not in STRUCTURES]
