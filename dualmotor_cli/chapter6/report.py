@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from ..util.document import Document
-from . import sections, sections_disturbance
+from . import sections, sections_disturbance, sections_outlook
 from .findings import findings
 from .load import Results, load_results
 from .members import pool_members
@@ -69,6 +69,7 @@ SECTIONS: dict[str, Callable] = {
     "weight": sections_disturbance.weight,
     "weight-sweep": sections_disturbance.weight_sweep,
     "stiffness": sections_disturbance.stiffness,
+    "velocity-step": sections_outlook.outlook,
 }
 
 

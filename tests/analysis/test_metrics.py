@@ -631,3 +631,25 @@ def test_velocity_overshoot_is_the_peak_past_the_reference_in_percent():
     first_order = pd.DataFrame({"t_s": t, "v_flt_mm_s": -50.0 * (1 - np.exp(-30 * t))})
     assert metrics.velocity_overshoot_pct(first_order, -50.0) == 0.0
     assert metrics.velocity_overshoot_pct(first_order, 0.0) is None
+
+
+def test_regulator_torque_windows_are_the_rms_of_tau_ref_in_each_window():
+    from dualmotor_cli.analysis.metrics import regulator_torque_windows_permille
+
+    t = np.arange(0, 3.0, 0.001)
+    v = np.where((t >= 0.5) & (t <= 2.0), 10.0, 0.0)  # moves from 0.5 s to 2.0 s
+    reg = np.where(t < 0.65, 3.0, -4.0)  # 3 for the launch window's first half, -4 after
+    ff = 50.0 * np.sin(t)
+    ts = pd.DataFrame({"t_s": t, "v_traj_mm_s": v, "tau_totref_permille": ff + reg, "tau_ff_permille": ff})
+    m = regulator_torque_windows_permille(ts)
+    sel = (t >= 0.5 - 1e-12) & (t <= 0.8 + 1e-12)
+    assert m["launch_regulator_torque_rms_permille"] == pytest.approx(np.sqrt(np.mean(reg[sel] ** 2)), rel=1e-9)
+    assert 3.0 < m["launch_regulator_torque_rms_permille"] < 4.0
+    assert m["arrival_regulator_torque_rms_permille"] == pytest.approx(4.0, rel=1e-9)
+    still = ts.assign(v_traj_mm_s=np.where(t >= 0.5, 10.0, 0.0))  # never arrives
+    assert regulator_torque_windows_permille(still)["arrival_regulator_torque_rms_permille"] is None
+    rest = ts.assign(v_traj_mm_s=0.0)
+    assert regulator_torque_windows_permille(rest) == {
+        "launch_regulator_torque_rms_permille": None,
+        "arrival_regulator_torque_rms_permille": None,
+    }
