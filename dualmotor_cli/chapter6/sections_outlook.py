@@ -212,7 +212,7 @@ def _weight(doc: Document, res: Results) -> None:
 
 
 def figure_velocity_steps(runs: dict[tuple[str, float], Run]):
-    """One panel per structure: v_flt / v_ref of each reference's step."""
+    """One panel per structure: v_flt / v_ref of each reference's step (its first second)."""
     structures = list(dict.fromkeys(s for s, _ in runs))
     fig = new_figure(8.0, 2.2 * len(structures) + 0.6, top=0.95, bottom=0.08, hspace=0.35)
     axes = np.atleast_1d(fig.subplots(len(structures), 1, sharex=True))
@@ -227,6 +227,7 @@ def figure_velocity_steps(runs: dict[tuple[str, float], Run]):
             ax.plot(t, y, lw=0.9, label=f"{v:g} mm/s")
         ax.axhline(1.0 + OVERSHOOT_PCT / 100, color="k", lw=0.6, ls=":")
         ax.set_ylim(0.0, 1.15)
+        ax.set_xlim(0.0, 1.0)
         style(ax, ylabel="v_flt / v_ref", title=s, loc="lower right", xlabel="time t [s]" if ax is axes[-1] else None)
     return fig
 
