@@ -27,7 +27,12 @@ __all__ = ["BASELINE", "outlook", "structure_of"]
 #: The structure every other is compared with: table 4.4/4.5's PI with eqs. 4.7/4.12.
 BASELINE = "pi"
 OVERSHOOT_PCT = 2.0
-HINT = "dualmotor sweep experiments/sweeps/outlook.yaml --out DIR --report"
+#: What adds a second structure to a results directory (the whole comparison: experiments/sweeps/outlook.yaml).
+HINT = (
+    "dualmotor run velocity-step --set trajectory.velocity_mm_s=20 --out DIR\n"
+    "dualmotor run velocity-step --set trajectory.velocity_mm_s=20 --set controller.velocity_structure=conditional "
+    "--out DIR"
+)
 #: (case, metric, limit on the ratio to the PI, text): the targets of the step and the cosine.
 RATIO_TARGETS = (
     ("step", "region_iae_mm_s", 0.8, "region IAE"),
@@ -78,7 +83,13 @@ def outlook(doc: Document, res: Results, exp: Any) -> None:
     vel = res.of("velocity-step")
     structures = {structure_of(r) for e in ("velocity-step", "step", "cosine", "weight") for r in res.of(e)}
     if len(structures) < 2:
-        missing(doc, res, "no runs of the velocity loop's or the feed-forward's structures beyond the PI", HINT)
+        missing(
+            doc,
+            res,
+            "no runs of the velocity loop's or the feed-forward's structures beyond the PI (the whole comparison: "
+            "`dualmotor sweep experiments/sweeps/outlook.yaml --report`)",
+            HINT,
+        )
         return
     doc.paragraph(
         'Item 3: "overshoots for low velocity step responses need to be dealt with, without compromising '
