@@ -18,7 +18,7 @@ import numpy as np
 
 from ..util.document import Document
 from .figures import decimate, new_figure, style
-from .load import Results, Run, load_timeseries
+from .load import Results, Run, context_text, load_timeseries
 from .sections import missing
 from .verdicts import fraction_text, wilson
 
@@ -43,6 +43,34 @@ RATIO_TARGETS = (
     ("cosine", "arrival_regulator_torque_rms_permille", 0.5, "arrival regulator torque"),
 )
 WEIGHT_KEYS = ("max_abs_error_mm", "settling_time_s")
+#: The keys a structure sets, and those the section takes apart itself (the reference, the weight's case): the rest
+#: of a run's varied keys is its context, and only runs of one context are compared (table 4.2 is not table 4.1).
+STRUCTURE_KEYS = frozenset(
+    {
+        "controller.velocity_structure",
+        "controller.prefilter_time_constant_s",
+        "controller.integration_band_mm_s",
+        "controller.stiction_speed_mm_s",
+        "controller.breakaway_torque_permille",
+        "controller.feedforward_structure",
+        "controller.presliding_distance_um",
+        "controller.feedforward_preview_samples",
+        "strategy.thesis.handover",
+        "trajectory.velocity_mm_s",
+        "scenario.force_sign_relative_to_motor2",
+    }
+)
+
+
+def context_of(run: Run) -> tuple:
+    """The run's varied keys other than the structure's, the reference and the case."""
+    return tuple((k, v) for k, v in run.context if k not in STRUCTURE_KEYS)
+
+
+def setting_of(run: Run) -> str:
+    """The control setting, with the run's context when it has one (e.g. another preset)."""
+    ctx = context_of(run)
+    return run.label + (f" ({context_text(ctx)})" if ctx else "")
 
 
 def structure_of(run: Run) -> str:
@@ -123,7 +151,7 @@ def _velocity_steps(doc: Document, runs: Sequence[Run]) -> None:
         return float(r.values.get("trajectory.velocity_mm_s") or math.nan)
 
     refs = sorted({ref(r) for r in runs})
-    by_s = _by(runs, structure_of)
+    by_s = _by(runs, lambda r: structure_of(r) + (f" ({context_text(context_of(r))})" if context_of(r) else ""))
     rows, verdicts = [], []
     for s, rs in sorted(by_s.items(), key=lambda kv: (kv[0] != BASELINE, kv[0])):
         by_m = _by(rs, lambda r: r.member)
@@ -159,7 +187,7 @@ def _velocity_steps(doc: Document, runs: Sequence[Run]) -> None:
 
 def _first_member(runs: Sequence[Run], key: Callable[[Run], Any] | None = None) -> dict[Any, Run]:
     """One run per ``key`` (default: setting and structure), the lowest member's."""
-    key = key or (lambda r: (r.label, structure_of(r)))
+    key = key or (lambda r: (setting_of(r), structure_of(r)))
     out: dict[Any, Run] = {}
     for r in sorted(runs, key=lambda r: (r.member is None, r.member or 0)):
         out.setdefault(key(r), r)
@@ -171,15 +199,15 @@ def _paired(res: Results, case: str, key: str) -> dict[tuple[str, str], list[flo
     base: dict[tuple[str, Any], float] = {}
     for r in res.of(case):
         if structure_of(r) == BASELINE:
-            base[(r.label, (r.member, r.case))] = r.m(key)
+            base[(setting_of(r), (r.member, r.case))] = r.m(key)
     out: dict[tuple[str, str], list[float]] = defaultdict(list)
     for r in res.of(case):
         s = structure_of(r)
-        b = base.get((r.label, (r.member, r.case)))
+        b = base.get((setting_of(r), (r.member, r.case)))
         a = r.m(key)
         if s == BASELINE or a is None or b is None or not b > 0:
             continue
-        out[(r.label, s)].append(a / b)
+        out[(setting_of(r), s)].append(a / b)
     return out
 
 
@@ -200,17 +228,17 @@ def _ratios(doc: Document, res: Results, case: str) -> None:
 def _weight(doc: Document, res: Results) -> None:
     """The 140 N weight: max error and settling ≤ 1.1 × the PI's in all four cases (2 signs × 2 windows)."""
     table: dict[tuple[str, str], dict[int, list[float]]] = defaultdict(lambda: defaultdict(list))
-    base = {(r.label, r.member, r.case): r for r in res.of("weight") if structure_of(r) == BASELINE}
+    base = {(setting_of(r), r.member, r.case): r for r in res.of("weight") if structure_of(r) == BASELINE}
     for r in res.of("weight"):
         s = structure_of(r)
-        b = base.get((r.label, r.member, r.case))
+        b = base.get((setting_of(r), r.member, r.case))
         if s == BASELINE or b is None:
             continue
         for what in WEIGHT_KEYS:
             for w in ("applied", "removed"):
                 a, bb = r.m(f"{w}_{what}"), b.m(f"{w}_{what}")
                 ok = a is not None and bb is not None and a <= 1.1 * bb
-                table[(r.label, s, what)][r.member].append(float(ok))
+                table[(setting_of(r), s, what)][r.member].append(float(ok))
     rows = []
     for (setting, s, what), members in sorted(table.items()):
         flags = [len(v) == 4 and all(v) for v in members.values()]

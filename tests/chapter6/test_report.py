@@ -89,7 +89,10 @@ def test_report_of_two_runs_has_tables_embedded_figures_and_says_what_is_missing
     assert "ConfigError: something" in md
     verdicts = re.findall(r"\| (agrees|partly agrees|disagrees|not run) \|", md)
     assert len(verdicts) == len(thesis_values()["experiments"]["findings"])
-    assert html.count("<blockquote>") == len(notes) == 5
+    # ... and the outlook section, without a second velocity-loop structure, says what adds one
+    outlook = next(t for t in notes if "structures beyond the PI" in t)
+    assert any("controller.velocity_structure=conditional" in c for c in notes[outlook])
+    assert html.count("<blockquote>") == len(notes) == 6
 
 
 def test_findings_of_the_step_report_compare_our_numbers(step_dir):
