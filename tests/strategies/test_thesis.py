@@ -298,3 +298,16 @@ def test_energy_price_of_holding_the_gap(run):
     _, th = run("step", "strategy.name=thesis")
     assert th["copper_loss_proxy"] > 2 * none["copper_loss_proxy"]
     assert th["mechanical_energy_m1_j"] >= none["mechanical_energy_m1_j"] * 0.9
+
+
+def test_handover_total_keeps_the_sum_and_feedforward_takes_motor_2s_share():
+    from dualmotor_cli.strategies.thesis import tau_m1_handover, tau_m2_eq51
+
+    t, lam, sgn, trq, ff = 80.0, 0.7, -1.0, 144.0, 60.0
+    t2 = tau_m2_eq51(t, lam, sgn, trq)
+    assert tau_m1_handover(t, t2, lam, sgn, ff, 0.0, 1000.0) == t  # eq. 5.1
+    assert tau_m1_handover(t, t2, lam, sgn, ff, 1.0, 1000.0) + t2 == pytest.approx(2 * t)  # the regular demand
+    assert tau_m1_handover(t, t2, lam, sgn, ff, 2.0, 1000.0) == pytest.approx(t + lam * ff)
+    assert tau_m1_handover(900.0, -300.0, 1.0, -1.0, ff, 1.0, 1000.0) == 1000.0  # clipped at the drives' limit
+    # λ = 0: no torque control, nothing to hand over
+    assert tau_m1_handover(t, tau_m2_eq51(t, 0.0, sgn, trq), 0.0, sgn, ff, 1.0, 1000.0) == pytest.approx(t)
