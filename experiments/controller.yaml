@@ -14,7 +14,7 @@ controller:
   velocity_structure: pi
   prefilter_time_constant_s: null       # null: K_v / K_i/v (0.107 s for table 4.4), cancels the PI's zero
   integration_band_mm_s: 2.0            # our choice, tuned on ensemble seed 0 (docs/control-structures.md)
-  stiction_speed_mm_s: 0.5              # ~4 linear-encoder ticks per 1 ms filtered: below it the cart is held
+  stiction_speed_mm_s: 0.5              # the stiction hold only (off below); our choice, the slowest velocity step
   # conditional's stiction hold, off: at mag_fric(0) = 66.8 permille (eq. 4.7, identified set) the cart stays
   # stuck at 0.5-1 mm/s on the default rack, which breaks away at ~68 (docs/control-structures.md)
   breakaway_torque_permille: null
