@@ -1,0 +1,339 @@
+"""Pre-sliding stiffness σ_0 (LuGre's bristle stiffness): a slow torque ramp held below breakaway.
+
+The thesis reports no pre-sliding (its outlook, section 8.1, asks for stiffness experiments); the twin's friction
+is LuGre (Canudas de Wit, Olsson, Åström and Lischinsky 1995, IEEE TAC 40(3)) in its elasto-plastic form
+(Dupont, Hayward, Armstrong and Altpeter 2002, IEEE TAC 47(5)), :mod:`dualmotor_cli.rack.friction`:
+
+    F = f (σ_0 z + F_v v) + σ_1 ż,    ż = v (1 - α(z, v) σ_0 z / g(v)),
+
+with each body's share f of the total (the cart's rail f_c, each motor f_m, f_c + 2 f_m = 1).  Below the elastic
+limit |z| < z_ba = κ F_C / σ_0 (κ: ``friction_presliding_elastic_fraction``) α = 0: the bristles move with the body
+(ż = v) and the contact is a spring of stiffness f σ_0.  Unloading, and reloading up to the last turning point
+(Masing's rule), is elastic too.
+
+**Experiment.**  Open loop: both torque references equal, ramped slowly from rest to a small preload τ_pre (which
+takes both pinions onto their flanks), held, then ``cycles`` times up to τ_peak and back to τ_pre, and to zero at
+the end.  The force stays well below the elastic limit: 2 k_f τ_peak = 15.5 N at the default 20 permille a motor,
+0.42 of the Coulomb level F_C = 37 N, where the range of κ (0.5-0.9, ``experiments/uncertainty.yaml``) starts at
+0.5.  The linear encoder reads the cart's deflection (19.5 nm a tick: at σ_0 = 100 N/um a cycle spans ~7 ticks,
+and the fit over thousands of samples resolves a fraction of one).
+
+**What the ramp sees: the compliance chain.**  Quasi-statically (the ramp is slow against the bristle mode, ≥ 8 Hz
+at σ_0 = 1 N/um on 383 kg), each motor i pushes its pinion into its flank with k_f τ_i and carries its own
+bristles, f_m σ_0 x_i; the mesh (stiffness k_m) passes the rest to the cart, whose bristles carry f_c σ_0 x_c:
+
+    k_f τ_i = k_m (x_i - x_c) + f_m σ_0 x_i,      f_c σ_0 x_c = Σ_i k_m (x_i - x_c).
+
+Eliminating the motor positions, the force F = k_f (τ_1 + τ_2) against the cart's deflection x_c is a straight
+line of slope
+
+    S = dF / dx_c = σ_0 (1 + f_c f_m σ_0 / k_m),
+
+the *chain stiffness* the fit measures: the motors' share of the bristles sits behind the meshes in series and
+stiffens what the cart's encoder sees.  σ_0 is the positive root of that quadratic, with f_c and k_m of the
+configuration's rack (neither is identified; on the default rack the correction is 3 % at σ_0 = 100 N/um, at the
+corner f_c = 0.8, k_m = 10 N/um of ``experiments/uncertainty.yaml`` it would be 80 %, so a wrong f_c or k_m
+biases σ_0 there).  The bristle damping σ_1 adds σ_1 Ḟ / S² of lag, a constant offset along a ramp of constant
+rate, opposite on the way up and down: each ramp (branch) gets its own intercept, so the damping does not bias
+the slope; the first ``settle_s`` of each ramp (the bristle mode's transient after a reversal) is left out.
+
+**Analysis.**  A *ramp* is a stretch where the sum of the torque references rises or falls steadily (over a
+centred window of ``rate_window_s``) without changing sign, at least ``min_ramp_s`` long and ``min_span_permille``
+wide; the plateaus at its ends are trimmed.  x_c is fitted against F by least squares with one intercept per ramp
+(x on F: the encoder carries the quantisation, F is the commanded torque).  Refusals: no ramp, references of the
+two motors that differ, and a log in which the cart *slid* -- its speed over ``speed_window_s`` above
+``move_speed_mm_s`` (the static-friction experiment's breakaway criterion) anywhere: the ramp crossed breakaway and
+the line is no longer the bristles'.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from ..constants import N_PER_PERMILLE
+from ..control.params import ControllerParams
+from ..logs import signals
+from ..rack.params import RackParams
+from .common import Identification, refuse, simulate_raw
+from .signal import plot_envelope
+from .static_friction import DEFAULTS as BREAKAWAY
+
+__all__ = [
+    "chain_stiffness_n_per_um",
+    "identify_presliding",
+    "presliding_profile",
+    "simulate_presliding_log",
+    "sigma0_from_chain_n_per_um",
+]
+
+DEFAULTS = {
+    # sliding: the static-friction experiment's breakaway criterion (one definition of "the cart moves")
+    "move_speed_mm_s": BREAKAWAY["move_speed_mm_s"],
+    "speed_window_s": BREAKAWAY["speed_window_s"],
+    "rate_window_s": 0.5,  # holds a 1-permille step of the references at >= 2 permille/s
+    "min_ramp_s": 0.5,
+    "min_span_permille": 10.0,
+    "settle_s": 0.3,
+    "max_reference_difference_permille": 1.0,
+    # warnings: ramps whose slopes spread, a cart that creeps (does not come back at the same force)
+    "max_spread": 0.1,
+    "max_drift_fraction": 0.1,
+}
+
+#: What log the experiment needs (appended to every refusal).
+NEEDS = (
+    "the presliding experiment needs both torque references equal, ramped slowly (~10 permille/s) up and down "
+    "between a small preload and a peak below breakaway (~20 permille a motor), with the cart at rest throughout"
+)
+
+
+def presliding_profile(
+    *,
+    preload_permille: float = 4.0,
+    peak_permille: float = 20.0,
+    ramp_s: float = 2.0,
+    hold_s: float = 0.3,
+    cycles: int = 3,
+    sign: float = 1.0,
+) -> np.ndarray:
+    """(N, 2) torque commands, the same for both motors: 0 -> preload (1 s), held 1 s, ``cycles`` x (up to the peak
+    over ``ramp_s``, held ``hold_s``, down to the preload, held), then to 0 over 1 s (1 ms samples)."""
+    h = 1e-3
+
+    def ramp(a, b, t_s):
+        n = int(round(t_s / h))
+        return a + (b - a) * np.arange(1, n + 1) / n
+
+    def hold(v, t_s):
+        return np.full(int(round(t_s / h)), float(v))
+
+    pre, peak = float(preload_permille), float(peak_permille)
+    parts = [hold(0.0, 0.5), ramp(0.0, pre, 1.0), hold(pre, 1.0)]
+    for _ in range(int(cycles)):
+        parts += [ramp(pre, peak, ramp_s), hold(peak, hold_s), ramp(peak, pre, ramp_s), hold(pre, hold_s)]
+    parts += [ramp(pre, 0.0, 1.0), hold(0.0, 0.5)]
+    tau = float(np.sign(sign) or 1.0) * np.concatenate(parts)
+    return np.column_stack([tau, tau])
+
+
+def simulate_presliding_log(
+    rack: RackParams | None = None,
+    controller: ControllerParams | None = None,
+    *,
+    substeps: int = 20,
+    **profile,
+) -> pd.DataFrame:
+    """The ramp on the simulated rack (open-loop torques), pushing the way both pinions start in contact
+    (``rack.initial_flank_m1``), so that no gap is crossed; ``profile``: :func:`presliding_profile`'s options."""
+    rack = rack or RackParams()
+    profile.setdefault("sign", float(rack.initial_flank_m1))
+    over = presliding_profile(**profile)
+    raw, _ = simulate_raw(rack, controller or ControllerParams(), over.shape[0], tau_override_permille=over,
+                          substeps=substeps)  # fmt: skip
+    return raw
+
+
+def chain_stiffness_n_per_um(sigma0_n_per_um, rail_fraction: float, mesh_n_per_um: float):
+    """S = σ_0 (1 + f_c f_m σ_0 / k_m): the stiffness the cart's encoder sees under both motors (module docstring)."""
+    f_m = 0.5 * (1.0 - rail_fraction)
+    return sigma0_n_per_um * (1.0 + rail_fraction * f_m * sigma0_n_per_um / mesh_n_per_um)
+
+
+def sigma0_from_chain_n_per_um(chain_n_per_um: float, rail_fraction: float, mesh_n_per_um: float) -> float:
+    """σ_0 from the chain stiffness S: the positive root of (f_c f_m / k_m) σ_0² + σ_0 - S = 0."""
+    a = rail_fraction * 0.5 * (1.0 - rail_fraction) / mesh_n_per_um
+    if a <= 0.0:
+        return float(chain_n_per_um)
+    return float(2.0 * chain_n_per_um / (1.0 + math.sqrt(1.0 + 4.0 * a * chain_n_per_um)))  # no cancellation
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    d = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    return list(zip(np.flatnonzero(d == 1).tolist(), np.flatnonzero(d == -1).tolist(), strict=True))
+
+
+def _ramps(tau: np.ndarray, cfg: dict) -> list[tuple[int, int, float]]:
+    """[start, stop, direction) of the steady ramps of the summed torque reference (module docstring)."""
+    w = max(int(round(cfg["rate_window_s"] * 500)), 1)  # half the window, in 1 ms samples
+    n = tau.size
+    rate = np.zeros(n)
+    if n > 2 * w:
+        rate[w : n - w] = tau[2 * w :] - tau[: n - 2 * w]
+    out = []
+    for direction in (1.0, -1.0):
+        for a, b in _runs(direction * rate > 0):
+            a, b = a + w, b - w  # trim the plateaus the centred window reaches into
+            for sgn in (1.0, -1.0):  # one sign of the torque: the pinions stay on their flanks
+                for c, d in _runs(sgn * tau[a:b] > 0):
+                    c, d = a + c, a + d
+                    if d - c >= cfg["min_ramp_s"] * 1000 and np.ptp(tau[c:d]) >= cfg["min_span_permille"]:
+                        out.append((c, d, direction))
+    return sorted(out)
+
+
+def identify_presliding(
+    log: pd.DataFrame,
+    *,
+    rack: RackParams | None = None,
+    source: str = "simulated rack",
+    **settings,
+) -> Identification:
+    """The chain stiffness S of the cart's deflection against the force, and σ_0 from it.
+
+    Parameters
+    ----------
+    log : DataFrame
+        A validated raw log of the experiment (:mod:`dualmotor_cli.logs`).
+    rack : RackParams, optional
+        The configuration's rack: its rail fraction f_c and mesh stiffness k_m turn S into σ_0 (module docstring).
+    source : str
+        Where the log came from.
+    **settings
+        Overrides of :data:`DEFAULTS`.
+
+    Raises
+    ------
+    IdentificationError
+        No ramp, the two references differ, or the cart slid (the ramp crossed breakaway); each refusal says what
+        log the experiment needs (:data:`NEEDS`).
+    """
+    rack = rack or RackParams()
+    cfg = {**DEFAULTS, **settings}
+    s = signals(log)
+    tau = s.tau_m1_ref + s.tau_m2_ref
+    ramps = _ramps(tau, cfg)
+    if not ramps:
+        raise refuse("no slow ramp of the torque references", NEEDS, source)
+    idx = np.concatenate([np.arange(a, b) for a, b, _ in ramps])
+    diff = np.abs(s.tau_m1_ref[idx] - s.tau_m2_ref[idx])
+    if diff.max() > cfg["max_reference_difference_permille"]:
+        k = int(idx[np.argmax(diff)])
+        msg = (f"the two torque references differ by {diff.max():.0f} permille during a ramp (t = {s.t_s[k]:.3f} s): "
+               "the chain is the one of both motors pushing alike")  # fmt: skip
+        raise refuse(msg, NEEDS, source)
+    w = max(int(round(cfg["speed_window_s"] * 1000)), 1)
+    v_trail = np.zeros(len(s))
+    v_trail[w:] = (s.p_mm[w:] - s.p_mm[:-w]) / (w * 1e-3)
+    fast = np.flatnonzero(np.abs(v_trail) > cfg["move_speed_mm_s"])
+    if fast.size:
+        k = int(fast[0])
+        raise refuse(
+            f"the cart slid at t = {s.t_s[k]:.3f} s ({abs(v_trail[k]):.2f} mm/s over {w} ms, torque references "
+            f"{s.tau_m1_ref[k]:.0f} + {s.tau_m2_ref[k]:.0f} permille): the ramp crossed breakaway, so the deflection "
+            "is no longer the bristles' (lower the peak)",
+            NEEDS,
+            source,
+        )
+    settle = int(round(cfg["settle_s"] * 1000))
+    force_n = N_PER_PERMILLE * tau
+    x_um = s.p_mm * 1e3
+    rows, cols, used = [], [], np.zeros(len(s), dtype=int)
+    for j, (a, b, direction) in enumerate(ramps):
+        a2 = a + settle if b - a - settle >= cfg["min_ramp_s"] * 500 else a
+        seg = np.arange(a2, b)
+        used[seg] = j + 1
+        slope_um_n = np.polyfit(force_n[seg], x_um[seg], 1)[0]
+        rows.append({"t_start_s": s.t_s[a2], "t_end_s": s.t_s[b - 1], "direction": direction,
+                     "force_from_n": force_n[a2], "force_to_n": force_n[b - 1],
+                     "chain_stiffness_n_per_um": 1.0 / slope_um_n if slope_um_n != 0 else math.inf})  # fmt: skip
+        cols.append(seg)
+    # x = c_j + F / S with one intercept per ramp (the damping's lag), by least squares
+    all_idx = np.concatenate(cols)
+    design = np.zeros((all_idx.size, len(cols) + 1))
+    design[:, 0] = force_n[all_idx]
+    row = 0
+    for j, seg in enumerate(cols):
+        design[row : row + seg.size, j + 1] = 1.0
+        row += seg.size
+    coef, *_ = np.linalg.lstsq(design, x_um[all_idx], rcond=None)
+    if not coef[0] > 0:
+        raise refuse(f"the cart's deflection does not follow the force (slope {coef[0]:.3g} um/N)", NEEDS, source)
+    chain = float(1.0 / coef[0])
+    resid = x_um[all_idx] - design @ coef
+    sigma0 = sigma0_from_chain_n_per_um(chain, rack.friction_rail_fraction, rack.mesh_stiffness_n_per_um)
+    table = pd.DataFrame(rows)
+    warnings: list[str] = []
+    each = table["chain_stiffness_n_per_um"].to_numpy()
+    if each.size > 1 and np.std(each, ddof=1) > cfg["max_spread"] * chain:
+        warnings.append(f"the ramps' stiffnesses spread by {100 * np.std(each, ddof=1) / chain:.0f} % "
+                        f"({', '.join(f'{v:.3g}' for v in each)} N/um)")  # fmt: skip
+    # creep: the cart does not come back at the same force (rising ramps compared at their common force)
+    up = [(c, seg) for c, seg, (_, _, d) in zip(coef[1:], cols, ramps, strict=True) if d > 0]
+    span_um = float(np.ptp(x_um[all_idx]))
+    drift_um = float(up[-1][0] - up[0][0]) if len(up) > 1 else 0.0
+    if span_um > 0 and abs(drift_um) > cfg["max_drift_fraction"] * span_um:
+        warnings.append(f"the cart crept {drift_um:+.3g} um between the first and last rising ramp ({span_um:.3g} um "
+                        "span): the peak is near the elastic limit, the bristles flow (lower the peak)")  # fmt: skip
+    correction = chain / sigma0 - 1.0
+    if correction > 0.1:
+        warnings.append(f"the motors' bristles behind the meshes stiffen the chain by {100 * correction:.0f} %: σ_0 "
+                        f"rests on the configuration's rail fraction {rack.friction_rail_fraction:g} and mesh "
+                        f"stiffness {rack.mesh_stiffness_n_per_um:g} N/um")  # fmt: skip
+    values = {
+        "presliding_stiffness_n_per_um": sigma0,
+        "presliding_chain_stiffness_n_per_um": chain,
+        "presliding_fit_rms_um": float(np.sqrt(np.mean(resid**2))),
+        "presliding_ramps": len(ramps),
+        "presliding_each_chain_n_per_um": [float(v) for v in each],
+        "presliding_peak_force_n": float(np.max(np.abs(force_n))),
+        "presliding_creep_um": drift_um,
+        "presliding_rail_fraction": float(rack.friction_rail_fraction),
+        "presliding_mesh_stiffness_n_per_um": float(rack.mesh_stiffness_n_per_um),
+    }
+    processed = pd.DataFrame(
+        {
+            "t_s": s.t_s,
+            "p_um": x_um,
+            "force_n": force_n,
+            "tau_m1_ref_permille": s.tau_m1_ref,
+            "tau_m2_ref_permille": s.tau_m2_ref,
+            "ramp": used,
+        }
+    )
+    return Identification(
+        experiment="presliding",
+        values=values,
+        log=log,
+        processed=processed,
+        tables={"ramps": table},
+        settings=cfg,
+        figures=figures_presliding,
+        source=source,
+        warnings=warnings,
+    )
+
+
+def figures_presliding(result: Identification) -> dict:
+    """The cart's deflection against the force, with the fitted chain stiffness, and both over time."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    d = result.processed
+    v = result.values
+    fig = Figure(figsize=(10.0, 7.0), layout="tight")
+    FigureCanvasAgg(fig)
+    ax_x, ax_t = fig.subplots(2, 1)
+    used = d[d["ramp"] > 0]
+    ax_x.plot(d["force_n"], d["p_um"], color="0.75", lw=0.8, label="whole log")
+    ax_x.plot(used["force_n"], used["p_um"], ".", ms=1.5, color="tab:blue", label="ramps fitted")
+    f = np.linspace(float(used["force_n"].min()), float(used["force_n"].max()), 2)
+    x0 = float(np.mean(used["p_um"] - used["force_n"] / v["presliding_chain_stiffness_n_per_um"]))
+    ax_x.plot(f, x0 + f / v["presliding_chain_stiffness_n_per_um"], "--", color="tab:red",
+              label=f"S = {v['presliding_chain_stiffness_n_per_um']:.3g} N/µm")  # fmt: skip
+    ax_x.set_xlabel("force k_f (τ_1 + τ_2) [N]")
+    ax_x.set_ylabel("cart deflection [µm]")
+    ax_x.set_title(f"Pre-sliding: σ_0 = {v['presliding_stiffness_n_per_um']:.3g} N/µm — {result.source}")
+    ax_t.plot(*plot_envelope(d["t_s"], d["tau_m1_ref_permille"]), lw=1.0, label="τ_m1 ref")
+    ax_t.plot(*plot_envelope(d["t_s"], d["tau_m2_ref_permille"]), lw=1.0, ls="--", label="τ_m2 ref")
+    ax_t.set_ylabel("torque [‰]")
+    ax_t.set_xlabel("time t [s]")
+    ax_p = ax_t.twinx()
+    ax_p.plot(*plot_envelope(d["t_s"], d["p_um"]), color="k", lw=0.8)
+    ax_p.set_ylabel("cart position p [µm]")
+    for ax in (ax_x, ax_t):
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize="small")
+    return {"presliding_deflection": fig}
