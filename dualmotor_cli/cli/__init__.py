@@ -73,8 +73,8 @@ LAZY_SUBAPPS: dict[str, tuple[str, str]] = {
     ),
     "identify": (
         "dualmotor_cli.cli.identify",
-        "Identify the rack's backlash, friction, static friction, dynamics and top speed (thesis 2.2-4.4), on "
-        "the simulated rack or from a rack's logs.",
+        "Identify the rack's backlash, friction, static friction, dynamics and top speed (thesis 2.2-4.4) and its "
+        "pre-sliding stiffness, on the simulated rack or from a rack's logs.",
     ),
     "rerun": (
         "dualmotor_cli.cli.rerun",

@@ -4,7 +4,7 @@ Each experiment runs on the simulated rack (configured like ``dualmotor run``: `
 rack.x=...``, ``--rack NAME``) or analyses a log of a rack: ``--from-log FILE`` (a raw log or a TwinCAT Scope View
 export, ``--log-format``, ``--channels MAP.yaml``, ``--repair``) or ``--from-run RUN_DIR`` (a ``dualmotor run``
 result).  Results go to one directory per experiment: ``raw_log.csv``, ``processed.csv``, ``identified.json``
-and the figures.  ``identify all`` is the pipeline: the five experiments (simulated, or ``--from-logs DIR``),
+and the figures.  ``identify all`` is the pipeline: the experiments (simulated, or ``--from-logs DIR``),
 the checks against the thesis, ``report.md``/``report.html``, and with ``--write-rack``/``--write-controller``
 a rack profile and the controller's feed-forward.  ``identify simulate-log`` writes the simulated rack's log of
 one experiment.
@@ -40,8 +40,8 @@ from ._common import (
 from ._logopts import ChannelsOpt, LogFormat, LogFormatOpt, RepairOpt, print_log_notes, rack_config_files
 
 app = typer.Typer(
-    help="Identify the rack's backlash, friction, static friction, dynamics and top speed (thesis 2.2-4.4), on "
-    "the simulated rack or from a rack's logs.",
+    help="Identify the rack's backlash, friction, static friction, dynamics and top speed (thesis 2.2-4.4) and its "
+    "pre-sliding stiffness, on the simulated rack or from a rack's logs.",
     no_args_is_help=True,
 )
 RESULTS_ROOT = Path("results") / "identification"
@@ -133,7 +133,7 @@ def _run_one(experiment, config, sets, from_log, from_run, out, figures, exp_dir
             source = "simulated rack"
             out = out or RESULTS_ROOT / experiment
         result = analyse(experiment, log, controller=cfg.controller, source=source,
-                         log_info=None if info is None else info.summary())  # fmt: skip
+                         log_info=None if info is None else info.summary(), rack=cfg.rack)  # fmt: skip
         path = write_identification(result, out, figures=figures)
     console.print(_values_table(f"identify {experiment} ({source})", result.values))
     print_log_notes(info, result.warnings)
@@ -170,6 +170,8 @@ for _name, _doc in (
                         "five repetitions."),
     ("dynamic", "Dynamic model b1, b2, b3 of eqs. 4.10-4.12 by least squares (figs. 4.7-4.12)."),
     ("top-speed", "Steady speed with both motors at full torque (section 2.2)."),
+    ("presliding", "Pre-sliding stiffness σ_0 (LuGre): both torques ramped slowly up and down below breakaway, the "
+                   "cart's deflection against the force."),
 ):  # fmt: skip
     app.command(_name, short_help=_doc)(_make(_name, _doc))  # explicit: the default cuts at the "." of "eq."
 
@@ -212,7 +214,7 @@ def identify_all(
     quick: Annotated[bool, typer.Option("--quick", help="shorter simulated experiments (for tests)")] = False,
     experiments: ExpDirOpt = None,
 ) -> None:
-    """The identification pipeline: the five experiments (simulated, or --from-logs DIR), the checks against the
+    """The identification pipeline: the six experiments (simulated, or --from-logs DIR), the checks against the
     thesis, report.md/.html and identified.json; exit 1 if a calibration target of the simulated rack fails."""
     from .. import run as runner
     from ..identify import document, pipeline
@@ -264,7 +266,7 @@ def identify_all(
             rest = (
                 f"; kept at the defaults for want of a log: {', '.join(kept[kind])}"
                 if kept[kind]
-                else "; every value the five experiments determine was identified"
+                else "; every value the experiments determine was identified"
             )
             console.print(f"{kind} {what}: [bold]{p}[/bold]{rest}", soft_wrap=True)
     console.print(f"report: [bold]{path / 'report.md'}[/bold], [bold]{path / 'report.html'}[/bold]  "
@@ -321,7 +323,7 @@ def simulate_log_cmd(
     ] = None,  # fmt: skip
     experiments: ExpDirOpt = None,
 ) -> None:
-    """Write the simulated rack's log of one experiment (what --from-log reads), or of all five into a directory
+    """Write the simulated rack's log of one experiment (what --from-log reads), or of all six into a directory
     (what identify all --from-logs reads)."""
     from .. import run as runner
     from ..identify import simulate_log

@@ -25,6 +25,7 @@ TITLES = {
     "static-friction": "Static friction (section 4.4)",
     "dynamic": "Dynamic model (eqs. 4.10-4.12, figs. 4.7-4.12)",
     "top-speed": "Top speed (section 2.2)",
+    "presliding": "Pre-sliding stiffness σ_0 (beyond the thesis: LuGre's bristles, section 8.1)",
 }
 
 

@@ -25,7 +25,7 @@ from pathlib import Path
 
 from ..control.params import ControllerParams
 from ..rack.params import RackParams
-from . import backlash, dynamic, friction, static_friction, top_speed
+from . import backlash, dynamic, friction, presliding, static_friction, top_speed
 from .common import Identification, IdentificationError
 from .names import EXPERIMENTS
 from .targets import Behaviour, behaviour_targets, calibration_checks
@@ -46,7 +46,7 @@ __all__ = [
     "unmatched_logs",
 ]
 
-#: The step after the five experiments: the behaviour targets' runs (step, limit cycles, weight, convergence).
+#: The step after the experiments: the behaviour targets' runs (step, limit cycles, weight, convergence).
 BEHAVIOUR_STEP = "behaviour"
 #: What :func:`identify_simulated` runs, in order (its ``on_step`` names each as it starts).
 SIMULATED_STEPS = (*EXPERIMENTS, BEHAVIOUR_STEP)
@@ -78,6 +78,9 @@ def simulate_log(
         return dynamic.simulate_dynamic_log(rack, controller, friction=friction_model, substeps=substeps)
     if experiment == "top-speed":
         return top_speed.simulate_top_speed_log(rack, controller, substeps=substeps)
+    if experiment == "presliding":
+        kw = {"cycles": 2} if quick else {}
+        return presliding.simulate_presliding_log(rack, controller, substeps=substeps, **kw)
     raise ValueError(f"unknown experiment {experiment!r}; known: {', '.join(EXPERIMENTS)}")
 
 
@@ -155,8 +158,12 @@ def analyse(
     controller: ControllerParams | None = None,
     source: str = "simulated rack",
     log_info: Mapping | None = None,
+    rack: RackParams | None = None,
 ) -> Identification:
-    """Run one experiment's analysis on a validated raw log; ``log_info`` (how it was read) is kept with it."""
+    """Run one experiment's analysis on a validated raw log; ``log_info`` (how it was read) is kept with it.
+
+    ``rack`` is the configuration's: the presliding analysis takes the rail fraction and mesh stiffness from it.
+    """
     if experiment == "backlash":
         res = backlash.identify_backlash(log, source=source)
     elif experiment == "friction":
@@ -167,6 +174,8 @@ def analyse(
         res = dynamic.identify_dynamic(log, controller=controller, source=source)
     elif experiment == "top-speed":
         res = top_speed.identify_top_speed(log, source=source)
+    elif experiment == "presliding":
+        res = presliding.identify_presliding(log, rack=rack, source=source)
     else:
         raise ValueError(f"unknown experiment {experiment!r}; known: {', '.join(EXPERIMENTS)}")
     if log_info is not None:
@@ -182,7 +191,7 @@ def run_all(
     quick: bool = False,
     on_step: Callable[[str], None] | None = None,
 ) -> dict[str, Identification]:
-    """All five experiments on the simulated rack; the dynamic one feeds the identified friction model forward,
+    """All the experiments on the simulated rack; the dynamic one feeds the identified friction model forward,
     as the thesis did (section 4.3).  ``on_step(name)`` is called as each experiment starts (progress)."""
     rack = rack or RackParams()
     controller = controller or ControllerParams()
@@ -194,15 +203,17 @@ def run_all(
         if exp == "dynamic":
             fm = {k: results["friction"].values[k] for k in friction.THESIS_FRICTION}
         log = simulate_log(exp, rack, controller, substeps=substeps, quick=quick, friction_model=fm)
-        results[exp] = analyse(exp, log, controller=controller)
+        results[exp] = analyse(exp, log, controller=controller, rack=rack)
     return results
 
 
-def analyse_logs(logs: Mapping, controller: ControllerParams | None = None) -> dict[str, Identification]:
+def analyse_logs(
+    logs: Mapping, controller: ControllerParams | None = None, rack: RackParams | None = None
+) -> dict[str, Identification]:
     """Each log of :func:`read_logs` analysed; ``controller`` is the one that recorded them (its friction model
-    is subtracted from a dynamic log without ``tau_ref``)."""
+    is subtracted from a dynamic log without ``tau_ref``), ``rack`` the configuration's (:func:`analyse`)."""
     return {
-        exp: analyse(exp, log, controller=controller, source=info.source, log_info=info.summary())
+        exp: analyse(exp, log, controller=controller, source=info.source, log_info=info.summary(), rack=rack)
         for exp, (log, info) in logs.items()
     }
 
@@ -216,6 +227,7 @@ def identified_values(results: Mapping[str, Identification]) -> dict:
         "static-friction": ("static_friction_permille",),
         "dynamic": ("b",),
         "top-speed": ("top_speed_mm_s",),
+        "presliding": ("presliding_stiffness_n_per_um", "presliding_chain_stiffness_n_per_um"),
     }
     for exp, names in keys.items():
         if exp in results:
@@ -267,7 +279,7 @@ def identify_simulated(
     cfg = runner.resolve("step", config_files, list(sets), exp_dir=exp_dir)
     results = run_all(cfg.rack, cfg.controller, substeps=cfg.simulation.substeps, quick=quick, on_step=on_step)
     identified = identified_values(results)
-    checks = calibration_checks(identified)
+    checks = calibration_checks(identified, rack=cfg.rack)
     if behaviour and on_step is not None:
         on_step(BEHAVIOUR_STEP)
     beh, runs = behaviour_targets(config_files, sets, exp_dir=exp_dir) if behaviour else ([], {})
@@ -294,7 +306,7 @@ def identify_logs(
 
     cfg = runner.resolve("step", config_files, list(sets), exp_dir=exp_dir)
     results = analyse_logs(read_logs(directory, log_format=log_format, channels=channels, repair=repair),
-                           cfg.controller)  # fmt: skip
+                           cfg.controller, cfg.rack)  # fmt: skip
     identified = identified_values(results)
     checks = [{**c, "pass": None} for c in calibration_checks(identified)]
     res = AllResult(results, identified, checks, command=command, mode="logs", source=f"the logs in {directory}")

@@ -16,6 +16,8 @@ parameter (``k_f`` = 0.388 N per permille on one motor, :data:`~dualmotor_cli.co
 - masses: b3 = M / (2 k_f 1000) (eq. 4.12) gives the total moving mass M -- b3 of the sliding samples, which the
   start-of-motion transients do not bias (:mod:`.dynamic`); the motors' reflected masses cannot be told from the
   cart's by these experiments and keep the base values, the cart takes the rest;
+- pre-sliding: σ_0 of the presliding experiment (:mod:`.presliding`), from the chain stiffness with the base rail
+  fraction and mesh stiffness;
 - top speed: the back-EMF limit ``no_load_speed_mm_s`` v_0 from the balance 2 k_f u_max (1 - v/v_0) = F(v) at
   the identified top speed with the profile's friction (the measured torque at top speed gives a cross-check).
 
@@ -61,6 +63,7 @@ EXPERIMENT_SECTIONS = {
     "static-friction": "static-friction experiment (section 4.4)",
     "dynamic": "dynamic experiment (eqs. 4.10-4.12)",
     "top-speed": "top-speed experiment (section 2.2)",
+    "presliding": "presliding experiment (LuGre's σ_0, beyond the thesis)",
 }
 
 
@@ -142,7 +145,7 @@ def rack_profile(results: Mapping[str, Identification], base: RackParams | None 
     Parameters
     ----------
     results : mapping
-        Experiment -> identification, any subset of the five.
+        Experiment -> identification, any subset of :data:`~dualmotor_cli.identify.names.EXPERIMENTS`.
     base : RackParams
         The rack whose values are kept where nothing was identified (the resolved configuration's).
     """
@@ -214,6 +217,14 @@ def rack_profile(results: Mapping[str, Identification], base: RackParams | None 
                 f"{_src(results, 'top-speed')}: {v_top:.1f} mm/s where both drives balance the friction; the measured "
                 f"torque at top speed ({tau:.0f} permille) gives {cross:.1f}",
             )  # fmt: skip
+    if "presliding" in results:
+        v = results["presliding"].values
+        out["friction_presliding_stiffness_n_per_um"] = ProfileValue(
+            _g(v["presliding_stiffness_n_per_um"], 4), True,
+            f"{_src(results, 'presliding')}: chain stiffness {v['presliding_chain_stiffness_n_per_um']:.4g} N/um "
+            f"less the motors' bristles behind meshes of {v['presliding_mesh_stiffness_n_per_um']:g} N/um (rail "
+            f"fraction {v['presliding_rail_fraction']:g})",
+        )  # fmt: skip
     for f in dataclasses.fields(RackParams):
         if f.name not in out:
             out[f.name] = ProfileValue(getattr(base, f.name), False, _default_comment(f.name, results))
@@ -226,6 +237,7 @@ def _default_comment(name: str, results: Mapping) -> str:
         "friction_breakaway_n": "static-friction", "friction_coulomb_n": "friction",
         "friction_stribeck_velocity_mm_s": "friction", "friction_viscous_n_per_mm_s": "friction",
         "friction_quadratic_n_per_mm2_s2": "friction", "no_load_speed_mm_s": "top-speed",
+        "friction_presliding_stiffness_n_per_um": "presliding",
     }  # fmt: skip
     if name in needs and needs[name] not in results:
         return f"base value: no {needs[name]} log"

@@ -52,10 +52,11 @@ def _check(name, identified, thesis, tol_pct, unit, note=""):
     }
 
 
-def calibration_checks(identified: dict, reference: dict | None = None) -> list[dict]:
+def calibration_checks(identified: dict, reference: dict | None = None, *, rack=None) -> list[dict]:
     """Each identified value beside the thesis's value and the tolerance of ``calibration_targets``.
 
-    Rows with ``tolerance_pct = None`` are shown for comparison only (the thesis's other coefficients).
+    Rows with ``tolerance_pct = None`` are shown for comparison only (the thesis's other coefficients).  The thesis
+    reports no pre-sliding: σ_0 is checked against ``rack``'s own (the simulated rack's; no row without it).
     """
     ref = reference or thesis_reference()
     tg = calibration_targets(ref)
@@ -107,6 +108,11 @@ def calibration_checks(identified: dict, reference: dict | None = None) -> list[
         t = tg["v_max_both_motors_mm_s"]
         rows.append(_check("top speed, both motors", identified["top_speed_mm_s"], t["value"], t["tolerance_pct"],
                            "mm/s"))  # fmt: skip
+    if "presliding_stiffness_n_per_um" in identified and rack is not None:
+        t = tg["presliding_stiffness"]
+        rows.append(_check("pre-sliding stiffness σ_0", identified["presliding_stiffness_n_per_um"],
+                           rack.friction_presliding_stiffness_n_per_um, t["tolerance_pct"], "N/µm",
+                           "against the simulated rack's own σ_0: the thesis reports none"))  # fmt: skip
     return rows
 
 

@@ -141,7 +141,7 @@ def test_missing_logs_keep_the_base_values_with_a_comment(tmp_path):
     assert "no_load_speed_mm_s" not in kept["rack"] and "mesh_stiffness_n_per_um" not in kept["rack"]
     assert len(kept["controller"]) == 4 and any("τ_trqctrl" in k for k in kept["controller"])
     notes = pipeline.unmatched_logs(tmp_path / "logs")
-    assert len(notes) == 4 and all(n.startswith("no ") for n in notes)  # four experiments without a log
+    assert len(notes) == 5 and all(n.startswith("no ") for n in notes)  # five experiments without a log
     assert runner.resolve("step", [tmp_path / "r.yaml", tmp_path / "c.yaml"]).rack == cfg.rack.__class__(
         **{**cfg.rack.__dict__, "no_load_speed_mm_s": prof["no_load_speed_mm_s"].value}
     )
@@ -172,4 +172,5 @@ def test_a_log_that_matches_no_experiment_is_named_with_the_name_it_meant(tmp_pa
         "no static-friction",
         "no dynamic",
         "no top-speed",
+        "no presliding",
     }

@@ -39,7 +39,7 @@ def test_logs_mode_compares_and_never_fails(two):
     assert all(c["pass"] is None for c in res.checks) and res.all_pass
     md = document.report_document(res, figures=False).to_markdown()
     assert "# Identification of the logs in" in md and "(comparison)" in md and "FAIL" not in md
-    assert "Not in the directory: friction, static-friction, dynamic." in md
+    assert "Not in the directory: friction, static-friction, dynamic, presliding." in md
     assert "## What the logs showed" in md and "no warnings, nothing repaired" in md
 
 

@@ -1,0 +1,102 @@
+"""The pre-sliding stiffness σ_0 from a slow torque ramp below breakaway, on the simulated rack."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from dualmotor_cli.cli.identify import app
+from dualmotor_cli.identify import IdentificationError
+from dualmotor_cli.identify.presliding import (
+    chain_stiffness_n_per_um,
+    identify_presliding,
+    sigma0_from_chain_n_per_um,
+    simulate_presliding_log,
+)
+from dualmotor_cli.identify.profile import rack_profile
+from dualmotor_cli.logs import write_raw_log
+
+#: experiments/uncertainty.yaml's σ_0 range [N/um] (log-uniform): its ends and points between, a decade in three
+SIGMA0_RANGE = (1.0, 2.154, 4.642, 10.0, 21.54, 46.42, 100.0)
+
+
+def _sigma0(rack, sigma0, **kw):
+    r = dataclasses.replace(rack, friction_presliding_stiffness_n_per_um=sigma0, **kw)
+    return r, identify_presliding(simulate_presliding_log(r), rack=r)
+
+
+def test_the_default_rack_gives_its_sigma0_back_and_a_profile_takes_it(rack):
+    res = identify_presliding(simulate_presliding_log(rack), rack=rack)
+    v = res.values
+    assert v["presliding_stiffness_n_per_um"] == pytest.approx(rack.friction_presliding_stiffness_n_per_um, rel=0.05)
+    assert v["presliding_ramps"] == 6 and not res.warnings  # three cycles up and down, elastic throughout
+    assert v["presliding_peak_force_n"] < 0.5 * rack.friction_coulomb_n  # below the smallest elastic limit
+    prof = rack_profile({"presliding": res}, rack)["friction_presliding_stiffness_n_per_um"]
+    assert prof.identified and prof.value == pytest.approx(v["presliding_stiffness_n_per_um"], rel=1e-3)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("zeta", [0.1, 2.0])  # the bristle damping's range: the lag must not bias the slope
+def test_sigma0_within_15_pct_across_the_uncertainty_range(rack, zeta):
+    for sigma0 in SIGMA0_RANGE:
+        _, res = _sigma0(rack, sigma0, friction_presliding_damping_ratio=zeta)
+        assert res.values["presliding_stiffness_n_per_um"] == pytest.approx(sigma0, rel=0.15), sigma0
+
+
+def test_the_chain_stiffness_is_the_closed_form_of_the_meshes_in_series(rack):
+    # a soft mesh and 20 % of the friction on the motors: the motors' bristles behind the meshes stiffen what the
+    # cart's encoder sees by f_c f_m σ_0 / k_m = 0.8 x 0.1 x 100 / 10 = 80 %
+    r, res = _sigma0(rack, 100.0, friction_rail_fraction=0.8, mesh_stiffness_n_per_um=10.0)
+    chain = res.values["presliding_chain_stiffness_n_per_um"]
+    assert chain == pytest.approx(chain_stiffness_n_per_um(100.0, 0.8, 10.0), rel=0.08)
+    assert chain > 1.6 * 100.0
+    assert res.values["presliding_stiffness_n_per_um"] == pytest.approx(100.0, rel=0.15)
+    assert any("stiffen the chain" in w for w in res.warnings)
+
+
+def test_sigma0_from_the_chain_inverts_the_closed_form():
+    for sigma0 in SIGMA0_RANGE:
+        for fc, km in ((1.0, 22.87), (0.9851, 22.87), (0.8, 10.0)):
+            s = chain_stiffness_n_per_um(sigma0, fc, km)
+            assert sigma0_from_chain_n_per_um(s, fc, km) == pytest.approx(sigma0, rel=1e-12)
+
+
+def test_a_ramp_across_breakaway_and_a_log_without_a_ramp_are_refused(rack):
+    # 2 x 75 permille x 0.388 N = 58 N > the 55.5 N breakaway: the cart slides
+    with pytest.raises(IdentificationError, match="slid at t = .* crossed breakaway"):
+        identify_presliding(simulate_presliding_log(rack, peak_permille=75.0), rack=rack)
+    flat = simulate_presliding_log(rack, cycles=0)  # preload up and down only: 4 permille, no ramp to fit
+    with pytest.raises(IdentificationError, match="no slow ramp"):
+        identify_presliding(flat, rack=rack)
+    one = simulate_presliding_log(rack).assign(tau_m2_ref=0)
+    with pytest.raises(IdentificationError, match="references differ"):
+        identify_presliding(one, rack=rack)
+
+
+def test_creep_near_breakaway_is_a_warning(rack):
+    # 2 x 60 permille = 46.6 N: beyond the elastic limit the bristles flow, the cart does not come back
+    res = identify_presliding(simulate_presliding_log(rack, peak_permille=60.0), rack=rack)
+    assert any("crept" in w for w in res.warnings)
+
+
+@pytest.mark.parametrize("peak", [75.0, None])
+def test_the_cli_refuses_in_one_line_with_exit_2_and_writes_nothing(rack, tmp_path, peak):
+    log = simulate_presliding_log(rack, peak_permille=peak) if peak else simulate_presliding_log(rack, cycles=0)
+    p = write_raw_log(log, tmp_path / "presliding.csv")
+    out = tmp_path / "out"
+    r = CliRunner().invoke(app, ["presliding", "--from-log", str(p), "--out", str(out), "--no-figures"])
+    assert r.exit_code == 2, r.output
+    lines = [ln for ln in r.output.splitlines() if ln.strip()]
+    text = " ".join(r.output.split())
+    assert len(lines) <= 3 and "Traceback" not in r.output  # one line, wrapped by the terminal at most
+    assert ("crossed breakaway" in text) if peak else ("no slow ramp" in text)
+    assert not out.exists()
+
+
+def test_the_force_is_the_sum_of_both_references(rack):
+    res = identify_presliding(simulate_presliding_log(rack), rack=rack)
+    d = res.processed
+    np.testing.assert_allclose(d["force_n"], 0.388 * (d["tau_m1_ref_permille"] + d["tau_m2_ref_permille"]), rtol=2e-3)
