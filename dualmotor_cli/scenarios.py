@@ -23,6 +23,11 @@ the start and end times are shifted by independent uniform draws in ±``timing_j
 scaled by 1 + draws in ±``rise_jitter_fraction``: repetition k is ``--set scenario.seed=k``.  The draws are made by
 :func:`effective_scenario`; ``seed: null`` means no jitter.  The configuration keeps the nominal values; the
 effective ones are reported in the run's metrics (``scenario_*``).
+
+**Open-loop torques** (section ``open_loop``, :class:`OpenLoopParams`; ``kind: none`` by default).  An
+identification experiment drives the motors with torque references of its own instead of the controller's:
+``torque_ramp`` is the presliding experiment's slow ramp below breakaway (:func:`open_loop_torque_permille`; the
+analysis is :mod:`dualmotor_cli.identify.presliding`).
 """
 
 from __future__ import annotations
@@ -37,6 +42,7 @@ from .defaults import from_yaml, param
 
 PROFILES = ("trapezoid", "half_sine")
 RELATIVE = ("auto", "none", "same", "opposite")
+OPEN_LOOP_KINDS = ("none", "torque_ramp")
 
 
 @dataclass(frozen=True)
@@ -153,3 +159,59 @@ def relative_case(sc: ScenarioParams, strategy_params) -> str:
 def with_force_sign(sc: ScenarioParams, sign: float) -> ScenarioParams:
     """``sc`` with ``force_n`` given the sign ``sign`` (+1 or -1)."""
     return dataclasses.replace(sc, force_n=math.copysign(abs(sc.force_n), sign))
+
+
+@dataclass(frozen=True)
+@from_yaml("open_loop")
+class OpenLoopParams:
+    """Torque references that replace the controller's (an identification experiment run open loop)."""
+
+    kind: str = param("", "none: the controller drives; torque_ramp: the presliding ramp", choices=OPEN_LOOP_KINDS)
+    preload_permille: float = param("permille", "each motor's torque the ramp starts and ends at (flanks closed)",
+                                    min=0, max=1000)  # fmt: skip
+    peak_permille: float = param("permille", "each motor's torque at the top of a ramp", min=0, max=1000)
+    ramp_s: float = param("s", "time from preload to peak (and back)", gt=0)
+    hold_s: float = param("s", "hold at the peak and at the preload", min=0)
+    cycles: int = param("", "ramps up and down", min=0, max=1000)
+    sign: int = param("", "direction the motors push (the default rack's pinions start on the +1 flanks)",
+                      choices=(-1, 1))  # fmt: skip
+
+    def __post_init__(self):
+        if self.peak_permille < self.preload_permille:
+            raise ValueError("peak_permille must be at least preload_permille (the ramp rises from the preload)")
+
+
+def open_loop_torque_permille(op: OpenLoopParams, n: int | None = None) -> np.ndarray | None:
+    """(N, 2) torque references of an open-loop experiment (None for ``kind: none``), 1 ms samples.
+
+    ``torque_ramp``: both motors alike, 0 for 0.5 s, up to the preload over 1 s, held 1 s, ``cycles`` x (up to
+    the peak over ``ramp_s``, held ``hold_s``, down to the preload, held), down to 0 over 1 s, 0 for 0.5 s; the sign
+    ``sign``.  With ``n`` the array has ``n`` rows: cut, or held at 0 after the profile's end.
+    """
+    if op.kind == "none":
+        return None
+    h = 1e-3
+
+    def ramp(a, b, t_s):
+        k = int(round(t_s / h))
+        return a + (b - a) * np.arange(1, k + 1) / k
+
+    def hold(v, t_s):
+        return np.full(int(round(t_s / h)), float(v))
+
+    pre, peak = float(op.preload_permille), float(op.peak_permille)
+    parts = [hold(0.0, 0.5), ramp(0.0, pre, 1.0), hold(pre, 1.0)]
+    for _ in range(op.cycles):
+        parts += [ramp(pre, peak, op.ramp_s), hold(peak, op.hold_s), ramp(peak, pre, op.ramp_s), hold(pre, op.hold_s)]
+    parts += [ramp(pre, 0.0, 1.0), hold(0.0, 0.5)]
+    tau = float(op.sign) * np.concatenate(parts)
+    if n is not None:
+        tau = np.concatenate([tau[:n], np.zeros(max(n - tau.size, 0))])
+    return np.column_stack([tau, tau])
+
+
+def open_loop_duration_s(op: OpenLoopParams) -> float | None:
+    """How long :func:`open_loop_torque_permille`'s profile lasts [s] (None for ``kind: none``)."""
+    if op.kind == "none":
+        return None
+    return 4.0 + op.cycles * 2.0 * (op.ramp_s + op.hold_s)

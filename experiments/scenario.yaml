@@ -12,3 +12,21 @@ scenario:
   seed: null                        # repetition k: --set scenario.seed=k (null: no jitter)
   timing_jitter_s: 0.0
   rise_jitter_fraction: 0.0
+
+# Torque references that replace the controller's (dualmotor_cli/scenarios.py, OpenLoopParams): none by default.
+# torque_ramp is the presliding experiment (experiments/presliding.yaml, docs/identification.md): both motors alike,
+# a slow ramp between a preload and a peak held below breakaway.
+open_loop:
+  kind: none
+  # 4 permille a motor (3.1 N in all) exceeds a motor's own friction share (~0.4 N on the default rack) tenfold, so
+  # both pinions close onto their flanks, and stays far below the breakaway (55.5 N, section 4.4).
+  preload_permille: 4.0
+  # 20 permille a motor: 2 x 20 x 0.388 = 15.5 N, 0.42 of the Coulomb level 37 N (eq. 4.7), below the smallest
+  # elastic limit of experiments/uncertainty.yaml (0.5 F_C), so the bristles stay elastic (derived).
+  peak_permille: 20.0
+  # 8 permille/s a motor: slow against the bristle mode (>= 8 Hz at 1 N/um on 383 kg), so the cart follows the force
+  # quasi-statically; the analysis needs >= 2 permille/s (its rate window) and >= 0.5 s a ramp.
+  ramp_s: 2.0
+  hold_s: 0.3
+  cycles: 3
+  sign: 1                           # the default rack's pinions start on the +1 flanks (rack.initial_flank_m*)

@@ -16,6 +16,7 @@ simulation diverged.
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import time
 from pathlib import Path
@@ -113,9 +114,10 @@ def _run_one(experiment, config, sets, from_log, from_run, out, figures, exp_dir
             source = str(from_log)
             out = out or RESULTS_ROOT / f"{experiment}-log-{from_log.stem}"
         elif from_run is not None:
-            from ..run.runlog import run_raw_log
+            from ..run.runlog import read_run_rack, run_raw_log
 
             log = run_raw_log(from_run)
+            cfg = dataclasses.replace(cfg, rack=read_run_rack(from_run))  # the rack the run was simulated with
             source = str(from_run)
             out = out or RESULTS_ROOT / f"{experiment}-run-{from_run.name}"
         else:

@@ -27,6 +27,7 @@ class Section(StrEnum):
     trajectory = "trajectory"
     strategy = "strategy"
     scenario = "scenario"
+    open_loop = "open_loop"
     simulation = "simulation"
     analysis = "analysis"
 

@@ -11,12 +11,14 @@ limit |z| < z_ba = κ F_C / σ_0 (κ: ``friction_presliding_elastic_fraction``) 
 (ż = v) and the contact is a spring of stiffness f σ_0.  Unloading, and reloading up to the last turning point
 (Masing's rule), is elastic too.
 
-**Experiment.**  Open loop: both torque references equal, ramped slowly from rest to a small preload τ_pre (which
-takes both pinions onto their flanks), held, then ``cycles`` times up to τ_peak and back to τ_pre, and to zero at
-the end.  The force stays well below the elastic limit: 2 k_f τ_peak = 15.5 N at the default 20 permille a motor,
-0.42 of the Coulomb level F_C = 37 N, where the range of κ (0.5-0.9, ``experiments/uncertainty.yaml``) starts at
-0.5.  The linear encoder reads the cart's deflection (19.5 nm a tick: at σ_0 = 100 N/um a cycle spans ~7 ticks,
-and the fit over thousands of samples resolves a fraction of one).
+**Experiment** (``dualmotor run presliding``: ``experiments/presliding.yaml``, the ``open_loop`` section of
+``experiments/scenario.yaml``, :func:`dualmotor_cli.scenarios.open_loop_torque_permille`).  Open loop: both torque
+references equal, ramped slowly from rest to a small preload τ_pre (which takes both pinions onto their flanks),
+held, then ``cycles`` times up to τ_peak and back to τ_pre, and to zero at the end.  The force stays well below
+the elastic limit: 2 k_f τ_peak = 15.5 N at the default 20 permille a motor, 0.42 of the Coulomb level F_C = 37 N,
+where the range of κ (0.5-0.9, ``experiments/uncertainty.yaml``) starts at 0.5.  The linear encoder reads the
+cart's deflection (19.5 nm a tick: at σ_0 = 100 N/um a cycle spans ~7 ticks, and the fit over thousands of samples
+resolves a fraction of one).
 
 **What the ramp sees: the compliance chain.**  Quasi-statically (the ramp is slow against the bristle mode, ≥ 8 Hz
 at σ_0 = 1 N/um on 383 kg), each motor i pushes its pinion into its flank with k_f τ_i and carries its own
@@ -48,6 +50,7 @@ the line is no longer the bristles'.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -57,6 +60,7 @@ from ..constants import N_PER_PERMILLE
 from ..control.params import ControllerParams
 from ..logs import signals
 from ..rack.params import RackParams
+from ..scenarios import OpenLoopParams, open_loop_torque_permille
 from .common import Identification, refuse, simulate_raw
 from .signal import plot_envelope
 from .static_friction import DEFAULTS as BREAKAWAY
@@ -64,7 +68,6 @@ from .static_friction import DEFAULTS as BREAKAWAY
 __all__ = [
     "chain_stiffness_n_per_um",
     "identify_presliding",
-    "presliding_profile",
     "simulate_presliding_log",
     "sigma0_from_chain_n_per_um",
 ]
@@ -90,35 +93,6 @@ NEEDS = (
 )
 
 
-def presliding_profile(
-    *,
-    preload_permille: float = 4.0,
-    peak_permille: float = 20.0,
-    ramp_s: float = 2.0,
-    hold_s: float = 0.3,
-    cycles: int = 3,
-    sign: float = 1.0,
-) -> np.ndarray:
-    """(N, 2) torque commands, the same for both motors: 0 -> preload (1 s), held 1 s, ``cycles`` x (up to the peak
-    over ``ramp_s``, held ``hold_s``, down to the preload, held), then to 0 over 1 s (1 ms samples)."""
-    h = 1e-3
-
-    def ramp(a, b, t_s):
-        n = int(round(t_s / h))
-        return a + (b - a) * np.arange(1, n + 1) / n
-
-    def hold(v, t_s):
-        return np.full(int(round(t_s / h)), float(v))
-
-    pre, peak = float(preload_permille), float(peak_permille)
-    parts = [hold(0.0, 0.5), ramp(0.0, pre, 1.0), hold(pre, 1.0)]
-    for _ in range(int(cycles)):
-        parts += [ramp(pre, peak, ramp_s), hold(peak, hold_s), ramp(peak, pre, ramp_s), hold(pre, hold_s)]
-    parts += [ramp(pre, 0.0, 1.0), hold(0.0, 0.5)]
-    tau = float(np.sign(sign) or 1.0) * np.concatenate(parts)
-    return np.column_stack([tau, tau])
-
-
 def simulate_presliding_log(
     rack: RackParams | None = None,
     controller: ControllerParams | None = None,
@@ -127,10 +101,14 @@ def simulate_presliding_log(
     **profile,
 ) -> pd.DataFrame:
     """The ramp on the simulated rack (open-loop torques), pushing the way both pinions start in contact
-    (``rack.initial_flank_m1``), so that no gap is crossed; ``profile``: :func:`presliding_profile`'s options."""
+    (``rack.initial_flank_m1``), so that no gap is crossed.
+
+    ``profile`` overrides fields of :class:`~dualmotor_cli.scenarios.OpenLoopParams`, whose defaults are the
+    ``open_loop`` section of ``experiments/scenario.yaml`` (what ``dualmotor run presliding`` runs).
+    """
     rack = rack or RackParams()
-    profile.setdefault("sign", float(rack.initial_flank_m1))
-    over = presliding_profile(**profile)
+    profile.setdefault("sign", int(rack.initial_flank_m1))
+    over = open_loop_torque_permille(dataclasses.replace(OpenLoopParams(), kind="torque_ramp", **profile))
     raw, _ = simulate_raw(rack, controller or ControllerParams(), over.shape[0], tau_override_permille=over,
                           substeps=substeps)  # fmt: skip
     return raw

@@ -23,7 +23,7 @@ from ..rack.params import RackParams
 # run needs them: resolving a configuration (``dualmotor list parameters rack``, the CLI's option checks) must
 # not pay for them (numpy alone takes 0.2 s to import, numba with scipy a second).
 if TYPE_CHECKING:
-    from ..scenarios import ScenarioParams
+    from ..scenarios import OpenLoopParams, ScenarioParams
     from ..trajectories import TrajectorySpec
 
 
@@ -145,6 +145,12 @@ def _validate_scenario(data: Mapping, prefix: str, provenance):
     return cfgmod.validate_section(data, ScenarioParams, prefix=prefix, provenance=provenance)
 
 
+def _validate_open_loop(data: Mapping, prefix: str, provenance):
+    from ..scenarios import OpenLoopParams
+
+    return cfgmod.validate_section(data, OpenLoopParams, prefix=prefix, provenance=provenance)
+
+
 #: Section -> its frozen dataclass, or a validator ``(data, prefix, provenance) -> instance`` (strategy: by its
 #: name; controller: preset applied; trajectory, scenario: their modules, which need numpy, imported on use).
 SCHEMA = {
@@ -153,6 +159,7 @@ SCHEMA = {
     "trajectory": _validate_trajectory,
     "strategy": _validate_strategy,
     "scenario": _validate_scenario,
+    "open_loop": _validate_open_loop,
     "simulation": SimulationParams,
     "analysis": AnalysisParams,
 }
@@ -170,12 +177,14 @@ class RunConfig:
     scenario: ScenarioParams
     simulation: SimulationParams
     analysis: AnalysisParams = AnalysisParams()
+    open_loop: OpenLoopParams | None = None  # None or kind none: the controller drives
 
     def plain(self) -> dict:
         """The resolved configuration as plain YAML-able data (what ``config.yaml`` holds).
 
         The ``analysis`` section (which metrics are computed, not how the rack moves) is included only when it
-        differs from its defaults, so runs without one keep their configuration and hash.  Computed once (the
+        differs from its defaults, and ``open_loop`` only when it drives the motors, so runs without either keep
+        their configuration and hash.  Computed once (the
         configuration is frozen; a sweep asked for it three times a run, for the hash, the worker's
         ``config.yaml`` and the summary): the dict returned is shared, not to be modified.
         """
@@ -192,6 +201,8 @@ class RunConfig:
         }
         if self.analysis != AnalysisParams():
             out["analysis"] = cfgmod.to_plain(self.analysis)
+        if self.open_loop is not None and self.open_loop.kind != "none":  # runs without keep their hash
+            out["open_loop"] = cfgmod.to_plain(self.open_loop)
         self.__dict__["_plain"] = out  # beside the frozen fields: not compared, not in repr, pickled with it
         return out
 

@@ -27,8 +27,13 @@ from .config import RunConfig
 def end_of_motion_warning(cfg: RunConfig) -> str | None:
     """A one-line warning if the run ends before its trajectory does (the metrics then describe a motion cut
     short: no settling, a large final error), else None."""
+    from ..scenarios import open_loop_duration_s
     from ..trajectories import trajectory_end_s
 
+    open_s = None if cfg.open_loop is None else open_loop_duration_s(cfg.open_loop)
+    if open_s is not None and cfg.simulation.duration_s < open_s:
+        return (f"the run ends before its open-loop torques do: simulation.duration_s = "
+                f"{cfg.simulation.duration_s:g} s, the {cfg.open_loop.kind} profile lasts {open_s:.6g} s")  # fmt: skip
     end_s = trajectory_end_s(cfg.trajectory)
     if end_s is not None and cfg.simulation.duration_s < end_s:
         return (
@@ -64,10 +69,11 @@ def trajectory_array(samples) -> np.ndarray:
 
 
 def _prepare_core(cfg: RunConfig, traj: np.ndarray, f_ext: np.ndarray) -> PreparedRun:
-    from ..scenarios import force_sign
+    from ..scenarios import force_sign, open_loop_torque_permille
     from ..sim import prepare
     from ..strategies import get_strategy
 
+    over = None if cfg.open_loop is None else open_loop_torque_permille(cfg.open_loop, traj.shape[0])
     return prepare(
         rack_numeric(cfg.rack),
         controller_numeric(cfg.controller),
@@ -75,6 +81,7 @@ def _prepare_core(cfg: RunConfig, traj: np.ndarray, f_ext: np.ndarray) -> Prepar
         cfg.strategy.params,
         traj,
         f_ext_n=f_ext,
+        tau_override_permille=over,
         substeps=cfg.simulation.substeps,
         f_sign=force_sign(cfg.scenario),
     )

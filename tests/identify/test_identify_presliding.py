@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
@@ -100,3 +101,46 @@ def test_the_force_is_the_sum_of_both_references(rack):
     res = identify_presliding(simulate_presliding_log(rack), rack=rack)
     d = res.processed
     np.testing.assert_allclose(d["force_n"], 0.388 * (d["tau_m1_ref_permille"] + d["tau_m2_ref_permille"]), rtol=2e-3)
+
+
+@pytest.mark.slow
+def test_dualmotor_run_presliding_is_the_same_experiment_and_its_run_is_identified(tmp_path):
+    from dualmotor_cli import run as runner
+    from dualmotor_cli.scenarios import open_loop_duration_s, open_loop_torque_permille
+
+    cfg = runner.resolve("presliding")
+    assert cfg.open_loop.kind == "torque_ramp" and cfg.trajectory.kind == "hold"
+    tau = open_loop_torque_permille(cfg.open_loop)
+    assert tau.shape[0] == pytest.approx(1000 * open_loop_duration_s(cfg.open_loop))
+    assert cfg.simulation.duration_s >= open_loop_duration_s(cfg.open_loop)
+    assert np.max(tau) == cfg.open_loop.peak_permille and np.all(tau[:, 0] == tau[:, 1])
+    # the ramp `identify presliding` simulates is the experiment's, sample for sample
+    log = simulate_presliding_log(cfg.rack, cfg.controller)
+    assert np.all(np.abs(log["tau_m1_ref"].to_numpy()[: len(tau)] - tau[:, 0]) <= 0.5)  # INT permille (table 2.1)
+    res = runner.run_experiment("presliding", out_root=tmp_path, figure=False)
+    r = CliRunner().invoke(app, ["presliding", "--from-run", str(res.path), "--out", str(tmp_path / "id"),
+                                 "--no-figures"])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    got = json.loads((tmp_path / "id" / "identified.json").read_text())
+    assert got["presliding_stiffness_n_per_um"] == pytest.approx(cfg.rack.friction_presliding_stiffness_n_per_um,
+                                                                 rel=0.05)  # fmt: skip
+
+
+def test_runs_without_open_loop_keep_their_configuration():
+    from dualmotor_cli import run as runner
+
+    cfg = runner.resolve("step")
+    assert cfg.open_loop.kind == "none" and "open_loop" not in cfg.plain()
+    assert "open_loop" in runner.resolve("presliding").plain()
+
+
+@pytest.mark.parametrize(
+    ("key", "words"),
+    [("open_loop.kind=push", "open_loop.kind: must be one of"), ("open_loop.sign=2", "open_loop.sign"),
+     ("open_loop.peak_permille=2", "peak_permille must be at least preload_permille")],
+)  # fmt: skip
+def test_bad_open_loop_keys_are_one_line_and_exit_2(tmp_path, key, words):
+    from dualmotor_cli.cli import app as root
+
+    r = CliRunner().invoke(root, ["run", "presliding", "--set", key, "--out", str(tmp_path / "o")])
+    assert r.exit_code == 2 and words in " ".join(r.output.split()) and not (tmp_path / "o").exists()
