@@ -32,7 +32,8 @@ line of slope
     S = dF / dx_c = σ_0 (1 + f_c f_m σ_0 / k_m),
 
 the *chain stiffness* the fit measures: the motors' share of the bristles sits behind the meshes in series and
-stiffens what the cart's encoder sees.  σ_0 is the positive root of that quadratic, with f_c and k_m of the
+stiffens what the cart's encoder sees (with the gearbox's compliance on, k_m is the mesh and the gearbox in
+series: the motor's friction acts on the rotor).  σ_0 is the positive root of that quadratic, with f_c and k_m of the
 configuration's rack (neither is identified; on the default rack the correction is 3 % at σ_0 = 100 N/um, at the
 corner f_c = 0.8, k_m = 10 N/um of ``experiments/uncertainty.yaml`` it would be 80 %, so a wrong f_c or k_m
 biases σ_0 there).  The bristle damping σ_1 adds σ_1 Ḟ / S² of lag, a constant offset along a ramp of constant
@@ -68,6 +69,7 @@ from .static_friction import DEFAULTS as BREAKAWAY
 __all__ = [
     "chain_stiffness_n_per_um",
     "identify_presliding",
+    "series_stiffness_n_per_um",
     "simulate_presliding_log",
     "sigma0_from_chain_n_per_um",
 ]
@@ -118,6 +120,15 @@ def chain_stiffness_n_per_um(sigma0_n_per_um, rail_fraction: float, mesh_n_per_u
     """S = σ_0 (1 + f_c f_m σ_0 / k_m): the stiffness the cart's encoder sees under both motors (module docstring)."""
     f_m = 0.5 * (1.0 - rail_fraction)
     return sigma0_n_per_um * (1.0 + rail_fraction * f_m * sigma0_n_per_um / mesh_n_per_um)
+
+
+def series_stiffness_n_per_um(rack: RackParams) -> float:
+    """k_m of the chain: the mesh, in series with the gearbox when its compliance is on (the motor's friction acts
+    on the rotor, :mod:`dualmotor_cli.rack.gearbox`)."""
+    k = rack.mesh_stiffness_n_per_um
+    if rack.gearbox_compliance_enabled:
+        k = 1.0 / (1.0 / k + 1.0 / rack.gearbox_stiffness_n_per_um)
+    return float(k)
 
 
 def sigma0_from_chain_n_per_um(chain_n_per_um: float, rail_fraction: float, mesh_n_per_um: float) -> float:
@@ -231,7 +242,8 @@ def identify_presliding(
         raise refuse(f"the cart's deflection does not follow the force (slope {coef[0]:.3g} um/N)", NEEDS, source)
     chain = float(1.0 / coef[0])
     resid = x_um[all_idx] - design @ coef
-    sigma0 = sigma0_from_chain_n_per_um(chain, rack.friction_rail_fraction, rack.mesh_stiffness_n_per_um)
+    k_series = series_stiffness_n_per_um(rack)
+    sigma0 = sigma0_from_chain_n_per_um(chain, rack.friction_rail_fraction, k_series)
     table = pd.DataFrame(rows)
     warnings: list[str] = []
     each = table["chain_stiffness_n_per_um"].to_numpy()
@@ -249,7 +261,7 @@ def identify_presliding(
     if correction > 0.1:
         warnings.append(f"the motors' bristles behind the meshes stiffen the chain by {100 * correction:.0f} %: σ_0 "
                         f"rests on the configuration's rail fraction {rack.friction_rail_fraction:g} and mesh "
-                        f"stiffness {rack.mesh_stiffness_n_per_um:g} N/um")  # fmt: skip
+                        f"(and gearbox) stiffness {k_series:.4g} N/um")  # fmt: skip
     values = {
         "presliding_stiffness_n_per_um": sigma0,
         "presliding_chain_stiffness_n_per_um": chain,
@@ -259,7 +271,7 @@ def identify_presliding(
         "presliding_peak_force_n": float(np.max(np.abs(force_n))),
         "presliding_creep_um": drift_um,
         "presliding_rail_fraction": float(rack.friction_rail_fraction),
-        "presliding_mesh_stiffness_n_per_um": float(rack.mesh_stiffness_n_per_um),
+        "presliding_series_stiffness_n_per_um": float(k_series),
     }
     processed = pd.DataFrame(
         {

@@ -222,8 +222,8 @@ def rack_profile(results: Mapping[str, Identification], base: RackParams | None 
         out["friction_presliding_stiffness_n_per_um"] = ProfileValue(
             _g(v["presliding_stiffness_n_per_um"], 4), True,
             f"{_src(results, 'presliding')}: chain stiffness {v['presliding_chain_stiffness_n_per_um']:.4g} N/um "
-            f"less the motors' bristles behind meshes of {v['presliding_mesh_stiffness_n_per_um']:g} N/um (rail "
-            f"fraction {v['presliding_rail_fraction']:g})",
+            f"less the motors' bristles behind {v['presliding_series_stiffness_n_per_um']:.4g} N/um of mesh (and "
+            f"gearbox), rail fraction {v['presliding_rail_fraction']:g}",
         )  # fmt: skip
     for f in dataclasses.fields(RackParams):
         if f.name not in out:
