@@ -308,7 +308,7 @@ def identify_logs(
     results = analyse_logs(read_logs(directory, log_format=log_format, channels=channels, repair=repair),
                            cfg.controller, cfg.rack)  # fmt: skip
     identified = identified_values(results)
-    checks = [{**c, "pass": None} for c in calibration_checks(identified)]
+    checks = [{**c, "pass": None} for c in calibration_checks(identified, rack=cfg.rack)]
     res = AllResult(results, identified, checks, command=command, mode="logs", source=f"the logs in {directory}")
     if write_rack is not None or write_controller is not None:
         res.profiles = write_profiles(results, cfg.rack, rack_path=write_rack, controller_path=write_controller,

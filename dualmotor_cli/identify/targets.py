@@ -56,7 +56,8 @@ def calibration_checks(identified: dict, reference: dict | None = None, *, rack=
     """Each identified value beside the thesis's value and the tolerance of ``calibration_targets``.
 
     Rows with ``tolerance_pct = None`` are shown for comparison only (the thesis's other coefficients).  The thesis
-    reports no pre-sliding: σ_0 is checked against ``rack``'s own (the simulated rack's; no row without it).
+    reports no pre-sliding: σ_0 is checked against ``rack``'s own (the configuration's: on the simulated rack the
+    rack that was identified, for a rack's logs the base it is compared with; no row without it).
     """
     ref = reference or thesis_reference()
     tg = calibration_targets(ref)
@@ -112,7 +113,7 @@ def calibration_checks(identified: dict, reference: dict | None = None, *, rack=
         t = tg["presliding_stiffness"]
         rows.append(_check("pre-sliding stiffness σ_0", identified["presliding_stiffness_n_per_um"],
                            rack.friction_presliding_stiffness_n_per_um, t["tolerance_pct"], "N/µm",
-                           "against the simulated rack's own σ_0: the thesis reports none"))  # fmt: skip
+                           "against the configuration's rack: the thesis reports none"))  # fmt: skip
     return rows
 
 
