@@ -65,12 +65,11 @@ def test_each_identification_meets_its_calibration_tolerance_on_a_noisy_log(clea
     log, info = check_raw_log(noisy, repair=True)
     assert len(info.repairs) == 6
     res = analyse(experiment, log, controller=cfg.controller)
-    checks = [
-        c for c in targets.calibration_checks(pipeline.identified_values({experiment: res})) if c["pass"] is not None
-    ]
+    identified = pipeline.identified_values({experiment: res})
+    checks = [c for c in targets.calibration_checks(identified, rack=cfg.rack) if c["pass"] is not None]
     assert checks and all(c["pass"] for c in checks), checks
     # and the noise moved the result by little against the clean log's (well inside the tolerance)
     ref = pipeline.identified_values({experiment: analyse(experiment, logs[experiment], controller=cfg.controller)})
     for c in checks:
-        clean_row = next(r for r in targets.calibration_checks(ref) if r["quantity"] == c["quantity"])
+        clean_row = next(r for r in targets.calibration_checks(ref, rack=cfg.rack) if r["quantity"] == c["quantity"])
         assert abs(c["deviation_pct"] - clean_row["deviation_pct"]) < 0.25 * c["tolerance_pct"], (c, clean_row)

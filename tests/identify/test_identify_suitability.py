@@ -18,6 +18,7 @@ NEEDS = {
     "static-friction": "needs motor 2's reference at zero",
     "dynamic": "the dynamic feed-forward off",
     "top-speed": "needs both torque references at the same full torque",
+    "presliding": "needs both torque references equal, ramped slowly",
 }
 
 
