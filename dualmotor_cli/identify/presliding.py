@@ -33,7 +33,8 @@ line of slope
 
 the *chain stiffness* the fit measures: the motors' share of the bristles sits behind the meshes in series and
 stiffens what the cart's encoder sees (with the gearbox's compliance on, k_m is the mesh and the gearbox in
-series: the motor's friction acts on the rotor).  σ_0 is the positive root of that quadratic, with f_c and k_m of the
+series: the motor's friction acts on the rotor; with the motors' own friction on, f_m is a motor's share of the
+breakaway, whose share of σ_0 it is).  σ_0 is the positive root of that quadratic, with f_c and k_m of the
 configuration's rack (neither is identified; on the default rack the correction is 3 % at σ_0 = 100 N/um, at the
 corner f_c = 0.8, k_m = 10 N/um of ``experiments/uncertainty.yaml`` it would be 80 %, so a wrong f_c or k_m
 biases σ_0 there).  The bristle damping σ_1 adds σ_1 Ḟ / S² of lag, a constant offset along a ramp of constant
@@ -69,6 +70,7 @@ from .static_friction import DEFAULTS as BREAKAWAY
 __all__ = [
     "chain_stiffness_n_per_um",
     "identify_presliding",
+    "motor_bristle_share",
     "series_stiffness_n_per_um",
     "simulate_presliding_log",
     "sigma0_from_chain_n_per_um",
@@ -116,10 +118,19 @@ def simulate_presliding_log(
     return raw
 
 
-def chain_stiffness_n_per_um(sigma0_n_per_um, rail_fraction: float, mesh_n_per_um: float):
-    """S = σ_0 (1 + f_c f_m σ_0 / k_m): the stiffness the cart's encoder sees under both motors (module docstring)."""
-    f_m = 0.5 * (1.0 - rail_fraction)
-    return sigma0_n_per_um * (1.0 + rail_fraction * f_m * sigma0_n_per_um / mesh_n_per_um)
+def chain_stiffness_n_per_um(sigma0_n_per_um, motor_share: float, mesh_n_per_um: float):
+    """S = σ_0 (1 + f_c f_m σ_0 / k_m), f_c = 1 - 2 f_m: the stiffness the cart's encoder sees under both motors
+    (module docstring); ``motor_share`` is f_m (:func:`motor_bristle_share`)."""
+    return sigma0_n_per_um * (1.0 + (1.0 - 2.0 * motor_share) * motor_share * sigma0_n_per_um / mesh_n_per_um)
+
+
+def motor_bristle_share(rack: RackParams) -> float:
+    """f_m, each motor's share of σ_0: its share of the friction, or with the motors' own friction on
+    (:mod:`dualmotor_cli.rack.motor_friction`) its share of the breakaway, r (1 - f) F_C / (2 F_S)."""
+    f_m = 0.5 * (1.0 - rack.friction_rail_fraction)
+    if rack.motor_friction_enabled and rack.friction_breakaway_n > 0:
+        f_m *= rack.motor_friction_stiction_ratio * rack.friction_coulomb_n / rack.friction_breakaway_n
+    return float(f_m)
 
 
 def series_stiffness_n_per_um(rack: RackParams) -> float:
@@ -131,9 +142,9 @@ def series_stiffness_n_per_um(rack: RackParams) -> float:
     return float(k)
 
 
-def sigma0_from_chain_n_per_um(chain_n_per_um: float, rail_fraction: float, mesh_n_per_um: float) -> float:
-    """σ_0 from the chain stiffness S: the positive root of (f_c f_m / k_m) σ_0² + σ_0 - S = 0."""
-    a = rail_fraction * 0.5 * (1.0 - rail_fraction) / mesh_n_per_um
+def sigma0_from_chain_n_per_um(chain_n_per_um: float, motor_share: float, mesh_n_per_um: float) -> float:
+    """σ_0 from the chain stiffness S: the positive root of (f_c f_m / k_m) σ_0² + σ_0 - S = 0, f_c = 1 - 2 f_m."""
+    a = (1.0 - 2.0 * motor_share) * motor_share / mesh_n_per_um
     if a <= 0.0:
         return float(chain_n_per_um)
     return float(2.0 * chain_n_per_um / (1.0 + math.sqrt(1.0 + 4.0 * a * chain_n_per_um)))  # no cancellation
@@ -243,7 +254,8 @@ def identify_presliding(
     chain = float(1.0 / coef[0])
     resid = x_um[all_idx] - design @ coef
     k_series = series_stiffness_n_per_um(rack)
-    sigma0 = sigma0_from_chain_n_per_um(chain, rack.friction_rail_fraction, k_series)
+    f_m = motor_bristle_share(rack)
+    sigma0 = sigma0_from_chain_n_per_um(chain, f_m, k_series)
     table = pd.DataFrame(rows)
     warnings: list[str] = []
     each = table["chain_stiffness_n_per_um"].to_numpy()
@@ -271,6 +283,7 @@ def identify_presliding(
         "presliding_peak_force_n": float(np.max(np.abs(force_n))),
         "presliding_creep_um": drift_um,
         "presliding_rail_fraction": float(rack.friction_rail_fraction),
+        "presliding_motor_share": f_m,
         "presliding_series_stiffness_n_per_um": float(k_series),
     }
     processed = pd.DataFrame(

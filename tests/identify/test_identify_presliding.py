@@ -52,7 +52,7 @@ def test_the_chain_stiffness_is_the_closed_form_of_the_meshes_in_series(rack):
     # cart's encoder sees by f_c f_m σ_0 / k_m = 0.8 x 0.1 x 100 / 10 = 80 %
     r, res = _sigma0(rack, 100.0, friction_rail_fraction=0.8, mesh_stiffness_n_per_um=10.0)
     chain = res.values["presliding_chain_stiffness_n_per_um"]
-    assert chain == pytest.approx(chain_stiffness_n_per_um(100.0, 0.8, 10.0), rel=0.08)
+    assert chain == pytest.approx(chain_stiffness_n_per_um(100.0, 0.1, 10.0), rel=0.08)
     assert chain > 1.6 * 100.0
     assert res.values["presliding_stiffness_n_per_um"] == pytest.approx(100.0, rel=0.15)
     assert any("stiffen the chain" in w for w in res.warnings)
@@ -60,9 +60,9 @@ def test_the_chain_stiffness_is_the_closed_form_of_the_meshes_in_series(rack):
 
 def test_sigma0_from_the_chain_inverts_the_closed_form():
     for sigma0 in SIGMA0_RANGE:
-        for fc, km in ((1.0, 22.87), (0.9851, 22.87), (0.8, 10.0)):
-            s = chain_stiffness_n_per_um(sigma0, fc, km)
-            assert sigma0_from_chain_n_per_um(s, fc, km) == pytest.approx(sigma0, rel=1e-12)
+        for fm, km in ((0.0, 22.87), (0.00745, 22.87), (0.1, 10.0)):
+            s = chain_stiffness_n_per_um(sigma0, fm, km)
+            assert sigma0_from_chain_n_per_um(s, fm, km) == pytest.approx(sigma0, rel=1e-12)
 
 
 def test_a_ramp_across_breakaway_and_a_log_without_a_ramp_are_refused(rack):
