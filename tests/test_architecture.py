@@ -34,7 +34,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("logs",),  # a rack's logs: raw logs, TwinCAT exports
     ("run",),  # one run end to end, its directory, a sweep's results log
     ("identify",),  # identification of the rack, replay
-    ("chapter6",),  # the thesis's report
+    ("chapter6", "plc"),  # the thesis's report; the live PLC link (ADS: push, record, the twin as a PLC)
     ("studies",),  # many runs: ensembles, sweeps, tuning, calibration, sensitivity, bench
     ("cli",),  # Typer only
 )
