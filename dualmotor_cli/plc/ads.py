@@ -35,7 +35,6 @@ ADS_ERRORS = {
     0x705: "invalid size",
     0x710: "symbol not found",
     0x745: "timeout elapsed",
-    1861: "timeout elapsed",
 }
 
 
@@ -138,7 +137,9 @@ def parse_net_id(ams_net_id: str) -> str:
 
 
 @contextlib.contextmanager
-def connect(ams_net_id: str, ip: str | None = None, *, ams_port: int = 851, timeout_s: float = 2.0) -> Iterator[PlcLink]:
+def connect(
+    ams_net_id: str, ip: str | None = None, *, ams_port: int = 851, timeout_s: float = 2.0
+) -> Iterator[PlcLink]:
     """Open a connection and check that the PLC answers (its ADS state) within ``timeout_s``.
 
     Raises

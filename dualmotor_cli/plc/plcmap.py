@@ -56,7 +56,9 @@ class IecType:
 def _int(name: str, code: str) -> IecType:
     bits = 8 * struct.calcsize(code)
     signed = code.islower()
-    return IecType(name, code, True, -(2 ** (bits - 1)) if signed else 0, 2 ** (bits - 1) - 1 if signed else 2**bits - 1)
+    return IecType(
+        name, code, True, -(2 ** (bits - 1)) if signed else 0, 2 ** (bits - 1) - 1 if signed else 2**bits - 1
+    )
 
 
 #: The elementary types a map may name (IEC 61131-3; TwinCAT's sizes).
@@ -196,7 +198,9 @@ def _entry(value, key: str, src: str, fields: set[str]) -> dict:
     if isinstance(value, str):
         value = {"type": value}
     if not isinstance(value, dict):
-        raise ConfigError(f"expected a mapping {{symbol, type, ...}} or a type name, got {value!r}", key=key, source=src)
+        raise ConfigError(
+            f"expected a mapping {{symbol, type, ...}} or a type name, got {value!r}", key=key, source=src
+        )
     for k in value:
         if k not in fields:
             raise ConfigError(f"unknown key {k!r} (known: {', '.join(sorted(fields))})", key=f"{key}.{k}", source=src)

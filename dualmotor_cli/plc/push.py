@@ -99,7 +99,7 @@ def check_fit(p: Parameter, value, source: str) -> float | int | bool:
     slack = 1e-9 * max(1.0, abs(float(value)))  # decimal scales (0.001) are not exact in binary
     if t.integer and lost > p.resolution + slack:
         raise refuse(f"{value!r} is stored as {new} {p.unit} in {t.name} {p.symbol}: it would change by {lost:g}, "
-                     f"more than the map's resolution {p.resolution:g} (a whole number of PLC steps is needed)")  # fmt: skip
+                     f"more than the map's resolution {p.resolution:g} (a whole number of PLC steps)")  # fmt: skip
     if not t.integer and p.resolution > 0 and lost > p.resolution:
         raise refuse(f"{value!r} changes by {lost:g} in {t.name} {p.symbol}, more than the map's resolution "
                      f"{p.resolution:g}")  # fmt: skip
@@ -136,8 +136,8 @@ def plan_push(config_file: str | os.PathLike, plc_map: PlcMap, *, exp_dir=None) 
             value = cfgmod.to_plain(getattr(section, param))
         items.append(PushItem(p, value, check_fit(p, value, src)))
     if not items:
-        raise ConfigError(f"sets none of the keys of the PLC map {plc_map.name} ({', '.join(p.key for p in plc_map.parameters)})",
-                          source=src)  # fmt: skip
+        keys = ", ".join(p.key for p in plc_map.parameters)
+        raise ConfigError(f"sets none of the keys of the PLC map {plc_map.name} ({keys})", source=src)
     return items
 
 

@@ -216,6 +216,7 @@ class Twin:
 
         self.server = AdsTestServer(handler=self.handler, ip_address=self.ip, port=ADS_TCP_PORT, logging=False)
         self.handler.server = self.server
+        self.server.server.listen(5)  # listening before start() returns: a host connecting at once finds it
         self.server.start()
         return self
 
