@@ -25,8 +25,8 @@ from ._common import (
     one_line_errors,
 )
 
-app = typer.Typer(no_args_is_help=True, help="Push parameters to the rack's PLC, record a run from it, or serve the "
-                  "twin as a virtual PLC (ADS, TwinCAT).")  # fmt: skip
+HELP = "Push parameters to the rack's TwinCAT PLC, record a run from it, or serve the twin as a virtual PLC (ADS)."
+app = typer.Typer(no_args_is_help=True, help=HELP)
 
 #: The exit code of a lost link (the code of a diverged run: the command could not finish its work).
 EXIT_LINK = EXIT_DIVERGED
