@@ -14,14 +14,15 @@ import typer
 
 from ._common import (
     EXIT_DIVERGED,
-    EXIT_INTERRUPTED,
     ConfigOpt,
     ExpDirOpt,
     RackOpt,
     SetOpt,
     console,
+    continue_command,
     err_console,
     fail,
+    interrupted,
     one_line_errors,
 )
 
@@ -163,17 +164,21 @@ def record(
         plc_map = load_map(map_name, exp_dir)
         out.parent.mkdir(parents=True, exist_ok=True)
     interrupt.install()
-    with (
-        _link_errors(),
-        one_line_errors(),
-        connect(ams_net_id, ip, ams_port=plc_map.ams_port, timeout_s=timeout_s) as link,
-    ):
-        progress = trials_progress("recording")
-        with progress:
-            task = progress.add_task("record", total=int(round(duration_s * 1000)), note="ms")
-            rec = do_record(link, plc_map, duration_s, experiment=experiment, start_timeout_s=start_timeout_s,
-                            on_progress=lambda done, total: progress.update(task, completed=done))  # fmt: skip
-        address = link.address
+    again = continue_command(add=(), drop=())
+    try:
+        with (
+            _link_errors(),
+            one_line_errors(),
+            connect(ams_net_id, ip, ams_port=plc_map.ams_port, timeout_s=timeout_s) as link,
+        ):
+            progress = trials_progress("recording")
+            with progress:
+                task = progress.add_task("record", total=int(round(duration_s * 1000)), note="ms")
+                rec = do_record(link, plc_map, duration_s, experiment=experiment, start_timeout_s=start_timeout_s,
+                                on_progress=lambda done, total: progress.update(task, completed=done))  # fmt: skip
+            address = link.address
+    except KeyboardInterrupt:  # before the recording started: nothing to keep
+        raise interrupted("nothing was recorded", again=again, verb="record again with") from None
     info = write_recording(rec, plc_map, out, repair=repair, meta={"address": address, "experiment": experiment})
     where = f"{out} ({info['samples']} samples, {info['samples_per_s']:.0f} samples/s; record: {meta_path(out)})"
     for r in info["repairs"]:
@@ -181,8 +186,7 @@ def record(
     if rec.status == "cut":
         raise fail(f"{rec.error}; the log so far is kept, marked as cut: {where}", EXIT_LINK)
     if rec.status == "interrupted":
-        err_console.print(f"interrupted: the log so far is kept: {where}", markup=False)
-        raise typer.Exit(EXIT_INTERRUPTED)
+        raise interrupted(f"the log so far is kept: {where}", again=again, verb="record again with")
     if info["refused"]:
         raise fail(f"{info['refused']}; kept as recorded: {out}")
     if rec.status == "stalled":

@@ -180,6 +180,7 @@ def write_recording(rec: Recording, plc_map: PlcMap, out: str | os.PathLike, *, 
             frame, found = check_raw_log(raw, out, min_samples=1, repair=repair)
             info["repairs"] = [r.text() for r in found.repairs]
             raw = frame
+            info["samples"] = len(raw)
         except RawLogError as exc:
             info["refused"] = str(exc)
         write_raw_log(raw, out)

@@ -182,6 +182,7 @@ class Twin:
         self.quick = quick
         self.drop_cycles = set(int(c) for c in drop_cycles)
         self.pushed: dict[str, object] = {}
+        self._runs: dict[tuple, object] = {}  # (experiment, sets) -> raw log: a run is deterministic
         self.last_run: dict | None = None
         self.error: str | None = None
         self._feeder: threading.Thread | None = None
@@ -263,11 +264,17 @@ class Twin:
         self._feeder.start()
 
     def simulate(self, experiment: str):
-        """The raw log of ``experiment`` on the twin with the pushed parameters."""
+        """The raw log of ``experiment`` on the twin with the pushed parameters (simulated once, then kept)."""
+        sets = self.sets()
+        key = (experiment, tuple(sets))
+        if key not in self._runs:
+            self._runs[key] = self._simulate(experiment, sets)
+        return self._runs[key]
+
+    def _simulate(self, experiment: str, sets: list[str]):
         from ..identify.names import EXPERIMENTS
         from ..run import config as runcfg
 
-        sets = self.sets()
         if experiment in EXPERIMENTS:
             from ..identify.pipeline import simulate_log
 

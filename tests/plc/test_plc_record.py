@@ -1,0 +1,99 @@
+"""``plc record`` over loopback ADS from the twin as a virtual PLC: a backlash run recorded block by block
+identifies the twin's gaps; lost cycles repaired or refused as ``--repair`` does; a server that stops mid-record
+leaves a cut log (exit 3); Ctrl-C keeps what was read (exit 130)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+
+import pytest
+
+from dualmotor_cli.plc import load_map
+
+pytest.importorskip("pyads")
+
+from dualmotor_cli.plc.ads import connect  # noqa: E402
+from dualmotor_cli.plc.record import meta_path, record, write_recording  # noqa: E402
+
+pytestmark = pytest.mark.slow
+
+CLI = [sys.executable, "-m", "dualmotor_cli.cli"]
+LOST = (3000, 3001, 6500)  # cycles the twin's PLC task "overran": never written to the ring
+
+
+def test_a_recorded_run_identifies_the_twins_gaps_within_the_identification_tolerance(twin_server, tmp_path):
+    from dualmotor_cli.identify.backlash import identify_backlash
+    from dualmotor_cli.identify.targets import calibration_targets
+    from dualmotor_cli.logs import read_log
+
+    m = load_map("thesis-rack")
+    twin = twin_server(m, speed=20, quick=True, drop_cycles=LOST)
+    with connect(twin.ams_net_id, twin.ip, timeout_s=2) as link:
+        rec = record(link, m, 8.0, experiment="backlash")
+    assert rec.status == "complete" and twin.last_run["experiment"] == "backlash"
+    assert len(rec.rows) == 8000 - len(LOST) and rec.overrun_entries == 0
+    # without --repair the lost cycles are refused as any log's are, and the log is kept as recorded
+    refused = write_recording(rec, m, tmp_path / "asis.csv", repair=False, meta={})
+    assert refused["lost_cycles"] == 3 and "--repair" in refused["refused"]
+    info = write_recording(rec, m, tmp_path / "backlash.csv", repair=True, meta={})
+    assert info["refused"] is None and len(info["repairs"]) == 2 and info["samples"] == 8000
+    assert json.loads(meta_path(tmp_path / "backlash.csv").read_text())["status"] == "complete"
+    frame, _ = read_log(tmp_path / "backlash.csv")  # what every --from-log reads
+    got = identify_backlash(frame).values
+    target = calibration_targets()["backlash_gap_um"]
+    for motor in ("motor1", "motor2"):
+        dev_pct = 100 * abs(got[f"gap_{motor}_um"] / target[motor] - 1)
+        assert dev_pct <= target["tolerance_pct"], (motor, got)
+    # the log holds what the twin's raw log holds, sample for sample where nothing was lost
+    raw = twin.last_run["raw"]
+    keep = ~frame["t_ms"].isin(LOST).to_numpy()
+    for col in ("cart_ticks", "motor1_ticks", "tau_m1_ref"):
+        assert (frame[col].to_numpy()[keep] == raw[col].to_numpy()[: len(frame)][keep]).all(), col
+
+
+def _recording(twin, out, *extra, after_s=None, stop_twin_at=None, limit_s=120):
+    """``dualmotor plc record`` in a subprocess against ``twin``: SIGINT after ``after_s`` (timeout, the
+    foreground of its own process group), or the twin stopped once ``stop_twin_at`` samples were written."""
+    args = [*CLI, "plc", "record", "--map", "thesis-rack", "--ams-net-id", twin.ams_net_id, "--ip", twin.ip,
+            "--duration", "8", "--experiment", "backlash", "--out", str(out), "--timeout", "1", *extra]  # fmt: skip
+    if after_s is not None:
+        args = ["timeout", "--preserve-status", "-s", "INT", f"{after_s:g}", *args]
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    if stop_twin_at is not None:
+        t0 = time.monotonic()
+        while int.from_bytes(bytes(twin._counter.value), "little") < stop_twin_at:
+            assert time.monotonic() - t0 < limit_s and proc.poll() is None, proc.communicate()
+            time.sleep(0.05)
+        twin.stop()
+    out_text, err_text = proc.communicate(timeout=limit_s)
+    return proc.returncode, out_text, err_text
+
+
+def test_a_server_stopping_mid_record_leaves_a_cut_log_and_exit_3(twin_server, tmp_path):
+    twin = twin_server(speed=2, quick=True)
+    twin.simulate("backlash")  # simulated before: the recording starts at once
+    code, _, err = _recording(twin, tmp_path / "cut.csv", stop_twin_at=1500)
+    assert code == 3, err
+    line = [ln for ln in err.splitlines() if ln.startswith("error:")]
+    assert len(line) == 1 and "marked as cut" in line[0] and twin.ip in line[0], err
+    meta = json.loads(meta_path(tmp_path / "cut.csv").read_text())
+    assert meta["status"] == "cut" and 1000 <= meta["samples"] < 8000
+    from dualmotor_cli.logs import read_log
+
+    frame, _ = read_log(tmp_path / "cut.csv")
+    assert len(frame) == meta["samples"] and frame["t_ms"].iloc[0] == 0
+
+
+def test_ctrl_c_keeps_what_was_recorded(twin_server, tmp_path):
+    twin = twin_server(speed=1, quick=True)
+    twin.simulate("backlash")
+    code, _, err = _recording(twin, tmp_path / "int.csv", after_s=4)
+    assert code == 130, err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    lines = [ln for ln in err.splitlines() if ln.startswith("interrupted")]
+    assert len(lines) == 1 and "record again with: dualmotor plc record" in lines[0], err
+    meta = json.loads(meta_path(tmp_path / "int.csv").read_text())
+    assert meta["status"] == "interrupted" and 0 < meta["samples"] < 8000
