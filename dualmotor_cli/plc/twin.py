@@ -319,6 +319,8 @@ class Twin:
         while k < len(rows) and not stop.is_set():
             due = min(len(rows), int((time.monotonic() - t0) * 1000.0 * self.speed) + 1)
             with self.handler.lock:
+                if stop.is_set():  # a new recording reset the counter while this one slept: write nothing more
+                    break
                 for j in range(k, due):  # the PLC writes one entry per cycle
                     i = j % length
                     ring[i * size : (i + 1) * size] = data[j * size : (j + 1) * size]
