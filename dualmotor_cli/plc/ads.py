@@ -56,7 +56,20 @@ def _pyads():
         import pyads
     except ImportError:  # pragma: no cover - the dev extra installs it
         raise ConfigError("the PLC link needs pyads: pip install 'dualmotor[plc]'") from None
+    _quiet_adslib(pyads)
     return pyads
+
+
+def _quiet_adslib(pyads) -> None:
+    """Silence AdsLib's own console lines ("Info: connection closed by remote", ...): every failure it reports
+    reaches us as an ADSError and becomes the command's one line.  ``Logger::logLevel`` is AdsLib's (Linux) only
+    knob; where it is missing (Windows' TcAdsDll) nothing is printed anyway."""
+    import ctypes
+
+    try:
+        ctypes.c_size_t.in_dll(pyads.pyads_ex._adsDLL, "_ZN6Logger8logLevelE").value = 4  # above LOG_ERROR (3)
+    except (AttributeError, ValueError, OSError):
+        pass
 
 
 def plc_type(t: IecType):
@@ -159,7 +172,10 @@ def connect(
     except pyads.ADSError as exc:
         with contextlib.suppress(Exception):
             conn.close()
-        raise PlcConnectionError(f"{address}: no answer within {timeout_s:g} s ({exc})") from None
+        if getattr(exc, "err_code", None) == 0x745:
+            raise PlcConnectionError(f"{address}: no answer within {timeout_s:g} s (a wrong AMS net ID, or no route "
+                                     "to this host on the PLC?)") from None  # fmt: skip
+        raise PlcConnectionError(f"{address}: cannot connect ({' '.join(str(exc).split())})") from None
     except OSError as exc:
         raise PlcConnectionError(f"{address}: {exc}") from None
     link = PlcLink(conn, address)

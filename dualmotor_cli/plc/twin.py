@@ -30,7 +30,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .ads import ADS_TCP_PORT
+from .ads import ADS_TCP_PORT, parse_net_id
 from .plcmap import IEC_TYPES, PlcMap
 
 __all__ = ["Twin", "TwinHandler"]
@@ -173,7 +173,7 @@ class Twin:
 
         self.map = plc_map
         self.ip = ip
-        self.ams_net_id = ams_net_id or f"{ip}.1.1"
+        self.ams_net_id = parse_net_id(ams_net_id or f"{ip}.1.1")
         self.config_files = list(config_files)
         self.base_sets = list(sets)
         self.rack = rack

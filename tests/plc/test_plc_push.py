@@ -112,3 +112,30 @@ def test_a_wrong_ams_net_id_times_out_within_5_s_naming_the_address(twin_server)
             pass
     assert time.monotonic() - t0 < 5
     assert f"AMS net ID {wrong}" in str(err.value) and twin.ip in str(err.value) and "\n" not in str(err.value)
+
+
+@pytest.mark.slow
+def test_the_command_shows_the_table_and_its_refusals_are_one_line_with_their_exit_codes(twin_server, best, tmp_path):
+    from typer.testing import CliRunner
+
+    from dualmotor_cli.cli import app
+
+    m = load_map("thesis-rack")
+    twin = twin_server(m)
+    cli = CliRunner()
+    base = ["plc", "push", str(best), "--map", "thesis-rack", "--ams-net-id", twin.ams_net_id, "--ip", twin.ip]
+    res = cli.invoke(app, [*base, "--dry-run"])
+    assert res.exit_code == 0, res.output
+    assert "MAIN.fbComp.fTobs" in res.output and "nothing was written" in res.output and twin.pushed == {}
+    res = cli.invoke(app, base, input="n\n")  # not confirmed: nothing written
+    assert res.exit_code == 1 and twin.pushed == {}
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(BEST.replace("preload_permille: 80", "preload_permille: 73.4"))
+    res = cli.invoke(app, ["plc", "push", str(bad), *base[3:], "--yes"])
+    errors = [ln for ln in res.output.splitlines() if ln.startswith("error:")]
+    assert res.exit_code == 2 and len(errors) == 1 and "stored as 73" in errors[0] and twin.pushed == {}
+    twin.handler.write_protected.add("MAIN.fbComp.fGap1")
+    res = cli.invoke(app, [*base, "--yes"])
+    assert res.exit_code == 3 and "restored the 3 values already written" in res.output, res.output
+    res = cli.invoke(app, [*base[:-4], "--ams-net-id", twin.ip + ".9.9", "--ip", twin.ip, "--timeout", "0.5"])
+    assert res.exit_code == 3 and "no answer within 0.5 s" in res.output, res.output
