@@ -149,7 +149,7 @@ def record(
 ) -> None:
     """Record the map's channels from the PLC's sample ring into a raw log that every --from-log and replay read.
 
-    Ctrl-C keeps what was recorded (exit 130); a lost connection keeps the log, marked as cut in OUT.plc.json
+    Ctrl-C keeps what was recorded (exit 130); a lost connection keeps the log, marked as cut in .OUT.plc.json beside it
     (exit 3); lost cycles (jumps of the PLC's cycle count) are repaired with --repair or refused (exit 2, the
     log kept as recorded).
     """

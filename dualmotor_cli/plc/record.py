@@ -160,7 +160,7 @@ def to_raw_log(rows: np.ndarray, plc_map: PlcMap) -> pd.DataFrame:
 
 
 def write_recording(rec: Recording, plc_map: PlcMap, out: str | os.PathLike, *, repair: bool, meta: dict) -> dict:
-    """Write the raw log (repaired if ``repair``) and its record ``OUT.plc.json``; return that record.
+    """Write the raw log (repaired if ``repair``) and its record (:func:`meta_path`); return that record.
 
     The log is written whatever its state: a cut or interrupted recording keeps what was read, and a log with
     lost cycles is kept as recorded when they are refused (``error`` then holds the refusal).
@@ -191,5 +191,7 @@ def write_recording(rec: Recording, plc_map: PlcMap, out: str | os.PathLike, *, 
 
 
 def meta_path(out: str | os.PathLike) -> Path:
-    """The recording's record beside its log: ``LOG.csv.plc.json`` (its status: complete, cut, ...)."""
-    return Path(os.fspath(out) + ".plc.json")
+    """The recording's record beside its log: ``.LOG.csv.plc.json`` (its status: complete, cut, ...), hidden so
+    that ``identify all --from-logs DIR`` does not list it among the files it cannot match."""
+    out = Path(out)
+    return out.with_name(f".{out.name}.plc.json")
