@@ -97,3 +97,22 @@ def test_ctrl_c_keeps_what_was_recorded(twin_server, tmp_path):
     assert len(lines) == 1 and "record again with: dualmotor plc record" in lines[0], err
     meta = json.loads(meta_path(tmp_path / "int.csv").read_text())
     assert meta["status"] == "interrupted" and 0 < meta["samples"] < 8000
+
+
+def test_a_step_recorded_from_the_twin_replays_on_the_twin_without_a_residual(twin_server, tmp_path):
+    """The link loses nothing: the twin's step, through the ring, the block reads and the raw log, is what
+    ``replay`` (the twin driven as the log's rack was) reproduces to the encoder tick and the permille."""
+    from dualmotor_cli.identify.replay import replay
+    from dualmotor_cli.logs import read_log
+    from dualmotor_cli.run.config import resolve
+
+    m = load_map("thesis-rack")
+    twin = twin_server(m, speed=20)
+    with connect(twin.ams_net_id, twin.ip, timeout_s=2) as link:
+        rec = record(link, m, 3.0, experiment="step")
+    assert rec.status == "complete" and len(rec.rows) == 3000
+    write_recording(rec, m, tmp_path / "step.csv", repair=False, meta={})
+    frame, _ = read_log(tmp_path / "step.csv")
+    res = replay(frame, resolve("step"), source="plc")
+    for signal in ("p_um", "enc_diff_m1_um", "tau_m1_ref", "tau_m2_meas"):
+        assert res.residuals[signal]["max_abs"] == 0.0, (signal, res.residuals[signal])
