@@ -84,7 +84,9 @@ class Parameter:
     The PLC holds ``value * scale`` (``scale`` converts our unit to ``unit``, the PLC's).  ``resolution`` [our
     unit] is the most the stored value may differ from ours: 0 (the default) for an integer type asks for a
     whole number of PLC steps; a REAL or LREAL always stores the nearest number it has, and ``resolution``
-    then says how close that must be (default: any, the type's own precision).
+    then says how close that must be (default: any, the type's own precision).  ``limit`` [our unit] is the
+    largest magnitude the PLC takes; a key in permille (of u_max) defaults to the drives' ±1000 (table 2.1), and
+    a total of both motors (``hysteresis_permille``) says ``limit: 2000``.
     """
 
     key: str
@@ -93,6 +95,7 @@ class Parameter:
     scale: float = 1.0
     unit: str = ""
     resolution: float = 0.0
+    limit: float | None = None  # largest |value| [our unit] the PLC takes (None: a permille key's ±1000)
 
     def to_plc(self, value) -> float | int | bool:
         """Our value in the PLC's unit and type (bool for BOOL, int for the integers, float otherwise)."""
@@ -277,14 +280,15 @@ def load_map(name: str | os.PathLike, exp_dir: str | os.PathLike | None = None) 
         where = f"parameters.{key}"
         if not _config_key_exists(str(key)):
             raise ConfigError("not a configuration key (see `dualmotor list parameters`)", key=where, source=src)
-        e = _entry(value, where, src, {"symbol", "type", "scale", "unit", "resolution"})
+        e = _entry(value, where, src, {"symbol", "type", "scale", "unit", "resolution", "limit"})
         scale = _number(e.get("scale", 1.0), f"{where}.scale", src, positive=True)
         res = _number(e.get("resolution", 0.0), f"{where}.resolution", src)
         if res < 0:
             raise ConfigError(f"must be >= 0, got {res!r}", key=f"{where}.resolution", source=src)
         unit = e.get("unit", "")
+        limit = _number(e["limit"], f"{where}.limit", src, positive=True) if "limit" in e else None
         params.append(Parameter(str(key), claim(e["symbol"], where), _type(e["type"], f"{where}.type", src), scale,
-                                str(unit), res))  # fmt: skip
+                                str(unit), res, limit))  # fmt: skip
     channels = []
     known_cols = [*REQUIRED_COLUMNS, *OPTIONAL_COLUMNS]
     numeric = [t for t in IEC_TYPES if t != "BOOL"]

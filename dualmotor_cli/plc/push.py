@@ -89,7 +89,9 @@ def check_fit(p: Parameter, value, source: str) -> float | int | bool:
         return value
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise refuse(f"{value!r} is not a number for {t.name} {p.symbol}")
-    if _field_unit(p.key) == "permille" and abs(value) > TORQUE_LIMIT_PERMILLE:
+    if p.limit is not None and abs(value) > p.limit:
+        raise refuse(f"{value:g} is beyond the ±{p.limit:g} the PLC takes (the map's limit)")
+    if p.limit is None and _field_unit(p.key) == "permille" and abs(value) > TORQUE_LIMIT_PERMILLE:
         raise refuse(f"{value:g} permille is beyond the drives' ±{TORQUE_LIMIT_PERMILLE} (table 2.1)")
     x = float(value) * p.scale
     if not t.lo <= (round(x) if t.integer else x) <= t.hi:

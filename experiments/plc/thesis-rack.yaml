@@ -7,7 +7,8 @@ plc:
 
 # Our configuration key -> the PLC symbol, its IEC type, and the PLC's unit where it is another than ours
 # (the PLC holds value * scale). resolution: the most rounding may change a value [our unit]; 0 = an integer
-# type must hold it exactly. The names of the symbols are this map's example, not the thesis's.
+# type must hold it exactly. limit: the largest |value| the PLC takes (a permille key: the drives' 1000, table
+# 2.1). The names of the symbols are this map's example, not the thesis's.
 parameters:
   controller.k_p_per_s: {symbol: MAIN.fbCtrl.fKp, type: LREAL, unit: 1/s}                        # eq. 4.5
   controller.k_v_permille_per_mm_s: {symbol: MAIN.fbCtrl.fKv, type: LREAL, unit: permille/(mm/s)}  # table 4.1
@@ -19,7 +20,8 @@ parameters:
   strategy.contact-keeping.preload_permille: {symbol: MAIN.fbComp.nP0, type: INT, unit: permille}
   strategy.contact-keeping.preload_min_permille: {symbol: MAIN.fbComp.nPmin, type: INT, unit: permille}
   strategy.contact-keeping.fade_gain: {symbol: MAIN.fbComp.fKappa, type: REAL}
-  strategy.contact-keeping.hysteresis_permille: {symbol: MAIN.fbComp.nHysteresis, type: INT, unit: permille}
+  # h is on the total demand of both motors (docs/strategies.md): up to 2 x 1000 permille
+  strategy.contact-keeping.hysteresis_permille: {symbol: MAIN.fbComp.nHysteresis, type: INT, unit: permille, limit: 2000}
   # the PLC keeps time constants in seconds (TwinCAT's LREAL seconds of its filter blocks)
   strategy.contact-keeping.observer_time_constant_ms: {symbol: MAIN.fbComp.fTobs, type: LREAL, scale: 0.001, unit: s}
   strategy.contact-keeping.observer_weight: {symbol: MAIN.fbComp.fWeight, type: REAL}

@@ -87,3 +87,11 @@ def test_plan_push_takes_only_the_keys_the_file_sets_and_uses_the_one_validator(
     none.write_text("simulation:\n  duration_s: 3\n")
     with pytest.raises(ConfigError, match="sets none of the keys"):
         plan_push(none, m)
+
+
+def test_a_map_limit_replaces_the_drives_1000_permille():
+    m = load_map(MAP)
+    h = m.parameter("strategy.contact-keeping.hysteresis_permille")  # on the total demand of both motors
+    assert h.limit == 2000 and check_fit(h, 1500.0, "f") == 1500
+    with pytest.raises(ConfigError, match="beyond the ±2000 the PLC takes"):
+        check_fit(h, 2500.0, "f")
