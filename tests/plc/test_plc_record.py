@@ -88,9 +88,10 @@ def test_a_server_stopping_mid_record_leaves_a_cut_log_and_exit_3(twin_server, t
 
 
 def test_ctrl_c_keeps_what_was_recorded(twin_server, tmp_path):
-    twin = twin_server(speed=1, quick=True)
+    # a slow ring (8 s of samples take 32 s) and a late signal: under load the command may need seconds to start
+    twin = twin_server(speed=0.25, quick=True)
     twin.simulate("backlash")
-    code, _, err = _recording(twin, tmp_path / "int.csv", after_s=4)
+    code, _, err = _recording(twin, tmp_path / "int.csv", after_s=10)
     assert code == 130, err
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
     lines = [ln for ln in err.splitlines() if ln.startswith("interrupted")]
