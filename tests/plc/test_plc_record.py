@@ -96,6 +96,7 @@ def test_ctrl_c_keeps_what_was_recorded(twin_server, tmp_path):
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
     lines = [ln for ln in err.splitlines() if ln.startswith("interrupted")]
     assert len(lines) == 1 and "record again with: dualmotor plc record" in lines[0], err
+    assert "the log so far is kept" in lines[0], err
     meta = json.loads(meta_path(tmp_path / "int.csv").read_text())
     assert meta["status"] == "interrupted" and 0 < meta["samples"] < 8000
 
