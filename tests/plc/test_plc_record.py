@@ -88,10 +88,11 @@ def test_a_server_stopping_mid_record_leaves_a_cut_log_and_exit_3(twin_server, t
 
 
 def test_ctrl_c_keeps_what_was_recorded(twin_server, tmp_path):
-    # a slow ring (8 s of samples take 32 s) and a late signal: under load the command may need seconds to start
-    twin = twin_server(speed=0.25, quick=True)
+    # a slow ring (8 s of samples take 80 s) and a late signal: under load the command may need seconds to start
+    # (at 10 s, one run in four under a load of 2 had recorded nothing yet)
+    twin = twin_server(speed=0.1, quick=True)
     twin.simulate("backlash")
-    code, _, err = _recording(twin, tmp_path / "int.csv", after_s=10)
+    code, _, err = _recording(twin, tmp_path / "int.csv", after_s=20)
     assert code == 130, err
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
     lines = [ln for ln in err.splitlines() if ln.startswith("interrupted")]
