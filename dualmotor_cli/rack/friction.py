@@ -23,7 +23,12 @@ from ._jit import FASTMATH
 @njit(cache=True, fastmath=FASTMATH)
 def stribeck_n(v_abs_m_s, f_break_n, f_coulomb_n, v_stribeck_m_s):
     """g(|v|) [N]: Coulomb level plus the Stribeck excess decaying from the breakaway force."""
-    x = v_abs_m_s / v_stribeck_m_s
+    return stribeck_of_ratio_n(v_abs_m_s / v_stribeck_m_s, f_break_n, f_coulomb_n)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def stribeck_of_ratio_n(x, f_break_n, f_coulomb_n):
+    """g [N] at the speed ratio ``x`` = |v| / v_S (:func:`stribeck_n`; LuGre's hot path has x at hand)."""
     if x > 40.0:  # exp(-40) is far below any force resolution; skipping it saves time at speed
         return f_coulomb_n
     if x < 1e-4:  # creeping: second order is exact to 1e-13 and avoids a libm call in the hot path
@@ -49,7 +54,12 @@ def below_sliding_deflection(z_abs_m, v_abs_m_s, rp):
     (and g >= F_S otherwise); the margin of 1e-12 covers the rounding of g under fastmath.  A True answer is the
     one the exponential would give; False means: evaluate it.  At standstill most substeps ask only this.
     """
-    x = v_abs_m_s / rp.v_stribeck
+    return below_sliding_deflection_x(z_abs_m, v_abs_m_s * rp.inv_v_stribeck, rp)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def below_sliding_deflection_x(z_abs_m, x, rp):
+    """:func:`below_sliding_deflection` at the speed ratio ``x`` = |v| / v_S."""
     lower = 1.0 - x * (1.0 - x * (0.5 - x * (1.0 / 6.0)))
     if lower < 0.0:
         lower = 0.0
@@ -70,9 +80,10 @@ def lugre_alpha(v_m_s, z_m, z_peak_m, rp):
     """
     za = abs(z_m)
     if z_m * v_m_s > 0.0 and za > rp.z_ba:
-        if za < z_peak_m and below_sliding_deflection(za, abs(v_m_s), rp):
+        x = abs(v_m_s) * rp.inv_v_stribeck  # one speed ratio for the bound and for g (no division)
+        if za < z_peak_m and below_sliding_deflection_x(za, x, rp):
             return 0.0, 1.0  # reloading below every sliding deflection: the same answer without the exponential
-        g = stribeck_n(abs(v_m_s), rp.f_break, rp.f_coulomb, rp.v_stribeck)
+        g = stribeck_of_ratio_n(x, rp.f_break, rp.f_coulomb)
         z_ss = g * rp.inv_sigma0
         if za < z_peak_m and za < z_ss:
             return 0.0, 1.0  # reloading on the elastic line towards the turning point (Masing)
@@ -105,21 +116,24 @@ def lugre_z_update(z_m, v_m_s, alpha, g, rp, dt_s):
     """
     if alpha == 0.0:
         z_new = z_m + v_m_s * dt_s
-        if z_new * v_m_s > 0.0 and abs(z_new) > rp.z_ba and not below_sliding_deflection(abs(z_new), abs(v_m_s), rp):
-            # a fast substep must not carry the bristles past their sliding deflection (friction would then
-            # push the body on the next substep)
-            z_lim = stribeck_n(abs(v_m_s), rp.f_break, rp.f_coulomb, rp.v_stribeck) * rp.inv_sigma0
-            if abs(z_new) > z_lim:
-                z_new = z_lim if v_m_s > 0.0 else -z_lim
+        if z_new * v_m_s > 0.0 and abs(z_new) > rp.z_ba:
+            x = abs(v_m_s) * rp.inv_v_stribeck
+            if not below_sliding_deflection_x(abs(z_new), x, rp):
+                # a fast substep must not carry the bristles past their sliding deflection (friction would then
+                # push the body on the next substep)
+                z_lim = stribeck_of_ratio_n(x, rp.f_break, rp.f_coulomb) * rp.inv_sigma0
+                if abs(z_new) > z_lim:
+                    z_new = z_lim if v_m_s > 0.0 else -z_lim
         return z_new
     z_ss = g * rp.inv_sigma0
-    r = alpha * rp.sigma0 * abs(v_m_s) * dt_s / g
-    if r < 1e-4:
-        z_new = z_m + v_m_s * dt_s - r * z_m  # forward Euler: z + (v - α σ0 |v| z / g) dt
+    rg = alpha * rp.sigma0 * abs(v_m_s) * dt_s  # r g: the relaxation rate r per substep times g
+    if rg < 1e-4 * g:
+        z_new = z_m + v_m_s * dt_s - rg * z_m / g  # forward Euler: z + (v - α σ0 |v| z / g) dt
     else:
         # relaxation towards z_eq = ±z_ss/α at rate r per substep (r z_eq = v dt); backward Euler is L-stable
-        # and its error stays in the bristles' microsecond transient (the exact exponential costs a libm call)
-        z_new = (z_m + v_m_s * dt_s) / (1.0 + r)
+        # and its error stays in the bristles' microsecond transient (the exact exponential costs a libm call).
+        # (z + v dt) / (1 + r) with r = rg / g, as one division
+        z_new = (z_m + v_m_s * dt_s) * g / (g + rg)
     if alpha == 1.0 and abs(z_new) > z_ss:
         z_new = z_ss if v_m_s > 0.0 else -z_ss
     return z_new

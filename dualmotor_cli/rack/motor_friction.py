@@ -33,7 +33,7 @@ from ._jit import FASTMATH
 #: functions of :mod:`.friction` and the body step read.
 BodyFriction = namedtuple(
     "BodyFriction",
-    ["fric_on", "lugre", "f_break", "f_coulomb", "v_stribeck", "f_viscous", "f_quadratic",
+    ["fric_on", "lugre", "f_break", "f_coulomb", "v_stribeck", "inv_v_stribeck", "f_viscous", "f_quadratic",
      "sigma0", "inv_sigma0", "z_ba", "v_stick"],
 )  # fmt: skip
 
@@ -112,7 +112,7 @@ def split_friction(
 def rail_friction(rp):
     """The rail's own friction (:class:`BodyFriction`) from the rack tuple's ``mf_*_c`` fields."""
     return BodyFriction(
-        rp.fric_on, rp.lugre, rp.mf_fb_c, rp.mf_fc_c, rp.v_stribeck, rp.mf_fv_c, rp.mf_fq_c,
+        rp.fric_on, rp.lugre, rp.mf_fb_c, rp.mf_fc_c, rp.v_stribeck, rp.inv_v_stribeck, rp.mf_fv_c, rp.mf_fq_c,
         rp.mf_s0_c, rp.mf_is0_c, rp.mf_zba_c, rp.v_stick,
     )  # fmt: skip
 
@@ -121,6 +121,6 @@ def rail_friction(rp):
 def motor_friction(rp):
     """Each motor+gearbox's own friction (:class:`BodyFriction`) from the rack tuple's ``mf_*_m`` fields."""
     return BodyFriction(
-        rp.fric_on, rp.lugre, rp.mf_fb_m, rp.mf_fc_m, rp.v_stribeck, rp.mf_fv_m, rp.mf_fq_m,
+        rp.fric_on, rp.lugre, rp.mf_fb_m, rp.mf_fc_m, rp.v_stribeck, rp.inv_v_stribeck, rp.mf_fv_m, rp.mf_fq_m,
         rp.mf_s0_m, rp.mf_is0_m, rp.mf_zba_m, rp.v_stick,
     )  # fmt: skip

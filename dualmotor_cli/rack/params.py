@@ -182,7 +182,7 @@ RackNumeric = namedtuple(
     [
         "m_c", "m_1", "m_2", "m_tot", "inv_m_c", "inv_m_1", "inv_m_2", "inv_m_tot", "rigid",
         "half_gap_1", "half_gap_2", "k_mesh", "c_mesh_1", "c_mesh_2", "flank_1", "flank_2",
-        "fric_on", "lugre", "f_break", "f_coulomb", "v_stribeck", "f_viscous", "f_quadratic",
+        "fric_on", "lugre", "f_break", "f_coulomb", "v_stribeck", "inv_v_stribeck", "f_viscous", "f_quadratic",
         "share_c", "share_m", "v_stick", "sigma0", "inv_sigma0", "z_ba", "sigma1_c", "sigma1_1", "sigma1_2",
         "cl_on", "tau_cl", "tau_lim", "sl_on", "v_noload", "delay",
         "quant", "tquant", "s_lin_m", "s_mot_m", "start_m", "k_pos", "kf",
@@ -295,6 +295,7 @@ def rack_numeric(p: RackParams) -> RackNumeric:
             f_break=p.friction_breakaway_n,
             f_coulomb=p.friction_coulomb_n,
             v_stribeck=p.friction_stribeck_velocity_mm_s * 1e-3,
+            inv_v_stribeck=1.0 / (p.friction_stribeck_velocity_mm_s * 1e-3),
             f_viscous=p.friction_viscous_n_per_mm_s * 1e3,
             f_quadratic=p.friction_quadratic_n_per_mm2_s2 * 1e6,
             share_c=share_c,

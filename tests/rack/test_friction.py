@@ -258,3 +258,44 @@ def test_the_cheap_bound_never_claims_a_deflection_below_the_sliding_one_that_is
     assert not np.any(claims & (z >= z_ss))
     creeping = (v < 0.1 * rp.v_stribeck) & (z < 0.999 * z_ss)
     assert claims[creeping].mean() > 0.95
+
+
+def _z_update_by_division(z, v, alpha, g, rp, dt):
+    """The plastic bristle step as first written, r = α σ0 |v| dt / g and z' = (z + v dt) / (1 + r): the reference
+    for lugre_z_update, which forms the same quotient with one division, (z + v dt) g / (g + r g)."""
+    z_ss = g / rp.sigma0
+    r = alpha * rp.sigma0 * abs(v) * dt / g
+    z_new = z + v * dt - r * z if r < 1e-4 else (z + v * dt) / (1.0 + r)
+    if alpha == 1.0 and abs(z_new) > z_ss:
+        z_new = math.copysign(z_ss, v)
+    return z_new
+
+
+def test_the_plastic_bristle_step_is_the_backward_euler_quotient_to_rounding():
+    rng = np.random.default_rng(7)
+    z_ss = RP.f_break / RP.sigma0
+    worst = 0.0
+    for _ in range(2000):
+        v = float(rng.choice([-1, 1]) * 10 ** rng.uniform(-6, -0.5))
+        z = float(rng.uniform(-1.2, 1.2) * z_ss)
+        alpha = float(rng.choice([1.0, rng.uniform(0.01, 1.0)]))
+        g = stribeck_n(abs(v), RP.f_break, RP.f_coulomb, RP.v_stribeck)
+        ref = _z_update_by_division(z, v, alpha, g, RP, DT)
+        got = lugre_z_update(z, v, alpha, g, RP, DT)
+        # relative to the terms of z + v dt (which may cancel): a few ulps, the two forms differ only in rounding
+        worst = max(worst, abs(got - ref) / (abs(z) + abs(v) * DT))
+    assert worst < 8 * np.finfo(float).eps
+
+
+def test_lugre_alpha_with_the_reciprocal_stribeck_velocity_is_the_division_form_to_rounding():
+    # α and g read the speed ratio as |v| times 1/v_S (one multiplication) instead of |v| / v_S
+    rng = np.random.default_rng(3)
+    z_ss = RP.f_break / RP.sigma0
+    for _ in range(2000):
+        v = float(rng.choice([-1, 1]) * 10 ** rng.uniform(-6, -0.5))
+        z = float(rng.uniform(-1.2, 1.2) * z_ss)
+        zp = float(rng.choice([0.0, rng.uniform(0.0, 1.2) * z_ss]))
+        alpha, g = lugre_alpha(v, z, zp, RP)
+        assert 0.0 <= alpha <= 1.0
+        if alpha > 0.0:
+            assert g == pytest.approx(stribeck_n(abs(v), RP.f_break, RP.f_coulomb, RP.v_stribeck), rel=4e-16, abs=0)
