@@ -197,7 +197,7 @@ def timeseries_bytes(ts: pd.DataFrame, fmt: str) -> bytes | None:
 
 
 _SCALARS = frozenset({float, int, bool, str, type(None)})
-_ENTRY_YAML: dict[tuple[str, str, Any], tuple[Any, str]] = {}  # (section, key, id(value)) -> (value, its YAML)
+_ENTRY_YAML: dict[tuple[str, str, type, str], str] = {}  # (section, key, type, repr or JSON) -> its YAML
 _ENTRY_YAML_SIZE = 8192
 
 
@@ -206,9 +206,10 @@ def _config_yaml(plain: Mapping) -> str:
 
     A block mapping's YAML is its entries' YAML one after the other at the same indentation (checked on every
     run of the thesis suite and on extreme values in the tests).  PyYAML's emitter took 5 ms a run, most of a
-    sweep run's cost outside the core, and the runs of a sweep share most entries -- as the very same objects
-    (validated sections are shared, and a float validates to itself), so an entry is found by the identity of
-    its value; the cache holds the value, so its id cannot be reused while the entry lives.
+    sweep run's cost outside the core, and the runs of a sweep share most entries.  A scalar entry is found by
+    its type and ``repr`` (which fix its YAML: PyYAML writes a float from its repr, and -0.0 and 0.0 differ
+    there), not by the identity of its value: a sweep's worker receives each configuration pickled, as new
+    objects, and an identity cache never hit there (4 ms a run of PyYAML in the workers against 0.4 in-process).
     """
     from .. import config as cfgmod
 
@@ -219,20 +220,21 @@ def _config_yaml(plain: Mapping) -> str:
             continue
         parts.append(f"{section}:\n")
         for k, v in value.items():
-            if type(v) in _SCALARS:
-                ident, same = (section, k, id(v)), lambda hit, v=v: hit[0] is v
-            else:  # lists and mappings are built anew for each run: by content
+            t = type(v)
+            if t in _SCALARS:
+                ident = (section, k, t, repr(v))
+            else:  # lists and mappings: by content
                 try:
-                    ident, same = (section, k, json.dumps(v, allow_nan=True)), lambda hit: True
+                    ident = (section, k, t, json.dumps(v, allow_nan=True))
                 except (TypeError, ValueError):
                     parts.append(cfgmod.dump_yaml({section: {k: v}}).split("\n", 1)[1])
                     continue
             hit = _ENTRY_YAML.get(ident)
-            if hit is None or not same(hit):
+            if hit is None:
                 if len(_ENTRY_YAML) >= _ENTRY_YAML_SIZE:
                     _ENTRY_YAML.clear()  # a sweep's entries come back by the thousand: start over, rarely
-                hit = _ENTRY_YAML[ident] = (v, cfgmod.dump_yaml({section: {k: v}}).split("\n", 1)[1])
-            parts.append(hit[1])
+                hit = _ENTRY_YAML[ident] = cfgmod.dump_yaml({section: {k: v}}).split("\n", 1)[1]
+            parts.append(hit)
     return "".join(parts)
 
 

@@ -169,6 +169,22 @@ def test_config_yaml_by_cached_sections_is_dump_yaml_of_the_whole(tmp_path):
         assert rundir.config_text(cfg, d) == text  # from the cache, the same
 
 
+def test_config_yaml_of_a_pickled_configuration_comes_from_the_cache_and_keeps_signed_zeros(tmp_path):
+    # a sweep's worker receives each configuration pickled (new objects): its entries must still be found
+    import pickle
+
+    from dualmotor_cli import config as cfgmod
+
+    cfg = runner.resolve("step", sets=["rack.gap_motor1_um=171.5"])
+    text = rundir.config_text(cfg, tmp_path)
+    size = len(rundir._ENTRY_YAML)
+    copy = pickle.loads(pickle.dumps(cfg))
+    assert rundir.config_text(copy, tmp_path) == text
+    assert len(rundir._ENTRY_YAML) == size  # every entry found by value
+    zero = runner.resolve("step", sets=["scenario.force_n=-0.0"])
+    assert rundir.config_text(zero, tmp_path).split("\n", 2)[2] == cfgmod.dump_yaml(zero.plain())
+
+
 def test_parquet_leaves_out_the_columns_a_sum_rebuilds_bit_for_bit_and_keeps_the_others(tmp_path, weight_result):
     import pyarrow.parquet as pq
 
