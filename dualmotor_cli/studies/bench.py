@@ -8,6 +8,8 @@ Measured after compilation (the numba cache is warmed first), best of several re
 - ``scenario_seconds_per_second_batch``: a batch of 256 step scenarios (gaps and distances varied) run by
   :func:`sim.run_batch` on threads over all cores (and on one thread), its output arrays allocated and touched
   before the clock starts (see :func:`_fresh`), as for the single run;
+- ``friction_cost``: the core's CPU time on the 10 s step with LuGre, Karnopp and no friction, alternated in one
+  call, their ratio and the default's real-time factor in CPU time (:func:`friction_cost_cpu`);
 - ``run_cost_breakdown_cpu_ms``: CPU time of each step of a sweep run (:func:`run_cost_breakdown`);
 - ``sweep_metrics_only_scenario_seconds_per_second``: a sweep of ``--sweep-runs`` 10 s step runs (a grid over the
   gap of motor 1) through :func:`sweep.run_sweep` -- the code path of ``dualmotor sweep`` -- on the process
@@ -128,6 +130,36 @@ def sweep_rate(n: int, timeseries: str, jobs: int, repeat: int = 2) -> tuple[flo
                     sizes = [p.stat().st_size for p in Path(tmp, "s").glob(f"*/{name}")]
                     nbytes = float(np.mean(sizes))
     return n * 10.0 / best_wall, best_wall, nbytes
+
+
+def friction_cost_cpu(repeat: int = 15) -> dict:
+    """The core's CPU time (``time.thread_time``, best of ``repeat``) on the 10 s step with each friction model,
+    the runs alternated so that the machine's load falls on each alike: LuGre (the default), Karnopp and none;
+    ``x_real_time_cpu`` is the default's simulated seconds per CPU second, the load-proof form of
+    ``x_real_time_single``."""
+    base = runner.resolve("step")
+    rack = base.rack
+    cfgs = {
+        "lugre": base,
+        "karnopp": dataclasses.replace(base, rack=dataclasses.replace(rack, friction_model="karnopp")),
+        "none": dataclasses.replace(base, rack=dataclasses.replace(rack, friction_enabled=False)),
+    }
+    prepared = {name: runner.prepare_run(cfg) for name, cfg in cfgs.items()}
+    best = dict.fromkeys(prepared, float("inf"))
+    for p in prepared.values():
+        run_prepared(_fresh([p])[0])  # compiled and warm
+    for _ in range(repeat):
+        for name, p in prepared.items():
+            r = _fresh([p])[0]
+            t0 = time.thread_time()
+            run_prepared(r)
+            best[name] = min(best[name], time.thread_time() - t0)
+    duration_s = (prepared["lugre"].traj.shape[0] - 1) * 1e-3
+    return {
+        "core_cpu_ms": {name: round(t * 1e3, 3) for name, t in best.items()},
+        "lugre_over_karnopp": best["lugre"] / best["karnopp"],
+        "x_real_time_cpu": duration_s / best["lugre"],
+    }
 
 
 def run_cost_breakdown(n: int = 20) -> dict:
@@ -420,6 +452,7 @@ def run_bench(
         "batch_fraction_of_core_ideal": sim_seconds / t_batch_n / core_ideal,
         "scenario_seconds_per_second_batch_page_faults_timed": sim_seconds / t_batch_untouched,
     }
+    res["friction_cost"] = friction_cost_cpu(repeat=3 * repeat)
     res["run_cost_breakdown_cpu_ms"] = run_cost_breakdown()
     if sweep_runs:
         rate, wall, _ = sweep_rate(sweep_runs, "none", jobs)
@@ -500,6 +533,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"single run : {res['substeps_per_second_single']:.3g} substeps/s "
           f"({res['substeps_per_second_single'] / compiled_rate:.2f} of the 5e7/s compiled reference), "
           f"{res['x_real_time_single']:.0f}x real time; ideal {ideal:.0f} scenario-s/s ({jobs} cores)")  # fmt: skip
+    fc = res["friction_cost"]
+    print(f"friction   : core CPU ms (best of {3 * args.repeat}) {fc['core_cpu_ms']}, "
+          f"LuGre {fc['lugre_over_karnopp']:.2f}x Karnopp; {fc['x_real_time_cpu']:.0f}x real time (CPU)")  # fmt: skip
     print(f"run costs  : {res['run_cost_breakdown_cpu_ms']} (CPU ms)")
     print(f"batch      : {res['scenario_seconds_per_second_batch']:.0f} scenario-s/s on {res['jobs']} threads, "
           f"{res['batch_fraction_of_core_ideal']:.2f} of the core ideal")  # fmt: skip
