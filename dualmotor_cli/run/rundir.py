@@ -143,6 +143,15 @@ def _derived_columns(cols: dict) -> tuple[list[str], dict[bytes, bytes]]:
     return left_out, meta
 
 
+def _arrow_array(pa, arrow_type, values):
+    """An Arrow array over a copy of the numpy ``values`` (no nulls), built from its buffer: ``pa.array`` would
+    first import pandas to ask whether ``values`` is a pandas object (0.3 s of CPU in each sweep worker)."""
+    import numpy as np
+
+    data = np.ascontiguousarray(values)
+    return pa.Array.from_buffers(arrow_type, len(data), [None, pa.py_buffer(data)])
+
+
 def parquet_bytes(ts: pd.DataFrame) -> bytes:
     """The time series as Parquet (zstd; whole-number columns as ``int32``, the others byte-stream-split;
     the columns :data:`_DERIVED` rebuilds bit for bit left out, see :func:`read_parquet_timeseries`).
@@ -163,10 +172,10 @@ def parquet_bytes(ts: pd.DataFrame) -> bytes:
         names.append(str(name))
         v = cols[str(name)]
         if _whole_numbers(v):
-            arrays.append(pa.array(v.astype(np.int32)))
+            arrays.append(_arrow_array(pa, pa.int32(), v.astype(np.int32)))
             ints.append(str(name))
         else:
-            arrays.append(pa.array(v))
+            arrays.append(_arrow_array(pa, pa.float64(), v))
     metadata = {b"dualmotor.format": b"timeseries-v1", **meta}
     if left_out:
         metadata[b"dualmotor.columns"] = order

@@ -171,6 +171,8 @@ def run_cost_breakdown(n: int = 20) -> dict:
     ``analysis_metrics``, ``config.yaml``, ``metrics.json`` and the Parquet file.
     """
 
+    import pyarrow.parquet  # noqa: F401 - imported once by a sweep's worker, not a cost of each run
+
     from ..analysis import metrics as metmod
     from ..analysis.run_metrics import analysis_metrics
     from ..run import rundir

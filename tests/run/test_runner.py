@@ -400,10 +400,14 @@ def test_a_run_reads_the_record_by_name_as_its_frame_and_needs_no_pandas(tmp_pat
         "import sys\n"
         "from dualmotor_cli import run\n"
         f"run.run_config(run.resolve('step', sets=['simulation.duration_s=0.5']), out_root={str(tmp_path)!r})\n"
+        f"run.run_config(run.resolve('step', sets=['simulation.duration_s=0.4']), out_root={str(tmp_path)!r}, "
+        "figure=False, timeseries='parquet')\n"
         "print('pandas' in sys.modules, 'matplotlib' in sys.modules)\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert out.split() == ["False", "True"]  # the figure drawn in-process here (no worker): matplotlib, no pandas
+    # the figure drawn in-process here (no worker): matplotlib; no pandas, also where pyarrow writes the Parquet file
+    # (pa.array would import it: 0.3 s in every sweep worker)
+    assert out.split() == ["False", "True"]
 
 
 def test_plain_and_hash_are_computed_once_and_stay_those_of_the_fields():
