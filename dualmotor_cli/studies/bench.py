@@ -17,10 +17,11 @@ Measured after compilation (the numba cache is warmed first), best of several re
 - ``sweep_parquet_scenario_seconds_per_second`` and ``parquet_bytes_per_run``: the same sweep writing Parquet;
 - ``sweep_process_none``, ``sweep_process_parquet``: ``dualmotor sweep FILE`` of ``--process-runs`` (1,000) 10 s
   steps run as a process, as the user runs it (start-up, warm-up, the runs, the summary), with ``--timeseries
-  none`` and ``parquet``: wall time, scenario-s per wall s, its fraction of ``core_ideal_scenario_seconds_per_second``
-  (measured in the same call), the disk usage of a run's directory as ``du`` counts it, and the CPU of the whole
-  process tree a run (``cpu_ms_per_run``) with the core's share of it (``core_cpu_fraction``: the fraction of the
-  ideal the sweep reaches on an idle machine, whatever the load it was measured under);
+  none`` and ``parquet``: wall time, scenario-s per wall s, its fraction of the core's ideal (measured in the same
+  call: cores x the faster of the single run before and right after the sweep, ``core_ideal_...`` in each entry),
+  the disk usage of a run's directory as ``du`` counts it, and the CPU of the whole process tree a run
+  (``cpu_ms_per_run``) with the core's share of it (``core_cpu_fraction``: the fraction of the ideal the sweep
+  reaches on an idle machine, whatever the load it was measured under);
 - ``first_compile_run_step_wall_s``: ``dualmotor run step`` in a fresh process on an empty cache
   (``NUMBA_CACHE_DIR`` a fresh directory), ``cached_run_step_wall_s`` the same once cached, and in another fresh
   cache ``compile_core_wall_s`` / ``compile_core_cpu_s`` (the core alone) and ``compile_strategy_cpu_s`` (each
@@ -473,11 +474,16 @@ def run_bench(
         )
     if process_runs:
         for ts in ("none", "parquet"):
+            # The ideal of the same call: the single run measured again right after the sweep, the faster of the two
+            # counting (this shared VM's speed drifts by up to 2x within minutes; a stale ideal gave fractions > 1).
             r = sweep_process(process_runs, ts, jobs)
-            res[f"sweep_process_{ts}"] = {**r, "runs": process_runs, "fraction_of_core_ideal": r[
-                "scenario_seconds_per_second"] / core_ideal,
+            t_after = _best(lambda rs: run_prepared(rs[0]), repeat, lambda: _fresh([single]))
+            ideal = jobs * duration_s / min(t_single, t_after)
+            res[f"sweep_process_{ts}"] = {**r, "runs": process_runs, "core_ideal_scenario_seconds_per_second": ideal,
+                "fraction_of_core_ideal": r["scenario_seconds_per_second"] / ideal,
                 # load-proof: the core's CPU a run against the whole process tree's CPU a run (start-up included)
                 "core_cpu_fraction": res["run_cost_breakdown_cpu_ms"]["core"] / r["cpu_ms_per_run"]}  # fmt: skip
+            t_single = t_after
     if compile_first:
         res.update(first_compile())
     if thesis:
