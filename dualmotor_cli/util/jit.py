@@ -7,7 +7,7 @@ numba (``inline="always"``).  numba's own inlining typed one giant function: 62-
 its inlining and type inference, against 6 s in LLVM.  LLVM inlines them instead, below.
 
 ``INLINE_THRESHOLD``: LLVM's default inlining threshold leaves the rack's functions as calls, which pass the
-81-field rack tuple on every substep (the core ran at a fifth of its speed); with this threshold LLVM inlines the
+82-field rack tuple on every substep (the core ran at a fifth of its speed); with this threshold LLVM inlines the
 whole substep into the core's loop, as numba's inlining did, at a first compile of about 20 s.  It is an LLVM
 option of the process, set once, when this module is first imported (a second setting would abort LLVM).
 
