@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 import os
 from collections import OrderedDict
 from collections.abc import Sequence
@@ -37,6 +38,7 @@ class Resolver:
         self._bases: dict[str, tuple[dict, dict]] = {}
         self._sections: OrderedDict[tuple[str, str], Any] = OrderedDict()
         self._sets: dict[str, tuple[tuple[str, ...], Any]] = {}  # --set text -> parsed (parse_set runs YAML)
+        self._last: dict[str, tuple[dict, Any]] = {}  # section -> (its data, instance) last validated in full
 
     def _base(self, experiment: str) -> tuple[dict, dict]:
         if experiment not in self._bases:
@@ -112,18 +114,62 @@ class Resolver:
                 self._sections.move_to_end(key)
                 sections[name] = inst
         if missing:
+            for name in list(missing):
+                inst = self._by_difference(name, data.get(name), schema[name], prov)
+                if inst is not None:
+                    sections[name] = inst
+                    if missing[name] is not None:
+                        self._sections[missing[name]] = inst
+                    del missing[name]
+        if missing:
             sub = {n: data[n] for n in missing if n in data}
             got = cfgmod.validate(sub, {n: schema[n] for n in missing}, prov)
             for name, key in missing.items():
                 sections[name] = got[name]
                 if key is not None:
                     self._sections[key] = got[name]
+                if isinstance(data.get(name), dict):
+                    self._last[name] = (data[name], got[name])
             while len(self._sections) > self.cache_size:
                 self._sections.popitem(last=False)
         return runcfg.RunConfig(experiment=experiment, **{n: sections[n] for n in schema})
 
+    def _by_difference(self, name: str, raw: Any, entry: Any, prov: dict | None) -> Any:
+        """The section ``name`` validated from the last one validated in full, re-validating only the keys whose
+        values differ (a grid over one rack key re-validated the hundred others each run: a third of the sweep
+        parent's time).  ``validate_section`` gives the other keys the last instance's values, which are what
+        validating them again gives (the same type and value, -0.0 apart from 0.0), and builds the instance as
+        before, its own checks included.  None where this does not apply (the section validated in full)."""
+        last = self._last.get(name)
+        if last is None or not isinstance(raw, dict) or not isinstance(entry, type):
+            return None
+        last_raw, last_inst = last
+        if raw.keys() != last_raw.keys():
+            return None
+        changed = {k: v for k, v in raw.items() if not _same_value(v, last_raw[k])}
+        if not changed or len(changed) > 8:
+            return None
+        return cfgmod.validate_section(changed, entry, prefix=name, provenance=prov, defaults=last_inst)
+
 
 _MISSING = object()
+
+_PLAIN_SCALARS = (str, int, bool, type(None))
+
+
+def _same_value(a: Any, b: Any) -> bool:
+    """True if ``a`` and ``b`` validate alike: the same type and value (floats to the sign of zero; a mapping or
+    list by its JSON text, which tells 1 from 1.0)."""
+    if type(a) is not type(b):
+        return False
+    if type(a) is float:
+        return a == b and math.copysign(1.0, a) == math.copysign(1.0, b)
+    if type(a) in _PLAIN_SCALARS:
+        return a == b
+    try:
+        return a == b and json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
+    except (TypeError, ValueError):
+        return False
 
 
 def config_value(cfg: runcfg.RunConfig, key: str) -> Any:

@@ -87,6 +87,31 @@ def test_the_cached_resolver_gives_runner_resolves_configuration_run_by_run(tmp_
         assert str(mine.value) == str(theirs.value)
 
 
+def test_a_section_revalidated_by_its_changed_keys_is_the_fully_validated_one():
+    # a grid over rack keys: each run re-validates only the keys that differ from the rack last validated in full
+    resolver = sw.Resolver()
+    grid = [
+        [], ["rack.gap_motor1_um=200"], ["rack.gap_motor1_um=200.0"], ["rack.gap_motor1_um=171.25"],
+        ["rack.start_position_mm=0.0"], ["rack.start_position_mm=-0.0"], ["rack.friction_model=karnopp"],
+        ["rack.gap_motor1_um=180", "rack.mesh_stiffness_n_per_um=40"], ["rack.motor_friction_enabled=true"],
+        ["simulation.duration_s=2"], ["simulation.substeps=40"],
+    ]  # fmt: skip
+    for sets in grid:
+        mine = resolver.resolve("step", sets)
+        assert mine == runner.resolve("step", sets=sets), sets
+        assert repr(mine) == repr(runner.resolve("step", sets=sets))  # -0.0 and int-vs-float alike
+    # a changed key that is invalid, or that breaks the section's own checks: the error of a full validation
+    for sets in (["rack.gap_motor1_um=-3"], ["rack.gap_motor1_um=abc"],
+                 ["rack.motor_friction_enabled=true", "rack.gearbox_compliance_enabled=true"]):  # fmt: skip
+        with pytest.raises(ConfigError) as mine:
+            resolver.resolve("step", sets)
+        with pytest.raises(ConfigError) as theirs:
+            runner.resolve("step", sets=sets)
+        assert str(mine.value) == str(theirs.value)
+    after = ["rack.gap_motor1_um=190"]
+    assert resolver.resolve("step", after) == runner.resolve("step", sets=after)
+
+
 def test_summary_columns_carry_each_varied_keys_resolved_value(tmp_path):
     data = {
         "experiments": [
