@@ -88,6 +88,10 @@ LAZY_SUBAPPS: dict[str, tuple[str, str]] = {
         "dualmotor_cli.cli.sensitivity",
         "Global sensitivity (SALib Morris or Sobol') of the step and weight metrics to the unidentified parameters.",
     ),
+    "outlook": (
+        "dualmotor_cli.cli.outlook",
+        "The velocity-loop and feed-forward structures beyond the thesis (its outlook items 3 and 4) on an ensemble.",
+    ),
     "plc": (
         "dualmotor_cli.cli.plc",
         "Push parameters to the rack's TwinCAT PLC, record a run from it, or serve the twin as a virtual PLC (ADS).",

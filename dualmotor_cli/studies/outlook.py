@@ -183,26 +183,3 @@ def _nanmean(x) -> float:
     a = np.asarray(x, dtype=float)
     a = a[np.isfinite(a)]
     return float(a.mean()) if a.size else math.nan
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m dualmotor_cli.studies.outlook OUT [--members N] [--seed S] [--structures a,b]``."""
-    import argparse
-
-    ap = argparse.ArgumentParser(prog="python -m dualmotor_cli.studies.outlook")
-    ap.add_argument("out")
-    ap.add_argument("--members", type=int, default=32)
-    ap.add_argument("--seed", type=int, default=7)
-    ap.add_argument("--structures", default=",".join(STRUCTURES), help="comma-separated labels of STRUCTURES")
-    a = ap.parse_args(argv)
-    names = [s.strip() for s in a.structures.split(",") if s.strip()]
-    unknown = [s for s in names if s not in STRUCTURES]
-    if unknown:
-        print(f"--structures: unknown structure {unknown[0]!r} (choose from {', '.join(STRUCTURES)})")
-        return 2
-    print(evaluate(a.out, members=a.members, seed=a.seed, structures=names))
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
