@@ -101,14 +101,15 @@ def test_sweep_stops_keeps_what_finished_and_resumes(tmp_path):
 
 def test_tune_stops_at_once_and_resumes_the_study(tmp_path):
     out = tmp_path / "tune"
-    # 12 trials: 3 finished before 7 s once the core got faster, and the signal then found nothing to stop
-    args = ["tune", "contact-keeping", "--trials", "12", "--members", "6", "--out", str(out), *TINY]
+    # 24 trials: with the faster sweep workers 12 finished before 7 s and the signal landed in the writing of
+    # the outputs (best.yaml written, report.md not), not in the trials this test is about
+    args = ["tune", "contact-keeping", "--trials", "24", "--members", "6", "--out", str(out), *TINY]
     argv = _interrupted(args, 7, ROOT)
     assert "--resume" in argv
     assert not (out / "report.md").exists() and not (out / "best.yaml").exists()
     _again(argv, ROOT)
     assert (out / "report.md").is_file() and (out / "best.yaml").is_file()
-    assert "12 complete trials" in (out / "report.md").read_text()
+    assert "24 complete trials" in (out / "report.md").read_text()
 
 
 def test_tune_refuses_to_resume_with_other_members(tmp_path):
