@@ -20,7 +20,7 @@ from ..util.document import Document
 from .figures import decimate, new_figure, style
 from .load import Results, Run, context_text, load_timeseries
 from .sections import missing
-from .verdicts import fraction_text, wilson
+from .verdicts import fraction_with_interval
 
 __all__ = ["BASELINE", "outlook", "structure_of"]
 
@@ -86,11 +86,7 @@ def structure_of(run: Run) -> str:
 
 
 def _frac(flags: Sequence[bool], rule: float | None = 0.8) -> str:
-    k, n = sum(flags), len(flags)
-    if not n:
-        return "–"
-    lo, hi = wilson(k, n)
-    return f"{k}/{n} = {fraction_text(k, n, rule, percent=True)} [{lo:.0%}, {hi:.0%}]"
+    return fraction_with_interval(flags, rule, empty="–")
 
 
 def _median(x) -> float:

@@ -81,6 +81,15 @@ def fraction_text(k: int, n: int, rule: float | None = None, *, percent: bool = 
     return f"{f * scale:.{digits}f}{unit}"
 
 
+def fraction_with_interval(flags, rule: float | None = 0.8, empty: str = "n/a") -> str:
+    """``k/n = f [lo, hi]`` of the members whose flag holds, with the 95 % Wilson interval (``empty`` if none)."""
+    k, n = sum(bool(f) for f in flags), len(flags)
+    if not n:
+        return empty
+    lo, hi = wilson(k, n)
+    return f"{k}/{n} = {fraction_text(k, n, rule, percent=True)} [{lo:.0%}, {hi:.0%}]"
+
+
 @dataclass(frozen=True)
 class ClaimResult:
     """One claim over the members: its outcome per member, the fraction that holds and its interval."""

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis.numbers import number_or_nan, settling_or_window_s
-from ..chapter6.verdicts import fraction_text, wilson
+from ..chapter6.verdicts import fraction_with_interval
 from .sweep.executors import DEFAULT_EXECUTION, Execution
 from .tune.objectives import MEMBER_RUNS, WINDOWS, ratio_to_baseline
 from .tune.study import ensemble_members, run_candidate
@@ -69,11 +69,7 @@ def _m(res: Mapping, m: int, case: str, key: str) -> float:
 
 
 def _frac(flags: Sequence[bool], rule: float | None = 0.8) -> str:
-    k, n = sum(flags), len(flags)
-    if not n:
-        return "n/a"
-    lo, hi = wilson(k, n)
-    return f"{k}/{n} = {fraction_text(k, n, rule, percent=True)} [{lo:.0%}, {hi:.0%}]"
+    return fraction_with_interval(flags, rule, empty="n/a")
 
 
 def evaluate(
