@@ -531,8 +531,8 @@ def pushback_mm(ts: pd.DataFrame, window_s: float, *, delta_v_mm_s: float = 1e-1
     (``|v_traj_mm_s| >= delta_v_mm_s``): the first sample with ``lambda > 0`` whose predecessor had
     ``lambda == 0``. A rising edge, not merely ``lambda > 0``, because λ_v is 1 at rest and still fading
     out as the trajectory launches (eq. 5.3); that fade is not the start of torque control. ``d`` is the sign
-    of ``v_traj_mm_s`` at the last moving sample before it.  Over ``t0 <= t_s <= t0 + window_s`` the push-back is the largest retreat
-    of the measured position against ``d`` from its furthest point so far:
+    of ``v_traj_mm_s`` at the last moving sample before it.  Over ``t0 <= t_s <= t0 + window_s`` the push-back
+    is the largest retreat of the measured position against ``d`` from its furthest point so far:
     ``max_t (max_{t0<=s<=t} d·p_mm(s) - d·p_mm(t))``, 0.0 if the cart never moves backwards.  None if torque
     control never starts after a motion.
     """
