@@ -3,6 +3,7 @@ bad executor options are one line, exit 2, nothing written; a lost scheduler sto
 
 from __future__ import annotations
 
+import importlib.util
 import socket
 import subprocess
 import sys
@@ -14,7 +15,9 @@ from sweep_helpers import KillOnce, invoke, read_rows, with_fn, write_sweep
 
 from dualmotor_cli.studies import sweep as sw
 
-pytest.importorskip("distributed")
+# find_spec, not importorskip: importing distributed (0.9 s) at collection would cost the fast loop, whose tests
+# of this module need no Dask
+pytestmark = pytest.mark.skipif(importlib.util.find_spec("distributed") is None, reason="needs the cluster extra")
 
 MIXED = {
     "name": "mixed",
