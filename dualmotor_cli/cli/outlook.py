@@ -11,7 +11,7 @@ from typing import Annotated
 
 import typer
 
-from ._common import err_console, fail, interrupted
+from ._common import console, continue_command, err_console, fail, interrupted, trials_progress
 
 app = typer.Typer(context_settings={"allow_interspersed_args": True}, subcommand_metavar="", no_args_is_help=True)
 
@@ -42,9 +42,21 @@ def outlook(
     if unknown or not names:
         raise fail(f"--structures: unknown structure {unknown[0] if unknown else structures!r} "
                    f"(choose from {', '.join(study.STRUCTURES)})")  # fmt: skip
+    progress = trials_progress("outlook")
+    task = progress.add_task("structures", total=None, note="")
+
+    def on_structure(label: str, done: int, total: int) -> None:
+        progress.update(task, completed=done, total=total, note=label)
+        (progress.console if err_console.is_terminal else console).print(
+            f"[{done}/{total}] {label}: {members} members", highlight=False, markup=False
+        )
+
     try:
-        study.evaluate(out, members=members, seed=seed, structures=names, execution=Execution(jobs=jobs))
+        with progress:
+            study.evaluate(out, members=members, seed=seed, structures=names, execution=Execution(jobs=jobs),
+                           on_structure=on_structure)  # fmt: skip
     except KeyboardInterrupt:
-        raise interrupted(f"the runs that finished are kept in {out}; run the same command to continue") from None
+        # the study always resumes its runs: the same command goes on, with no --resume to add
+        raise interrupted(f"the runs that finished are kept in {out}", again=continue_command(add=())) from None
     err_console.print(f"outlook: {len(names)} structures on {members} members (seed {seed}) -> {out / 'outlook.md'}",
                       markup=False)  # fmt: skip

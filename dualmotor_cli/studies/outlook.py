@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -80,8 +80,11 @@ def evaluate(
     uncertainty: str | os.PathLike | None = None,
     structures: Sequence[str] = tuple(STRUCTURES),
     execution: Execution = DEFAULT_EXECUTION,
+    on_structure: Callable[[str, int, int], None] | None = None,
 ) -> str:
-    """Run every structure on ``members`` members into ``out_dir`` (resuming), write ``outlook.md``, return it."""
+    """Run every structure on ``members`` members into ``out_dir`` (resuming), write ``outlook.md``, return it.
+
+    ``on_structure(label, done, total)`` is called after each structure's runs (a progress display)."""
     from ..util.fileio import atomic_write_text
     from .sweep.executors import make_executor
 
@@ -90,8 +93,12 @@ def evaluate(
     ex = make_executor(execution.executor, jobs=execution.jobs, scheduler=execution.scheduler)
     ex.start()
     try:
-        names = dict.fromkeys(n for s in structures for n in (STRUCTURES[s][1], s))
-        runs = {s: run_candidate(out / _dirname(s), s, STRUCTURES[s][0], mem, (), ex, cases()) for s in names}
+        names = list(dict.fromkeys(n for s in structures for n in (STRUCTURES[s][1], s)))
+        runs = {}
+        for i, s in enumerate(names, 1):
+            runs[s] = run_candidate(out / _dirname(s), s, STRUCTURES[s][0], mem, (), ex, cases())
+            if on_structure is not None:
+                on_structure(s, i, len(names))
     finally:
         ex.close()
     text = outlook_report(runs, members, seed)

@@ -112,6 +112,16 @@ def test_tune_stops_at_once_and_resumes_the_study(tmp_path):
     assert "24 complete trials" in (out / "report.md").read_text()
 
 
+def test_outlook_stops_keeps_its_runs_and_the_same_command_finishes(tmp_path):
+    out = tmp_path / "outlook"
+    # 7 structures x 32 members: about 25 s on two idle cores, so the signal at 5 s lands in the runs
+    argv = _interrupted(["outlook", str(out), "--members", "32", "-j", "2"], 5, ROOT)
+    assert "--resume" not in argv and argv[:2] == ["outlook", str(out)]  # it always resumes: the same command
+    assert not (out / "outlook.md").exists()
+    _again(argv, ROOT)
+    assert (out / "outlook.md").is_file()
+
+
 def test_tune_refuses_to_resume_with_other_members(tmp_path):
     import optuna
 
