@@ -6,21 +6,35 @@ prints "Exception ignored in ..." and carries on, and a long study then ran to i
 :func:`install` puts a handler in place that records the signal before raising, and the long loops call
 :func:`check` at their safe points (before planning the next run, between trials), which raises again if an
 interrupt was swallowed.  Without :func:`install` (a notebook), :func:`check` never raises.
+
+A burst of SIGINTs is one Ctrl-C: a second signal within :data:`BURST_S` of the first only stays recorded.
+``timeout -s INT`` signals the command and then its process group, so the command receives the signal twice
+within microseconds, and a terminal user may press twice. A second ``KeyboardInterrupt`` raised while the
+first was being handled (a recording's last write, the one line that says how to go on) would lose what the
+first one saved.
 """
 
 from __future__ import annotations
 
 import signal
 import threading
+import time
 
 __all__ = ["check", "install", "pending"]
 
+#: A SIGINT within this many seconds of the first is the same Ctrl-C.
+BURST_S = 0.5
+
 _pending = False
+_first_s: float | None = None
 
 
 def _handler(signum, frame) -> None:
-    global _pending
-    _pending = True
+    global _pending, _first_s
+    now = time.monotonic()
+    if _first_s is not None and now - _first_s < BURST_S:
+        return  # the same Ctrl-C, delivered again: the first is being handled
+    _pending, _first_s = True, now
     raise KeyboardInterrupt
 
 

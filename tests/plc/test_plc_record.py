@@ -90,10 +90,11 @@ def test_a_server_stopping_mid_record_leaves_a_cut_log_and_exit_3(twin_server, t
 def test_ctrl_c_keeps_what_was_recorded(twin_server, tmp_path):
     # a slow ring (8 s of samples take 80 s) and a late signal: under load the command may need seconds to start
     # (at 10 s, one run in four under a load of 2 had recorded nothing yet)
-    # A known open defect: about one command in five to eight, in a pytest process that has served other twins,
-    # does not reach the recording loop before the signal ("interrupted: nothing was recorded"), though alone it
-    # always starts within a second. Until its cause is found the test gives the command three tries; every
-    # assertion below holds for the try that recorded.
+    # A defect not yet confirmed fixed: about one command in five to eight ended "interrupted: nothing was
+    # recorded". The likely cause: timeout signals the command and then its process group, and the second
+    # SIGINT broke into the handling of the first (util.interrupt now takes such a burst as one Ctrl-C). Until
+    # a full-suite run shows it gone, the test gives the command three tries; every assertion below holds for
+    # the try that recorded.
     for attempt in range(3):
         twin = twin_server(speed=0.1, quick=True)
         twin.simulate("backlash")

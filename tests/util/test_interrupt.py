@@ -55,3 +55,36 @@ def test_check_raises_only_after_a_recorded_interrupt(monkeypatch):
     assert interrupt.pending()
     with pytest.raises(KeyboardInterrupt):
         interrupt.check()
+
+
+BURST = textwrap.dedent(
+    """
+    import os, signal, time
+    from dualmotor_cli.util import interrupt
+    interrupt.install()
+    caught = 0
+    try:
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(1)
+    except KeyboardInterrupt:
+        caught += 1
+        try:
+            os.kill(os.getpid(), signal.SIGINT)  # the same Ctrl-C again, as timeout sends it to the group too
+            time.sleep(0.1)
+        except KeyboardInterrupt:
+            caught += 100  # it broke into the handling of the first
+    time.sleep(1.0)  # longer than interrupt.BURST_S
+    try:
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(1)
+    except KeyboardInterrupt:
+        caught += 1  # a Ctrl-C a second later is a new one
+    print("caught", caught, flush=True)
+    """
+)
+
+
+def test_a_burst_of_sigints_is_one_ctrl_c_and_a_later_one_counts_again():
+    res = subprocess.run([sys.executable, "-c", BURST], capture_output=True, text=True, timeout=30)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip() == "caught 2", (res.stdout, res.stderr)
