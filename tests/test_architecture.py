@@ -67,8 +67,7 @@ def _owner(name: str, mods: dict) -> str | None:
     return name or None
 
 
-def _is_subprocess_or_logger(node: ast.Constant, parents: dict[ast.AST, ast.AST]) -> bool:
-    parent = parents.get(node)
+def _is_subprocess_or_logger(node: ast.Constant, parent: ast.AST | None) -> bool:
     if isinstance(parent, ast.Call) and getattr(parent.func, "attr", getattr(parent.func, "id", "")) == "getLogger":
         return True
     if isinstance(parent, (ast.List, ast.Tuple)):
@@ -78,27 +77,32 @@ def _is_subprocess_or_logger(node: ast.Constant, parents: dict[ast.AST, ast.AST]
     return False
 
 
+_FUNCTIONS = (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)
+
+
+def _walk(tree: ast.AST):
+    """Every node with its parent and whether a function encloses it (one pass; no parent map)."""
+    stack: list[tuple[ast.AST, ast.AST | None, bool]] = [(tree, None, False)]
+    while stack:
+        node, parent, in_function = stack.pop()
+        yield node, parent, in_function
+        inner = in_function or isinstance(node, _FUNCTIONS)
+        stack.extend((child, node, inner) for child in ast.iter_child_nodes(node))
+
+
 def imports(module: str, mods: dict) -> Iterator[tuple[str, int, bool]]:
     """``(imported module, line, inside a function)`` for every internal import of ``module``."""
     path, is_pkg = mods[module]
     tree = ast.parse(path.read_text(encoding="utf-8"))
-    parents = {child: node for node in ast.walk(tree) for child in ast.iter_child_nodes(node)}
     here = [PACKAGE, *module.split(".")] if module else [PACKAGE]
     pkg = here if is_pkg else here[:-1]
-
-    def in_function(node: ast.AST) -> bool:
-        while node in parents:
-            node = parents[node]
-            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)):
-                return True
-        return False
 
     def target(dotted: str) -> str | None:
         if dotted != PACKAGE and not dotted.startswith(PACKAGE + "."):
             return None
         return _owner(dotted.removeprefix(PACKAGE).lstrip("."), mods)
 
-    for node in ast.walk(tree):
+    for node, parent, in_function in _walk(tree):
         found: list[str | None] = []
         if isinstance(node, ast.Import):
             found = [target(a.name) for a in node.names]
@@ -112,11 +116,11 @@ def imports(module: str, mods: dict) -> Iterator[tuple[str, int, bool]]:
                 sub = target(f"{base}.{a.name}")
                 found.append(sub if sub is not None and sub.endswith(a.name) else target(base))
         elif isinstance(node, ast.Constant) and isinstance(node.value, str) and _MODULE_STRING.match(node.value):
-            if not _is_subprocess_or_logger(node, parents):
+            if not _is_subprocess_or_logger(node, parent):
                 found = [target(node.value.partition(":")[0])]
         for t in found:
             if t is not None and t != module:
-                yield t, node.lineno, in_function(node)
+                yield t, node.lineno, in_function
 
 
 def graph(root: Path = ROOT) -> dict[str, set[str]]:
@@ -171,20 +175,13 @@ def import_statements(root: Path = ROOT) -> tuple[int, int]:
     inside = total = 0
     for path, _ in modules(root).values():
         tree = ast.parse(path.read_text(encoding="utf-8"))
-        parents = {child: node for node in ast.walk(tree) for child in ast.iter_child_nodes(node)}
-        for node in ast.walk(tree):
+        for node, _, in_function in _walk(tree):
             internal = (
                 isinstance(node, ast.ImportFrom) and (node.level > 0 or (node.module or "").startswith(PACKAGE))
             ) or (isinstance(node, ast.Import) and any(a.name.startswith(PACKAGE) for a in node.names))
-            if not internal:
-                continue
-            total += 1
-            up = node
-            while up in parents:
-                up = parents[up]
-                if isinstance(up, (ast.FunctionDef, ast.AsyncFunctionDef)):
-                    inside += 1
-                    break
+            if internal:
+                total += 1
+                inside += in_function
     return inside, total
 
 

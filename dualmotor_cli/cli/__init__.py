@@ -11,6 +11,7 @@ markup), so units in brackets (``[s]``, ``[um]``) survive.
 from __future__ import annotations
 
 import contextlib
+import functools
 import importlib
 import logging
 import os
@@ -117,6 +118,22 @@ LAZY_COMMANDS: dict[str, tuple[str, str, str]] = {
 RESUMABLE = frozenset({"sweep", "sensitivity", "tune", "calibrate"})
 
 
+@functools.cache
+def _lazy_command(cmd_name: str):
+    """The click command of a lazy sub-app or command, built once per process (a notebook or a test invokes the
+    root many times, and Typer rebuilds the root's group each time)."""
+    if cmd_name in LAZY_SUBAPPS:
+        sub = importlib.import_module(LAZY_SUBAPPS[cmd_name][0]).app
+        sub.rich_markup_mode = None  # literal help, as everywhere else
+        group = typer.main.get_group(sub)
+        group.name = cmd_name
+        return group
+    module, attr, _ = LAZY_COMMANDS[cmd_name]
+    single = typer.Typer(rich_markup_mode=None, add_completion=False)  # completion is the root's
+    single.command(cmd_name)(getattr(importlib.import_module(module), attr))
+    return typer.main.get_command(single)
+
+
 class _RootGroup(TyperGroup):
     """The root command: usage errors on one line (exit 2), sub-apps of :data:`LAZY_SUBAPPS` imported on use."""
 
@@ -140,17 +157,8 @@ class _RootGroup(TyperGroup):
         return [*super().list_commands(ctx), *(n for n in lazy if n not in self.commands)]
 
     def get_command(self, ctx, cmd_name: str):
-        if cmd_name in LAZY_SUBAPPS and cmd_name not in self.commands:
-            sub = importlib.import_module(LAZY_SUBAPPS[cmd_name][0]).app
-            sub.rich_markup_mode = None  # literal help, as everywhere else
-            group = typer.main.get_group(sub)
-            group.name = cmd_name
-            self.commands[cmd_name] = group
-        elif cmd_name in LAZY_COMMANDS and cmd_name not in self.commands:
-            module, attr, _ = LAZY_COMMANDS[cmd_name]
-            single = typer.Typer(rich_markup_mode=None, add_completion=False)  # completion is the root's
-            single.command(cmd_name)(getattr(importlib.import_module(module), attr))
-            self.commands[cmd_name] = typer.main.get_command(single)
+        if (cmd_name in LAZY_SUBAPPS or cmd_name in LAZY_COMMANDS) and cmd_name not in self.commands:
+            self.commands[cmd_name] = _lazy_command(cmd_name)
         return super().get_command(ctx, cmd_name)
 
     def format_commands(self, ctx, formatter) -> None:

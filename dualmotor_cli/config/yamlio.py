@@ -94,6 +94,31 @@ def load_yaml(path: str | Path) -> dict:
         raise ConfigError(f"not UTF-8 text ({exc.reason} at byte {exc.start})", source=src) from None
     except OSError as exc:
         raise ConfigError(f"cannot read file: {exc.strerror or exc}", source=src) from None
+    # every run composes the same few files: parse each text once, and hand out copies (keyed by the text, not
+    # by a timestamp, whose granularity is coarser than a test's rewrite)
+    cached = _PARSED.get(text)
+    if cached is None:
+        cached = _parse_text(text, src)
+        if len(_PARSED) >= _PARSED_MAX:
+            _PARSED.pop(next(iter(_PARSED)))
+        _PARSED[text] = cached
+    return _fresh_copy(cached)
+
+
+_PARSED: dict[str, dict] = {}
+_PARSED_MAX = 256
+
+
+def _fresh_copy(value: Any) -> Any:
+    """A copy sharing no mutable value: YAML gives only dicts, lists and immutable scalars (and dates)."""
+    if isinstance(value, dict):
+        return {k: _fresh_copy(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_fresh_copy(v) for v in value]
+    return value
+
+
+def _parse_text(text: str, src: str) -> dict:
     try:
         data = yaml.load(text, Loader=_FastUniqueKeyLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as fast_exc:
@@ -165,12 +190,18 @@ def parse_set(expr: str) -> tuple[list[str], Any]:
     if any(not seg for seg in path):
         raise ConfigError(f"empty key segment in {key_text!r}", source="--set")
     try:
-        value = yaml.safe_load(value_text)
+        value = _fresh_copy(_parse_value(value_text))
     except yaml.YAMLError as exc:
         raise ConfigError(
             f"cannot parse value {value_text!r}: {_yaml_error_text(exc)}", key=".".join(path), source="--set"
         ) from None
     return path, value
+
+
+@functools.lru_cache(maxsize=4096)
+def _parse_value(value_text: str) -> Any:
+    # a sweep parses the same few override values for every member
+    return yaml.safe_load(value_text)
 
 
 def apply_sets(cfg: Mapping, sets: Iterable[str], provenance: Provenance | None = None) -> dict:

@@ -577,3 +577,23 @@ def test_tunable_ranges_must_lie_inside_the_parameters_valid_values():
         with pytest.raises(ConfigError) as info:
             validate_tunable(data, P, prefix="t")
         assert needle in str(info.value), str(info.value)
+
+
+def test_a_file_read_twice_gives_independent_copies_and_a_rewrite_is_seen_at_once(tmp_path):
+    """load_yaml parses each text once: what it hands out shares nothing, and a same-size rewrite within the
+    file system's timestamp granularity still reads the new text."""
+    f = tmp_path / "c.yaml"
+    f.write_text("rack:\n  gap_um: 3.0\n  list: [1, 2]\n")
+    first = yamlio.load_yaml(f)
+    first["rack"]["gap_um"] = 99.0
+    first["rack"]["list"].append(3)
+    assert yamlio.load_yaml(f) == {"rack": {"gap_um": 3.0, "list": [1, 2]}}
+    f.write_text("rack:\n  gap_um: 4.0\n  list: [1, 2]\n")  # same size, immediately after
+    assert yamlio.load_yaml(f)["rack"]["gap_um"] == 4.0
+
+
+def test_a_set_value_parsed_twice_gives_independent_copies():
+    _, first = yamlio.parse_set("a.b=[1, {c: 2}]")
+    first.append(9)
+    first[1]["c"] = 7
+    assert yamlio.parse_set("a.b=[1, {c: 2}]") == (["a", "b"], [1, {"c": 2}])

@@ -115,7 +115,9 @@ def test_a_member_whose_weight_window_never_settles_counts_the_window_length():
             "cannot open storage",
             marks=pytest.mark.slow,
         ),
-        (["contact-keeping", "--storage", "nosuchdb://x"], "cannot open storage"),
+        pytest.param(  # optuna's storage layer takes most of a second to import: in the full suite
+            ["contact-keeping", "--storage", "nosuchdb://x"], "cannot open storage", marks=pytest.mark.slow
+        ),
         (["no-such-strategy"], "unknown strategy"),
         (["contact-keeping", "--set", "strategy.contact-keeping.fade_gain=0.5"], "is tuned"),
         (["contact-keeping", "--param", "fade_gain", "--set", "strategy.contact-keeping.fade_gain=0.5"], "is tuned"),

@@ -84,6 +84,7 @@ BURST = textwrap.dedent(
 )
 
 
+@pytest.mark.slow  # a child process and a second of waiting
 def test_a_burst_of_sigints_is_one_ctrl_c_and_a_later_one_counts_again():
     res = subprocess.run([sys.executable, "-c", BURST], capture_output=True, text=True, timeout=30)
     assert res.returncode == 0, res.stderr
