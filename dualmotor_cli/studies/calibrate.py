@@ -42,6 +42,7 @@ import yaml
 
 from ..config import ConfigError
 from ..experiments import SETTINGS
+from ..reference import thesis_values
 from ..util import interrupt
 from .resume import check_ensemble, record_ensemble
 from .sweep.executors import DEFAULT_EXECUTION, Execution
@@ -89,12 +90,13 @@ _VELOCITY_LOOP: tuple[Variants, ...] = (
         ),
     ),  # fmt: skip
 )
+_VELOCITY = thesis_values()["claims"]["velocity"]
 #: ... and velocity steps with tables 4.1-4.3 at the references of ``claims.velocity`` (thesis_values.yaml).
 _VELOCITY_STEPS: tuple[Variants, ...] = tuple(
     (("table", f"table 4.{t}", (f"controller.preset=table_4_{t}",)),
      ("reference", f"{v:g} mm/s", (f"trajectory.velocity_mm_s={float(v)!r}",)))
     for t in (1, 2, 3)
-    for v in (10.0, 20.0, 100.0, 250.0)
+    for v in (*_VELOCITY["low_references_mm_s"], *_VELOCITY["high_references_mm_s"])
 )  # fmt: skip
 
 #: What the objective runs: the calibration set's experiments, settings and variants.

@@ -75,7 +75,7 @@ experiments:
         10 mm/s: [trajectory.velocity_mm_s=10.0]
         20 mm/s: [trajectory.velocity_mm_s=20.0]
         100 mm/s: [trajectory.velocity_mm_s=100.0]
-        250 mm/s: [trajectory.velocity_mm_s=250.0]
+        200 mm/s: [trajectory.velocity_mm_s=200.0]
   # Figures 6.6-6.15: 4 settings x 2 cases with the experiment's default 1 s cosine edges, on every member ...
   - experiment: weight
   # ... as a true step (0 s edges) on the first 8 members,

@@ -173,8 +173,8 @@ def velocity_runs(root, build, overshoots):
 
 
 THESIS_VELOCITY = {
-    **{("table_4_1", v): o for v, o in ((10.0, 4.0), (20.0, 6.0), (100.0, 0.7), (250.0, 0.8))},
-    **{(t, v): 0.0 for t in ("table_4_2", "table_4_3") for v in (10.0, 20.0, 100.0, 250.0)},
+    **{("table_4_1", v): o for v, o in ((10.0, 4.0), (20.0, 6.0), (100.0, 0.7), (200.0, 0.8))},
+    **{(t, v): 0.0 for t in ("table_4_2", "table_4_3") for v in (10.0, 20.0, 100.0, 200.0)},
 }
 
 
@@ -200,7 +200,7 @@ def test_the_velocity_loop_claims_hold_on_the_thesis_s_step_responses(tmp_path, 
 
 def test_the_velocity_loop_claims_fail_where_the_twin_differs(tmp_path, build):
     # table 4.1 calm at 10 mm/s, overshooting at 250; the schedule overshooting at 20; the weight changing nothing
-    velocity_runs(tmp_path, build, {**THESIS_VELOCITY, ("table_4_1", 10.0): 1.0, ("table_4_1", 250.0): 3.0,
+    velocity_runs(tmp_path, build, {**THESIS_VELOCITY, ("table_4_1", 10.0): 1.0, ("table_4_1", 200.0): 3.0,
                                     ("table_4_2", 20.0): 2.5})  # fmt: skip
     plain = {"rack": {"backlash_enabled": True}, "controller": {"preset": "table_4_4", "pi_variant": "plain"}}
     weighted = {"rack": {"backlash_enabled": True},

@@ -221,7 +221,7 @@ def test_the_calibration_runs_the_tuning_claims_twins_and_the_velocity_steps():
     assert twins == {(), (("twin", "rigid"),), (("twin", "K_p 90"),), (("twin", "K_p 90 rigid"),)}
     steps = [s for s in specs if s.experiment == "velocity-step"]
     assert len(steps) == 12 and all(s.strategy == "none" for s in steps)
-    assert "trajectory.velocity_mm_s=250.0" in steps[-1].sets and "controller.preset=table_4_3" in steps[-1].sets
+    assert "trajectory.velocity_mm_s=200.0" in steps[-1].sets and "controller.preset=table_4_3" in steps[-1].sets
 
 
 def test_a_start_outside_the_ranges_is_refused_in_one_line():
