@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from numba import njit
 
 from dualmotor_cli.rack import RackParams, rack_numeric
 from dualmotor_cli.rack.friction import (
@@ -32,15 +33,35 @@ RP = rack_numeric(RackParams(**REFERENCE))
 DT = 1e-3 / 20  # the simulator's default substep
 
 
+@njit(cache=True)
 def lugre_step(v, z, share, sigma1, rp, dt, zp=0.0):
     """One body's friction over a substep at speed v, composed as rack.dynamics does.
 
     Returns (force [N], new z [m], new turning-point deflection [m]); callers that ignore the memory pass none
-    and start from a virgin bristle (zp = 0).
+    and start from a virgin bristle (zp = 0).  Compiled, like the loops below: from Python each call would
+    unbox the 80-field rack tuple (25 us a step, most of this file's time).
     """
     alpha, g = lugre_alpha(v, z, zp, rp)
     z_new = lugre_z_update(z, v, alpha, g, rp, dt)
     return lugre_force_n(v, z, share, sigma1, alpha, g, rp), z_new, lugre_peak_update(zp, z, z_new, alpha)
+
+
+@njit(cache=True)
+def _slide_loop(v, share, sigma1, n, z, zp, rp, dt):
+    forces = np.empty(n)
+    for i in range(n):
+        forces[i], z, zp = lugre_step(v, z, share, sigma1, rp, dt, zp)
+    return forces, z, zp
+
+
+@njit(cache=True)
+def _drive(vs, z, zp, share, sigma1, rp, dt):
+    """The bristles driven through the speeds ``vs``: (z, zp, the largest |z| on the way)."""
+    z_max = 0.0
+    for v in vs:
+        _, z, zp = lugre_step(v, z, share, sigma1, rp, dt, zp)
+        z_max = max(z_max, abs(z))
+    return z, zp, z_max
 
 
 def _curve(v_abs: float) -> float:
@@ -77,14 +98,10 @@ def test_stribeck_limits():
 
 
 def _slide(v, share, sigma1, n, z0=0.0, zp0=0.0, with_peak=False):
-    z, zp = z0, zp0
-    forces = []
-    for _ in range(n):
-        f, z, zp = lugre_step(v, z, share, sigma1, RP, DT, zp)
-        forces.append(f)
+    forces, z, zp = _slide_loop(float(v), share, sigma1, int(n), float(z0), float(zp0), RP, DT)
     if with_peak:
-        return np.array(forces), z, zp
-    return np.array(forces), z
+        return forces, z, zp
+    return forces, z
 
 
 # creeping speeds need long slides to reach steady state (seconds of substeps): in the slow suite
@@ -140,11 +157,9 @@ def test_lugre_unloading_is_elastic():
     assert z_slide == pytest.approx(z_ss, rel=1e-12)
     f_before, _, _ = lugre_step(0.0, z_slide, share, sigma1, RP, DT)
     # reverse by 1 um in small steps: the force falls with the bristle stiffness, no sliding on the way
-    z = z_slide
     n = 200
     vb = -1e-6 / (n * DT)
-    for _ in range(n):
-        _, z, _ = lugre_step(vb, z, share, sigma1, RP, DT)
+    _, z, _ = _slide_loop(vb, share, sigma1, n, z_slide, 0.0, RP, DT)
     assert z == pytest.approx(z_slide - 1e-6, rel=1e-12)
     f_after, _, _ = lugre_step(0.0, z, share, sigma1, RP, DT)
     stiffness = (f_after - f_before) / 1e-6  # force [N] on the body per metre moved back
@@ -161,11 +176,7 @@ def test_lugre_no_drift_under_zero_mean_oscillation():
     x = amp_m * (1.0 - np.cos(2 * np.pi * (k + 1) / n_per))
     x_prev = amp_m * (1.0 - np.cos(2 * np.pi * k / n_per))
     vs = (x - x_prev) / DT
-    z = z0
-    zmax = 0.0
-    for v in vs:
-        _, z, _ = lugre_step(v, z, share, sigma1, RP, DT)
-        zmax = max(zmax, abs(z))
+    z, _, zmax = _drive(vs, z0, 0.0, share, sigma1, RP, DT)
     assert zmax < RP.z_ba
     assert z == pytest.approx(z0 + x[-1], abs=1e-18)  # back where it started: no creep
     assert abs(z - z0) < 1e-15
@@ -181,9 +192,7 @@ def test_lugre_no_drift_after_sliding():
     k = np.arange(10 * n_per)
     x = amp_m * (np.cos(2 * np.pi * (k + 1) / n_per) - 1.0)  # first backward, then forward to the start
     x_prev = amp_m * (np.cos(2 * np.pi * k / n_per) - 1.0)
-    z = z_s
-    for v in (x - x_prev) / DT:
-        _, z, zp = lugre_step(v, z, share, sigma1, RP, DT, zp)
+    z, zp, _ = _drive((x - x_prev) / DT, z_s, zp, share, sigma1, RP, DT)
     assert z == pytest.approx(z_s, rel=1e-9)
 
 
@@ -244,6 +253,22 @@ def test_bristles_at_the_sliding_deflection_slide_even_below_an_older_turning_po
     assert alpha == 0.0
 
 
+@njit(cache=True)
+def _map_stribeck(v, rp):
+    out = np.empty(v.size)
+    for i in range(v.size):
+        out[i] = stribeck_n(v[i], rp.f_break, rp.f_coulomb, rp.v_stribeck)
+    return out
+
+
+@njit(cache=True)
+def _map_below(z, v, rp):
+    out = np.empty(v.size, dtype=np.bool_)
+    for i in range(v.size):
+        out[i] = below_sliding_deflection(z[i], v[i], rp)
+    return out
+
+
 @pytest.mark.parametrize("f_break_n", [55.5, 37.0, 20.0])
 def test_the_cheap_bound_never_claims_a_deflection_below_the_sliding_one_that_is_not(f_break_n):
     """below_sliding_deflection (which spares the exponential) agrees with z < g(|v|)/sigma0 whenever it says so,
@@ -251,10 +276,10 @@ def test_the_cheap_bound_never_claims_a_deflection_below_the_sliding_one_that_is
     rp = rack_numeric(RackParams(**REFERENCE, friction_breakaway_n=f_break_n, friction_coulomb_n=37.0))
     rng = np.random.default_rng(0)
     v = rng.uniform(0.0, 60.0, 20_000) * rp.v_stribeck * rng.uniform(0.0, 1.0, 20_000) ** 4
-    z_ss = np.array([stribeck_n(x, rp.f_break, rp.f_coulomb, rp.v_stribeck) for x in v]) * rp.inv_sigma0
+    z_ss = _map_stribeck(v, rp) * rp.inv_sigma0
     z = z_ss * rng.uniform(0.5, 1.5, v.size)
     z[::7] = z_ss[::7]  # exactly at the sliding deflection: never below it
-    claims = np.array([below_sliding_deflection(a, b, rp) for a, b in zip(z, v, strict=True)])
+    claims = _map_below(z, v, rp)
     assert not np.any(claims & (z >= z_ss))
     creeping = (v < 0.1 * rp.v_stribeck) & (z < 0.999 * z_ss)
     assert claims[creeping].mean() > 0.95

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from numba import njit
 
 from dualmotor_cli import config
 from dualmotor_cli.rack import RackParams, rack_numeric
@@ -18,7 +19,7 @@ from dualmotor_cli.rack.gearbox import (
     pinion_substep_stable,
     rack_stiffness_n_per_um,
 )
-from dualmotor_cli.rack.state import IDX, STATUS_OK, STATUS_RUNAWAY, check_state, initial_state, observe
+from dualmotor_cli.rack.state import IDX, STATUS_OK, STATUS_RUNAWAY, RackState, check_state, initial_state, observe
 
 DT = 1e-3 / 20
 IDEAL = (1.0, 0.0)
@@ -30,12 +31,22 @@ def _rp(**kw):
     return rack_numeric(RackParams(**{**FREE, **GEAR, **kw}))
 
 
-def _run(s, rp, n, cmd1=0.0, cmd2=0.0, f_ext=0.0):
-    out = [s]
-    for _ in range(n):
-        s = rack_substep(s, cmd1, cmd2, f_ext, rp, DT, *IDEAL)
-        out.append(s)
+@njit(cache=True)
+def _run_rows(s, rp, n, cmd1, cmd2, f_ext, dt, alpha_cl, avg_cl):
+    out = np.empty((n + 1, len(s)))
+    for j in range(len(s)):
+        out[0, j] = s[j]
+    for i in range(n):
+        s = rack_substep(s, cmd1, cmd2, f_ext, rp, dt, alpha_cl, avg_cl)
+        for j in range(len(s)):
+            out[i + 1, j] = s[j]
     return out
+
+
+def _run(s, rp, n, cmd1=0.0, cmd2=0.0, f_ext=0.0):
+    """The states of ``n`` substeps from ``s`` (compiled: from Python each substep would unbox the rack tuple)."""
+    rows = _run_rows(RackState(*(float(v) for v in s)), rp, n, float(cmd1), float(cmd2), float(f_ext), DT, *IDEAL)
+    return [RackState(*row) for row in rows.tolist()]
 
 
 def _mid_gap(rp, wind_1_m=0.0, vp_1=0.0):

@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 import pytest
+from numba import njit
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -33,15 +34,27 @@ def _impact(rp, v0_m_s, dt_s, n_max=200_000):
     """Motor 1 meets the resting cart at ``v0_m_s``; returns the states until it has left the flank."""
     head = (0.0, 0.0, rp.half_gap_1 - 1e-9, v0_m_s, rp.half_gap_2, 0.0)
     s = RackState(*(float(h) for h in head), *((0.0,) * (N_STATE - len(head))))
-    states, touched = [s], False
-    for _ in range(n_max):
+    return _impact_rows(s, rp, float(dt_s), n_max)
+
+
+@njit(cache=True)
+def _impact_rows(s, rp, dt_s, n_max):
+    # compiled: from Python each substep would unbox the rack tuple (most of this file's time)
+    out = np.empty((n_max + 1, len(s)))  # untouched pages cost nothing
+    for j in range(len(s)):
+        out[0, j] = s[j]
+    touched = False
+    k = 0
+    while k < n_max:
         s = rack_substep(s, 0.0, 0.0, 0.0, rp, dt_s, 1.0, 0.0)
-        states.append(s)
+        k += 1
+        for j in range(len(s)):
+            out[k, j] = s[j]
         side = mesh_contact_side(s.x_1_m - s.x_c_m, rp.half_gap_1)
         touched |= side == 1
         if touched and side == 0:
             break
-    return np.array(states)
+    return out[: k + 1].copy()
 
 
 def _measured_restitution(st_):
