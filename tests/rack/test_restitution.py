@@ -10,9 +10,9 @@ import math
 
 import numpy as np
 import pytest
-from numba import njit
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from numba import njit
 
 from dualmotor_cli.rack import RackParams, rack_numeric
 from dualmotor_cli.rack.dynamics import rack_substep
