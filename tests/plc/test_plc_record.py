@@ -89,19 +89,13 @@ def test_a_server_stopping_mid_record_leaves_a_cut_log_and_exit_3(twin_server, t
 
 def test_ctrl_c_keeps_what_was_recorded(twin_server, tmp_path):
     # a slow ring (8 s of samples take 80 s) and a late signal: under load the command may need seconds to start
-    # (at 10 s, one run in four under a load of 2 had recorded nothing yet)
-    # A defect not yet confirmed fixed: about one command in five to eight ended "interrupted: nothing was
-    # recorded". The likely cause: timeout signals the command and then its process group, and the second
-    # SIGINT broke into the handling of the first (util.interrupt now takes such a burst as one Ctrl-C). Until
-    # a full-suite run shows it gone, the test gives the command three tries; every assertion below holds for
-    # the try that recorded.
-    for attempt in range(3):
-        twin = twin_server(speed=0.1, quick=True)
-        twin.simulate("backlash")
-        code, _, err = _recording(twin, tmp_path / f"int{attempt}.csv", after_s=20)
-        if "interrupted: nothing was recorded" not in err:
-            break
-    out = tmp_path / f"int{attempt}.csv"
+    # (at 10 s, one run in four under a load of 2 had recorded nothing yet). timeout signals the command and then
+    # its process group, and util.interrupt takes that burst as one Ctrl-C: before it, about one run in five to
+    # eight ended "nothing was recorded"; since, none in 15 runs of this directory, 6 of them on a loaded machine
+    twin = twin_server(speed=0.1, quick=True)
+    twin.simulate("backlash")
+    out = tmp_path / "int.csv"
+    code, _, err = _recording(twin, out, after_s=20)
     assert code == 130, err
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
     lines = [ln for ln in err.splitlines() if ln.startswith("interrupted")]
