@@ -15,3 +15,25 @@ from hypothesis import settings  # noqa: E402
 settings.register_profile("ci", derandomize=True, deadline=None, print_blob=True)
 settings.register_profile("dev", deadline=None)
 settings.load_profile("ci" if os.environ.get("CI") else "dev")
+
+
+def _cache_typer_commands() -> None:
+    """Typer's test runner builds the whole click command tree from the functions' signatures on every invoke
+    (2,000 signature parses, about a second of the quick loop); build each app's tree once per session, as a
+    process does once per command line."""
+    import weakref
+
+    import typer.testing
+
+    built: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+    build = typer.testing._get_command
+
+    def get_command(app):
+        if app not in built:
+            built[app] = build(app)
+        return built[app]
+
+    typer.testing._get_command = get_command
+
+
+_cache_typer_commands()
