@@ -80,20 +80,30 @@ def _is_subprocess_or_logger(node: ast.Constant, parent: ast.AST | None) -> bool
 _FUNCTIONS = (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda)
 
 
-def _walk(tree: ast.AST):
-    """Every node with its parent and whether a function encloses it (one pass; no parent map)."""
+def _walk(tree: ast.AST, expressions: bool = True):
+    """Every node with its parent and whether a function encloses it (one pass; no parent map).
+
+    Without ``expressions`` only statements are visited (an import is a statement, and no expression holds one).
+    """
     stack: list[tuple[ast.AST, ast.AST | None, bool]] = [(tree, None, False)]
     while stack:
         node, parent, in_function = stack.pop()
         yield node, parent, in_function
         inner = in_function or isinstance(node, _FUNCTIONS)
-        stack.extend((child, node, inner) for child in ast.iter_child_nodes(node))
+        stack.extend(
+            (child, node, inner)
+            for child in ast.iter_child_nodes(node)
+            if expressions or not isinstance(child, ast.expr)
+        )
 
 
 def imports(module: str, mods: dict) -> Iterator[tuple[str, int, bool]]:
     """``(imported module, line, inside a function)`` for every internal import of ``module``."""
     path, is_pkg = mods[module]
-    tree = ast.parse(path.read_text(encoding="utf-8"))
+    text = path.read_text(encoding="utf-8")
+    tree = ast.parse(text)
+    # a module named in a string ("pkg.mod:func") needs the expressions walked; most files name none
+    strings = f'"{PACKAGE}.' in text or f"'{PACKAGE}." in text
     here = [PACKAGE, *module.split(".")] if module else [PACKAGE]
     pkg = here if is_pkg else here[:-1]
 
@@ -102,7 +112,7 @@ def imports(module: str, mods: dict) -> Iterator[tuple[str, int, bool]]:
             return None
         return _owner(dotted.removeprefix(PACKAGE).lstrip("."), mods)
 
-    for node, parent, in_function in _walk(tree):
+    for node, parent, in_function in _walk(tree, expressions=strings):
         found: list[str | None] = []
         if isinstance(node, ast.Import):
             found = [target(a.name) for a in node.names]
@@ -175,7 +185,7 @@ def import_statements(root: Path = ROOT) -> tuple[int, int]:
     inside = total = 0
     for path, _ in modules(root).values():
         tree = ast.parse(path.read_text(encoding="utf-8"))
-        for node, _, in_function in _walk(tree):
+        for node, _, in_function in _walk(tree, expressions=False):
             internal = (
                 isinstance(node, ast.ImportFrom) and (node.level > 0 or (node.module or "").startswith(PACKAGE))
             ) or (isinstance(node, ast.Import) and any(a.name.startswith(PACKAGE) for a in node.names))
