@@ -134,7 +134,8 @@ def plan_push(config_file: str | os.PathLike, plc_map: PlcMap, *, exp_dir=None) 
         value = config_value(cfg, p.key)
         if value is None:  # an inactive strategy's section: validated above, its value as the file gives it
             _, name, param = p.key.split(".", 2)
-            section = cfgmod.validate_section(merged["strategy"][name], _strategy_cls(name))
+            data, _ = cfgmod.split_tunable(merged["strategy"][name])  # the tuner's ranges are no parameter
+            section = cfgmod.validate_section(data, _strategy_cls(name), prefix=f"strategy.{name}", provenance=prov)
             value = cfgmod.to_plain(getattr(section, param))
         items.append(PushItem(p, value, check_fit(p, value, src)))
     if not items:

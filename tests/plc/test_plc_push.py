@@ -40,6 +40,14 @@ def best(tmp_path):
     return p
 
 
+def test_a_file_that_sets_an_inactive_strategys_key_is_planned_from_it(tmp_path):
+    """The base strategy file gives each strategy a ``tunable:`` block of ranges: not a parameter to validate."""
+    f = tmp_path / "thesis.yaml"
+    f.write_text("strategy:\n  thesis:\n    tau_trqctrl_permille: 140\n")  # the active strategy stays none
+    (item,) = plan_push(f, load_map("thesis-rack"))
+    assert item.param.key == "strategy.thesis.tau_trqctrl_permille" and item.value == 140 and item.new == 140
+
+
 def test_a_push_is_read_back_and_changes_the_twin(twin_server, best):
     m = load_map("thesis-rack")
     twin = twin_server(m)
