@@ -85,6 +85,7 @@ def push(
     """
     import time
 
+    from rich.console import Console
     from rich.table import Table
 
     from ..plc import load_map
@@ -103,12 +104,14 @@ def push(
         check_against_plc(link, items, plc_map)
         table = Table(title=f"{config} -> {link.address}", title_justify="left")
         for col in ("key", "symbol", "type", "PLC now", "new", "unit"):
-            table.add_column(col, justify="right" if col in ("PLC now", "new") else "left")
+            # a terminal too narrow for the table folds a long key or symbol instead of cutting it
+            table.add_column(col, justify="right" if col in ("PLC now", "new") else "left", overflow="fold")
         for it in items:
             mark = "" if it.changes else " (=)"
             table.add_row(it.param.key, it.param.symbol, it.param.type.name, _fmt(it.now), _fmt(it.new) + mark,
                           it.param.unit)  # fmt: skip
-        console.print(table)
+        # a log (a pipe, CI) has no edge to fit: whole keys and symbols, not rich's 80 columns
+        (console if console.is_terminal else Console(file=console.file, width=160)).print(table)
         changed = sum(it.changes for it in items)
         if dry_run:
             console.print(f"dry run: {changed} of {len(items)} values would change; nothing was written")

@@ -135,6 +135,8 @@ def test_the_command_shows_the_table_and_its_refusals_are_one_line_with_their_ex
     res = cli.invoke(app, [*base, "--dry-run"])
     assert res.exit_code == 0, res.output
     assert "MAIN.fbComp.fTobs" in res.output and "nothing was written" in res.output and twin.pushed == {}
+    # not a terminal (a log): whole keys and symbols, not cut at 80 columns
+    assert "strategy.contact-keeping.observer_time_constant_ms" in res.output, res.output
     res = cli.invoke(app, base, input="n\n")  # not confirmed: nothing written
     assert res.exit_code == 1 and twin.pushed == {}
     bad = tmp_path / "bad.yaml"
