@@ -149,6 +149,7 @@ def record(
         float, typer.Option("--start-timeout", min=0.1, help="wait this long for the first sample [s]")
     ] = 120.0,
     exp_dir: ExpDirOpt = None,
+    force: Annotated[bool, typer.Option("--force", help="overwrite an existing log and its record")] = False,
 ) -> None:
     """Record the map's channels from the PLC's sample ring into a raw log that every --from-log and replay read.
 
@@ -165,9 +166,14 @@ def record(
 
     with one_line_errors():
         plc_map = load_map(map_name, exp_dir)
+        if out.is_dir():
+            raise fail(f"--out {out}: is a directory, not a log file; nothing was recorded")
+        if (out.exists() or meta_path(out).exists()) and not force:  # a recording is not re-run at will
+            raise fail(f"--out {out}: a log is there already; --force overwrites it; nothing was recorded")
         out.parent.mkdir(parents=True, exist_ok=True)
     interrupt.install()
-    again = continue_command(add=(), drop=())
+    # the log so far is kept: recording again overwrites it, as the user asks by typing the command again
+    again = continue_command(add=("--force",), drop=())
     try:
         with (
             _link_errors(),

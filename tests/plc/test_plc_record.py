@@ -100,6 +100,7 @@ def test_ctrl_c_keeps_what_was_recorded(twin_server, tmp_path):
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
     lines = [ln for ln in err.splitlines() if ln.startswith("interrupted")]
     assert len(lines) == 1 and "record again with: dualmotor plc record" in lines[0], err
+    assert lines[0].endswith("--force"), err  # the kept partial log would refuse the same command
     assert "the log so far is kept" in lines[0], err
     meta = json.loads(meta_path(out).read_text())
     assert meta["status"] == "interrupted" and 0 < meta["samples"] < 8000
@@ -122,3 +123,24 @@ def test_a_step_recorded_from_the_twin_replays_on_the_twin_without_a_residual(tw
     res = replay(frame, resolve("step"), source="plc")
     for signal in ("p_um", "enc_diff_m1_um", "tau_m1_ref", "tau_m2_meas"):
         assert res.residuals[signal]["max_abs"] == 0.0, (signal, res.residuals[signal])
+
+
+@pytest.mark.parametrize("existing", ["log", "record"])
+def test_an_existing_log_is_not_overwritten_without_force(tmp_path, existing):
+    """A recording cannot be run again at will: an existing log (or its record) is refused before any connection,
+    in one line with exit 2, and left as it was."""
+    from typer.testing import CliRunner
+
+    from dualmotor_cli.cli import app
+
+    out = tmp_path / "backlash.csv"
+    kept = out if existing == "log" else meta_path(out)
+    kept.write_text("a recording\n")
+    args = ["plc", "record", "--map", "thesis-rack", "--ams-net-id", "127.0.0.213.1.1", "--ip", "127.0.0.213",
+            "--duration", "1", "--out", str(out), "--timeout", "0.2"]  # fmt: skip
+    res = CliRunner().invoke(app, args)
+    errors = [ln for ln in res.output.splitlines() if ln.startswith("error:")]
+    assert res.exit_code == 2 and len(errors) == 1 and "--force overwrites it" in errors[0], res.output
+    assert kept.read_text() == "a recording\n"
+    res = CliRunner().invoke(app, [*args, "--force"])  # past the check: no PLC there, exit 3 naming the address
+    assert res.exit_code == 3 and "AMS net ID 127.0.0.213.1.1" in res.output, res.output
