@@ -110,11 +110,13 @@ _PARSED_MAX = 256
 
 
 def _fresh_copy(value: Any) -> Any:
-    """A copy sharing no mutable value: YAML gives only dicts, lists and immutable scalars (and dates)."""
+    """A copy sharing no mutable value: the safe loader gives dicts, lists, sets (``!!set``) and immutable scalars."""
     if isinstance(value, dict):
         return {k: _fresh_copy(v) for k, v in value.items()}
     if isinstance(value, list):
         return [_fresh_copy(v) for v in value]
+    if isinstance(value, set):
+        return set(value)
     return value
 
 

@@ -104,3 +104,19 @@ def test_repository_sweep_files_are_valid(name):
         raise
     runs = sw.expand(spec)
     assert runs and spec.name == name
+
+
+@pytest.mark.parametrize(
+    "name", ["thesis-ensemble", pytest.param("thesis-ensemble-around-default", marks=pytest.mark.slow)]
+)
+def test_the_suites_velocity_steps_are_at_the_references_the_claims_read(name):
+    """The velocity loop's claims read their references from thesis_values.yaml; a suite that stepped to others
+    would leave those claims not run."""
+    from dualmotor_cli.reference import thesis_values
+
+    velocity = thesis_values()["claims"]["velocity"]
+    wanted = {*velocity["low_references_mm_s"], *velocity["high_references_mm_s"]}
+    runs = [r for r in sw.expand(sw.load_sweep(REPO_SWEEPS / f"{name}.yaml")) if r.experiment == "velocity-step"]
+    prefix = "trajectory.velocity_mm_s="
+    stepped = {float(s.removeprefix(prefix)) for r in runs for s in r.sets if s.startswith(prefix)}
+    assert stepped == wanted
