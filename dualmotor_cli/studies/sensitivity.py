@@ -34,6 +34,7 @@ import io
 import math
 import os
 import time
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
@@ -185,7 +186,12 @@ def analyze(params: Sequence[ensmod.Parameter], method: str, unit: np.ndarray, y
     if Method(method) is Method.morris:
         from SALib.analyze import morris
 
-        res = morris.analyze(problem, unit, y, num_levels=MORRIS_LEVELS, print_to_console=False, seed=seed)
+        # one trajectory gives one elementary effect per parameter: its spread σ is undefined (NaN), which numpy
+        # would announce with a RuntimeWarning on the user's terminal
+        with warnings.catch_warnings():
+            if len(y) < 2 * (len(names) + 1):
+                warnings.simplefilter("ignore", RuntimeWarning)
+            res = morris.analyze(problem, unit, y, num_levels=MORRIS_LEVELS, print_to_console=False, seed=seed)
         return [
             row
             for j, k in enumerate(names)

@@ -103,3 +103,20 @@ def test_a_bad_uncertainty_file_names_its_key(tmp_path):
     assert res.exit_code == 2, res.output
     assert "uncertainty.yaml: parameters.rack.nope: not a configuration key" in res.output
     assert not out.exists()
+
+
+def test_one_morris_trajectory_gives_its_mu_star_and_an_undefined_sigma_without_a_warning():
+    """-n 1 is a quick look: one elementary effect per parameter, so μ* is that effect and σ has no value."""
+    import math
+    import warnings
+    from types import SimpleNamespace
+
+    params = [SimpleNamespace(key="a"), SimpleNamespace(key="b")]
+    unit = S.sample(params, "morris", 1)
+    y = 2.0 * unit[:, 0]  # only a acts, 2 per full range
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # numpy's "invalid value encountered in divide" reached the terminal
+        rows = S.analyze(params, "morris", unit, y)
+    got = {(k, kind): v for k, kind, v, _ in rows}
+    assert got["a", "mu_star"] == pytest.approx(2.0) and got["b", "mu_star"] == 0.0
+    assert math.isnan(got["a", "sigma"]) and math.isnan(got["b", "sigma"])
