@@ -99,6 +99,8 @@ def load_yaml(path: str | Path) -> dict:
     cached = _PARSED.get(text)
     if cached is None:
         cached = _parse_text(text, src)
+        if len(text) > _PARSED_MAX_CHARS:  # a large data file is read once anyway: no need to keep it
+            return cached
         if len(_PARSED) >= _PARSED_MAX:
             _PARSED.pop(next(iter(_PARSED)))
         _PARSED[text] = cached
@@ -106,7 +108,8 @@ def load_yaml(path: str | Path) -> dict:
 
 
 _PARSED: dict[str, dict] = {}
-_PARSED_MAX = 256
+_PARSED_MAX = 256  # files; the shipped experiments and racks are about 30
+_PARSED_MAX_CHARS = 200_000  # the largest shipped file is about 16,000 characters
 
 
 def _fresh_copy(value: Any) -> Any:
