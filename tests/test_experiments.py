@@ -196,3 +196,14 @@ def test_every_experiments_file_is_package_data():
     for path in REPO_EXPERIMENTS.rglob("*.yaml"):
         rel = "_experiments/" + path.relative_to(REPO_EXPERIMENTS).as_posix()
         assert any(fnmatch.fnmatchcase(rel, g) and rel.count("/") == g.count("/") for g in globs), rel
+
+
+def test_the_readme_lists_every_shipped_experiment():
+    """The README's one sentence that lists the experiments names each YAML experiment the repository ships."""
+    import re
+
+    text = (REPO_EXPERIMENTS.parent / "README.md").read_text(encoding="utf-8")
+    sentence = re.search(r"Experiments are YAML files in `experiments/` \(([^)]*)\)", text)
+    assert sentence, "the README's list of experiments"
+    listed = set(re.findall(r"`([a-z0-9-]+)`", sentence.group(1)))
+    assert listed == set(E.names(REPO_EXPERIMENTS))
