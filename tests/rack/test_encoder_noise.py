@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from numba import njit
 from scipy import stats
 
 from dualmotor_cli import run as runner
@@ -26,7 +27,16 @@ def _obs(x_c=0.0):
 def _readings_ticks(rp, x_c_m, n=N):
     """p [ticks] the encoder reports for a cart standing at ``x_c_m`` over samples 0..n-1."""
     zero = sensor_zero(_obs(0.0), rp)
-    return np.array([read_sensors(_obs(x_c_m), rp, zero, k).p_mm for k in range(n)]) / LIN_ENCODER_MM_PER_TICK
+    return _readings_mm(_obs(float(x_c_m)), rp, zero, n) / LIN_ENCODER_MM_PER_TICK
+
+
+@njit(cache=True)
+def _readings_mm(obs, rp, zero, n):
+    # compiled: from Python each sample would unbox the rack tuple
+    out = np.empty(n)
+    for k in range(n):
+        out[k] = read_sensors(obs, rp, zero, k).p_mm
+    return out
 
 
 def test_splitmix64_reference_values():

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from numba import njit
 
 from dualmotor_cli import run as runner
 from dualmotor_cli.constants import MM_PER_PINION_REV
@@ -46,13 +47,23 @@ def test_rail_friction_follows_the_sinusoid(x_m):
     assert half_gap_at_m(1e-4, x_m, 0.5, rp) == pytest.approx(1e-4 * (1 + 0.15 * math.sin(k * x_m + 0.5)), rel=1e-12)
 
 
+@njit(cache=True)
+def _along(x, rp):
+    """The rail's friction share (of 0.9) and half gap (of 0.1 mm) at each position ``x`` [m] (compiled: from Python
+    each call would unbox the rack tuple)."""
+    share, gap = np.empty(x.size), np.empty(x.size)
+    for i in range(x.size):
+        share[i] = rail_friction_share(0.9, x[i], rp)
+        gap[i] = half_gap_at_m(1e-4, x[i], 1.0, rp)
+    return share, gap
+
+
 def test_mean_over_a_wavelength_is_the_nominal_value():
     """The identified curve (a long run's average) stays: the factor averages to one over any whole wavelength."""
     rp = rack_numeric(RackParams(**ON))
     for x0 in (0.0, 0.0371, -1.2):
         x = x0 + LAM_M * (np.arange(4096) + 0.5) / 4096
-        share = np.array([rail_friction_share(0.9, xi, rp) for xi in x])
-        gap = np.array([half_gap_at_m(1e-4, xi, 1.0, rp) for xi in x])
+        share, gap = _along(x, rp)
         assert share.mean() == pytest.approx(0.9, rel=1e-12)
         assert gap.mean() == pytest.approx(1e-4, rel=1e-12)
         assert share.max() == pytest.approx(0.9 * 1.2, rel=1e-6) and share.min() == pytest.approx(0.9 * 0.8, rel=1e-6)
