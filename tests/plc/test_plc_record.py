@@ -91,7 +91,7 @@ def test_ctrl_c_keeps_what_was_recorded(twin_server, tmp_path):
     # a slow ring (8 s of samples take 80 s) and a late signal: under load the command may need seconds to start
     # (at 10 s, one run in four under a load of 2 had recorded nothing yet). timeout signals the command and then
     # its process group, and util.interrupt takes that burst as one Ctrl-C: before it, about one run in five to
-    # eight ended "nothing was recorded"; since, none in 15 runs of this directory, 6 of them on a loaded machine
+    # eight ended "nothing was recorded"; since, none in 16 runs of this directory, several beside ensemble sweeps
     twin = twin_server(speed=0.1, quick=True)
     twin.simulate("backlash")
     out = tmp_path / "int.csv"
