@@ -35,6 +35,7 @@ from numba import njit, typeof, types
 from . import defaults
 from .control.feedforward import (
     friction_magnitude_permille,
+    lugre_ff_step,
     presliding_state,
     sign_fric_s,
     sign_fric_v,
@@ -185,7 +186,7 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
     sgn_f = 0.0
     v_pf = 0.0  # the 2-DOF prefilter's state (velocity_structure prefilter)
     e_v_prev = 0.0  # conditional integration's previous velocity error
-    z_ps = 0.0  # the presliding feed-forward's Dahl state
+    z_ps = 0.0  # the presliding feed-forward's Dahl state, or the lugre feed-forward's deflection [mm]
     p_t_prev = traj[0, 0] if n > 0 else 0.0
     ff_lead = int(cp.ff_preview)
     for k in range(n):
@@ -215,7 +216,9 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
         tau_p = proportional_part_permille(v_totref, v_flt, cp)
         tau_ref = tau_p + i_part
         tau_fric = 0.0
-        if cp.fric_on > 0.0 and cp.ff_struct == 1.0:
+        if cp.fric_on > 0.0 and cp.ff_struct == 2.0:
+            z_ps, tau_fric = lugre_ff_step(z_ps, traj[k_ff, 1], cp, h)
+        elif cp.fric_on > 0.0 and cp.ff_struct == 1.0:
             z_ps = presliding_state(z_ps, p_t - p_t_prev, cp.x_ps)
             tau_fric = z_ps * friction_magnitude_permille(abs(v_flt), cp)
         elif cp.fric_on > 0.0:

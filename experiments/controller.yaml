@@ -27,12 +27,22 @@ controller:
   # The friction feed-forward's structure (docs/control-structures.md). thesis: eqs. 4.7-4.9 as printed, the full
   # mag_fric from the first sample the trajectory moves; presliding: mag_fric times a Dahl state driven by p_traj
   # (Dahl 1968; Canudas de Wit et al. 1995, the LuGre model's pre-sliding), which reaches ±1 over the
-  # presliding distance, as the rack's bristles deflect before gross sliding.
+  # presliding distance, as the rack's bristles deflect before gross sliding; lugre: the LuGre friction force
+  # along the trajectory, σ_0 z + σ_1 dz/dt with z the bristles' deflection driven by v_traj and mag_fric the
+  # steady curve (Canudas de Wit et al. 1995; elastic below z_ba, Dupont et al. 2002), so the feed-forward gives
+  # the bristles' spring and damping at launch, reversal and arrival as the rack's friction does.
   feedforward_structure: thesis
   # The trajectory is known ahead: the feed-forward may read it this many samples early, to make up for the
   # command's delay to the drives (rack.command_delay_samples, 1) and the current loop (0.27 ms). 0: the thesis.
   feedforward_preview_samples: 0
   presliding_distance_um: 38.0          # F_S / σ_0 of rack.yaml: 55.5 N / 1.468 N/um (the friction fit of 2026-12-22)
+  # The lugre feed-forward's bristles. σ_0: what `dualmotor identify all --quick` measures on the default rack
+  # (1.460 against the rack's 1.468, docs/identification.md). The damping ratio and the elastic fraction are not
+  # identified by any experiment: they are the calibration's fit in rack.yaml (2026-12-22), so on the default
+  # rack this feed-forward knows the rack's bristles (docs/control-structures.md).
+  lugre_ff_stiffness_n_per_um: 1.460
+  lugre_ff_damping_ratio: 1.306
+  lugre_ff_elastic_fraction: 0.7015
   # Feed-forward coefficients, the friction model of eq. 4.7 and b of eq. 4.12 (the keys friction_poly1_permille,
   # friction_poly2_permille, friction_breakpoint_mm_s, dynamic_b override single values):
   #   identified: what `dualmotor identify all` found on the default simulated rack (control/params.py lists the

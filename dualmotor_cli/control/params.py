@@ -10,7 +10,7 @@ import math
 from collections import namedtuple
 from dataclasses import dataclass
 
-from ..constants import SAMPLE_TIME_S
+from ..constants import N_PER_PERMILLE, SAMPLE_TIME_S
 from ..defaults import from_yaml, param
 
 PI_VARIANTS = ("plain", "gain_scheduled", "reference_weight")
@@ -22,8 +22,10 @@ FRICTION_SIGNS = ("v", "s")
 VELOCITY_STRUCTURES = ("pi", "prefilter", "conditional")
 #: Feed-forward structures (``controller.feedforward_structure``): eqs. 4.7/4.12 as the thesis ran them, or the
 #: friction term built up over the pre-sliding distance as the trajectory moves (Dahl 1968; Canudas de Wit et al.
-#: 1995), so that it does not give the full break-away torque the instant the trajectory starts.
-FEEDFORWARD_STRUCTURES = ("thesis", "presliding")
+#: 1995), so that it does not give the full break-away torque the instant the trajectory starts; or the whole
+#: LuGre friction force along the trajectory, bristle stiffness and damping included (Canudas de Wit et al. 1995,
+#: in the elasto-plastic form of Dupont et al. 2002), the friction the rack's model would give at the trajectory.
+FEEDFORWARD_STRUCTURES = ("thesis", "presliding", "lugre")
 
 #: Tunings of tables 4.1-4.5 (chapter 4).  ``table_4_5`` (cascade with friction feed-forward) is the one the
 #: thesis used in chapters 5-6.
@@ -146,6 +148,15 @@ class ControllerParams:
     presliding_distance_um: float = param(
         "um", "trajectory travel over which the presliding feed-forward reaches mag_fric (F_S / σ_0)", gt=0, max=1000.0
     )
+    lugre_ff_stiffness_n_per_um: float = param(
+        "N/um", "lugre feed-forward: bristle stiffness σ_0 (`dualmotor identify presliding`)", gt=0, max=10000.0
+    )
+    lugre_ff_damping_ratio: float = param(
+        "", "lugre feed-forward: bristle damping σ_1 as a ratio of critical on the mass of b3", min=0, max=10.0
+    )
+    lugre_ff_elastic_fraction: float = param(
+        "", "lugre feed-forward: elastic limit z_ba as a fraction of the Coulomb deflection", min=0, lt=1.0
+    )
     # --- dynamic-model feed-forward (eq. 4.10) ------------------------------------------------------
     dynamic_ff_enabled: bool = param("", "dynamic model feed-forward τ_dyn (eq. 4.10)")
     dynamic_b: tuple[float, float, float] | None = param(
@@ -196,8 +207,27 @@ ControllerNumeric = namedtuple(
         "beta_v", "aw_on", "tau_lim", "fric_on", "fric_sign_s", "delta1", "delta2",
         "p1_1", "p1_0", "p2_2", "p2_1", "p2_0", "v_break", "delta_v", "dyn_on", "b1", "b2", "b3",
         "vel_struct", "alpha_pf", "ci_band", "stick_v", "tau_break", "ff_struct", "x_ps", "ff_preview",
+        "lg_s0", "lg_s1", "lg_zba",
     ],
 )  # fmt: skip
+
+
+def lugre_ff_numeric(c: ControllerParams) -> dict[str, float]:
+    """The lugre feed-forward's bristles in the controller's units: τ_totref permille and mm.
+
+    τ_totref drives both motors in regular control, so one permille of it is 2 N_PER_PERMILLE of force on the
+    rack: σ_0 [permille/mm] = σ_0 [N/um] 1e3 / (2 N_PER_PERMILLE).  The mass is the dynamic model's b3
+    (eq. 4.12, permille per mm/s^2, the whole rack referred to τ_totref), so σ_1 = 2 ζ sqrt(σ_0 b3), the damping
+    of the rack's pre-sliding mode on its bristles.  The elastic limit is the elastic fraction of the Coulomb
+    deflection F_C / σ_0, with F_C eq. 4.7's polynomial 2 at v = 0 (as the rack's z_ba, docs/rack-model.md).
+    """
+    s0 = c.lugre_ff_stiffness_n_per_um * 1e3 / (2.0 * N_PER_PERMILLE)
+    b3 = max(c.dynamic_b[2], 0.0)
+    return {
+        "lg_s0": s0,
+        "lg_s1": 2.0 * c.lugre_ff_damping_ratio * math.sqrt(s0 * b3),
+        "lg_zba": c.lugre_ff_elastic_fraction * max(c.friction_poly2_permille[2], 0.0) / s0,
+    }
 
 
 def controller_numeric(c: ControllerParams) -> ControllerNumeric:
@@ -242,5 +272,6 @@ def controller_numeric(c: ControllerParams) -> ControllerNumeric:
             ff_struct=float(FEEDFORWARD_STRUCTURES.index(c.feedforward_structure)),
             x_ps=c.presliding_distance_um * 1e-3,
             ff_preview=c.feedforward_preview_samples,
+            **lugre_ff_numeric(c),
         )
     )
