@@ -227,7 +227,11 @@ def identified_values(results: Mapping[str, Identification]) -> dict:
         "static-friction": ("static_friction_permille",),
         "dynamic": ("b",),
         "top-speed": ("top_speed_mm_s",),
-        "presliding": ("presliding_stiffness_n_per_um", "presliding_chain_stiffness_n_per_um"),
+        "presliding": (
+            "presliding_stiffness_n_per_um",
+            "presliding_chain_stiffness_n_per_um",
+            "presliding_damping_ratio",
+        ),
     }
     for exp, names in keys.items():
         if exp in results:

@@ -58,7 +58,7 @@ import math
 import numpy as np
 import pandas as pd
 
-from ..constants import N_PER_PERMILLE
+from ..constants import N_PER_PERMILLE, SAMPLE_TIME_S
 from ..control.params import ControllerParams
 from ..logs import signals
 from ..rack.params import RackParams
@@ -88,6 +88,8 @@ DEFAULTS = {
     # warnings: ramps whose slopes spread, a cart that creeps (does not come back at the same force)
     "max_spread": 0.1,
     "max_drift_fraction": 0.1,
+    # the damping ratio is reported only where the ramps resolve σ_1 to this fraction (one standard error)
+    "max_damping_error_fraction": 0.05,
 }
 
 #: What log the experiment needs (appended to every refusal).
@@ -148,6 +150,55 @@ def sigma0_from_chain_n_per_um(chain_n_per_um: float, motor_share: float, mesh_n
     if a <= 0.0:
         return float(chain_n_per_um)
     return float(2.0 * chain_n_per_um / (1.0 + math.sqrt(1.0 + 4.0 * a * chain_n_per_um)))  # no cancellation
+
+
+def _damping_n_s_per_um(intercepts_um, segments, force_n, t_s, chain_n_per_um) -> tuple[float, float]:
+    """σ_1 [N s/um] and its standard error from the ramps' intercepts: c_j = c_0 + d t_j - σ_1 Ḟ_j / S².
+
+    On a ramp of constant rate Ḟ the bristles' damping holds the deflection back by σ_1 ẋ / S = σ_1 Ḟ / S²
+    (F = S x + σ_1 ẋ, quasi-static), behind on the way up and ahead on the way down; the drift d takes up a
+    creep between the ramps.  NaN where the ramps cannot separate the two (fewer than three, or one direction).
+    """
+    rates = np.array([np.polyfit(t_s[seg], force_n[seg], 1)[0] for seg in segments])
+    times = np.array([float(np.mean(t_s[seg])) for seg in segments])
+    c = np.asarray(intercepts_um, dtype=float)
+    if c.size < 3 or not (np.any(rates > 0) and np.any(rates < 0)):
+        return math.nan, math.nan
+    design = np.column_stack([np.ones_like(c), times - times.mean(), -rates / chain_n_per_um**2])
+    coef, *_ = np.linalg.lstsq(design, c, rcond=None)
+    dof = c.size - design.shape[1]
+    if dof <= 0:
+        return float(coef[2]), math.nan
+    resid = c - design @ coef
+    cov = np.linalg.pinv(design.T @ design) * float(resid @ resid) / dof
+    return float(coef[2]), float(math.sqrt(max(cov[2, 2], 0.0)))
+
+
+def drive_lag_s(rack: RackParams) -> float:
+    """How late the logged torque reference acts on the rack [s]: the command delay, half a sample of the held
+    command, and the current loop's time constant (when on).  On a ramp of rate Ḟ the cart then lags by
+    t_lag Ḟ / S, which the ramps' intercepts would read as a damping of S t_lag (0.0026 N s/um on the default
+    rack, 4 % of its bristles' σ_1; 55 % at the damping ratio 0.1)."""
+    lag = (rack.command_delay_samples + 0.5) * SAMPLE_TIME_S
+    if rack.current_loop_enabled:
+        lag += rack.current_loop_time_constant_ms * 1e-3
+    return float(lag)
+
+
+def damping_ratio_of_sigma1(sigma1_n_s_per_um: float, sigma0_n_per_um: float, rack: RackParams) -> float:
+    """ζ of the rack's bristles from the chain's damping σ_1.
+
+    Each body carries 2 ζ sqrt(σ_0 f m) of it (:func:`dualmotor_cli.rack.params.rack_numeric`), the cart with its
+    rail share f_c, each motor with f_m, and behind the stiff meshes they move together, so
+    σ_1 = 2 ζ sqrt(σ_0) (sqrt(f_c m_c) + sqrt(f_m m_1) + sqrt(f_m m_2)).
+    """
+    f_m = 0.5 * (1.0 - rack.friction_rail_fraction)
+    root_m = (
+        math.sqrt(rack.friction_rail_fraction * rack.cart_mass_kg)
+        + math.sqrt(f_m * rack.motor1_mass_kg)
+        + math.sqrt(f_m * rack.motor2_mass_kg)
+    )
+    return float(sigma1_n_s_per_um * 1e6 / (2.0 * math.sqrt(sigma0_n_per_um * 1e6) * root_m))
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -269,6 +320,15 @@ def identify_presliding(
     if span_um > 0 and abs(drift_um) > cfg["max_drift_fraction"] * span_um:
         warnings.append(f"the cart crept {drift_um:+.3g} um between the first and last rising ramp ({span_um:.3g} um "
                         "span): the peak is near the elastic limit, the bristles flow (lower the peak)")  # fmt: skip
+    sigma1, sigma1_se = _damping_n_s_per_um(coef[1:], cols, force_n, s.t_s, chain)
+    sigma1 -= chain * drive_lag_s(rack)  # the drives' lag holds the deflection back as a damper of S t_lag would
+    zeta = damping_ratio_of_sigma1(sigma1, sigma0, rack)
+    zeta_ok = math.isfinite(sigma1_se) and sigma1 > 0 and sigma1_se <= cfg["max_damping_error_fraction"] * sigma1
+    if not zeta_ok:
+        shown = f"{sigma1:.3g} ± {sigma1_se:.2g}" if math.isfinite(sigma1_se) else f"{sigma1:.3g}"
+        warnings.append(f"the bristles' damping lags the deflection by less than the ramps resolve (σ_1 = {shown} "
+                        "N s/um): the damping ratio is not identified (slower ramps or softer bristles resolve "
+                        "it)")  # fmt: skip
     correction = chain / sigma0 - 1.0
     if correction > 0.1:
         warnings.append(f"the motors' bristles behind the meshes stiffen the chain by {100 * correction:.0f} %: σ_0 "
@@ -285,6 +345,9 @@ def identify_presliding(
         "presliding_rail_fraction": float(rack.friction_rail_fraction),
         "presliding_motor_share": f_m,
         "presliding_series_stiffness_n_per_um": float(k_series),
+        "presliding_damping_n_s_per_um": float(sigma1) if zeta_ok else None,
+        "presliding_damping_se_n_s_per_um": float(sigma1_se) if math.isfinite(sigma1_se) else None,
+        "presliding_damping_ratio": float(zeta) if zeta_ok else None,
     }
     processed = pd.DataFrame(
         {

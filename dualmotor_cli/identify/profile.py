@@ -17,7 +17,7 @@ parameter (``k_f`` = 0.388 N per permille on one motor, :data:`~dualmotor_cli.co
   start-of-motion transients do not bias (:mod:`.dynamic`); the motors' reflected masses cannot be told from the
   cart's by these experiments and keep the base values, the cart takes the rest;
 - pre-sliding: σ_0 of the presliding experiment (:mod:`.presliding`), from the chain stiffness with the base rail
-  fraction and mesh stiffness;
+  fraction and mesh stiffness, and the bristles' damping ratio from the ramps' lag where they resolve it;
 - top speed: the back-EMF limit ``no_load_speed_mm_s`` v_0 from the balance 2 k_f u_max (1 - v/v_0) = F(v) at
   the identified top speed with the profile's friction (the measured torque at top speed gives a cross-check).
 
@@ -225,6 +225,12 @@ def rack_profile(results: Mapping[str, Identification], base: RackParams | None 
             f"less the motors' bristles behind {v['presliding_series_stiffness_n_per_um']:.4g} N/um of mesh (and "
             f"gearbox), rail fraction {v['presliding_rail_fraction']:g}",
         )  # fmt: skip
+        if v.get("presliding_damping_ratio") is not None:
+            out["friction_presliding_damping_ratio"] = ProfileValue(
+                _g(v["presliding_damping_ratio"], 4), True,
+                f"{_src(results, 'presliding')}: the ramps' lag, σ_1 = {v['presliding_damping_n_s_per_um']:.4g} N s/um "
+                "less the drives' lag, on the configuration's masses",
+            )  # fmt: skip
     for f in dataclasses.fields(RackParams):
         if f.name not in out:
             out[f.name] = ProfileValue(getattr(base, f.name), False, _default_comment(f.name, results))

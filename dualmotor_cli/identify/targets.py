@@ -114,6 +114,11 @@ def calibration_checks(identified: dict, reference: dict | None = None, *, rack=
         rows.append(_check("pre-sliding stiffness σ_0", identified["presliding_stiffness_n_per_um"],
                            rack.friction_presliding_stiffness_n_per_um, t["tolerance_pct"], "N/µm",
                            "against the configuration's rack: the thesis reports none"))  # fmt: skip
+    if identified.get("presliding_damping_ratio") is not None and rack is not None:
+        t = tg["presliding_damping_ratio"]
+        rows.append(_check("pre-sliding damping ratio ζ", identified["presliding_damping_ratio"],
+                           rack.friction_presliding_damping_ratio, t["tolerance_pct"], "",
+                           "against the configuration's rack: the thesis reports none"))  # fmt: skip
     return rows
 
 

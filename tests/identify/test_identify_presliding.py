@@ -47,6 +47,28 @@ def test_sigma0_within_15_pct_across_the_uncertainty_range(rack, zeta):
         assert res.values["presliding_stiffness_n_per_um"] == pytest.approx(sigma0, rel=0.15), sigma0
 
 
+@pytest.mark.parametrize(
+    "sigma0, zeta",
+    [(1.0, 0.5), (1.0, 2.0), (1.468, 0.1), (1.468, 1.306), (3.0, 0.1), (10.0, 1.306), (30.0, 2.0)],
+)
+def test_the_damping_ratio_comes_back_within_15_pct_where_the_ramps_resolve_it(rack, sigma0, zeta):
+    """The ramps' intercepts lag by σ_1 Ḟ / S² up and lead by as much down; less the drives' lag (delay, held
+    sample, current loop) that is the bristles' damping (2026-12-22: +0.4 to +12 % over these points)."""
+    r, res = _sigma0(rack, sigma0, friction_presliding_damping_ratio=zeta)
+    assert res.values["presliding_damping_ratio"] == pytest.approx(zeta, rel=0.15)
+    prof = rack_profile({"presliding": res}, r)["friction_presliding_damping_ratio"]
+    assert prof.identified and prof.value == pytest.approx(res.values["presliding_damping_ratio"], rel=1e-3)
+
+
+@pytest.mark.parametrize("sigma0, zeta", [(100.0, 1.306), (30.0, 0.5), (10.0, 0.1)])
+def test_a_damping_below_the_ramps_resolution_is_not_reported_and_warned_about(rack, sigma0, zeta):
+    """Stiff bristles: the lag σ_1 Ḟ / S² is a few hundredths of a tick (0.02 at σ_0 = 100 N/um): no value."""
+    r, res = _sigma0(rack, sigma0, friction_presliding_damping_ratio=zeta)
+    assert res.values["presliding_damping_ratio"] is None
+    assert any("damping ratio is not identified" in w for w in res.warnings)
+    assert not rack_profile({"presliding": res}, r)["friction_presliding_damping_ratio"].identified
+
+
 def test_the_chain_stiffness_is_the_closed_form_of_the_meshes_in_series(rack):
     # a soft mesh and 20 % of the friction on the motors: the motors' bristles behind the meshes stiffen what the
     # cart's encoder sees by f_c f_m σ_0 / k_m = 0.8 x 0.1 x 100 / 10 = 80 %
