@@ -54,6 +54,9 @@ STRUCTURE_KEYS = frozenset(
         "controller.breakaway_torque_permille",
         "controller.feedforward_structure",
         "controller.presliding_distance_um",
+        "controller.lugre_ff_stiffness_n_per_um",
+        "controller.lugre_ff_damping_ratio",
+        "controller.lugre_ff_elastic_fraction",
         "controller.feedforward_preview_samples",
         "strategy.thesis.handover",
         "trajectory.velocity_mm_s",
@@ -121,7 +124,8 @@ def outlook(doc: Document, res: Results, exp: Any) -> None:
         "torque control. Structures (docs/control-structures.md): `pi` (eq. 4.3, the thesis's), `prefilter` "
         "(2-DOF: v_traj through a first-order prefilter, the feedback untouched), `conditional` (the integral "
         "holds while |e_v| is above a band and shrinking), `presliding ff` (the friction feed-forward built up "
-        "over the pre-sliding distance), `handover total` (motor 1 takes over the torque motor 2 stops giving in "
+        "over the pre-sliding distance), `lugre ff` (the LuGre friction force along the trajectory, the bristles' "
+        "spring and damping included), `handover total` (motor 1 takes over the torque motor 2 stops giving in "
         "torque control, chapter 7). Each is compared member by member with `pi` of the same control setting."
     )
     if vel:

@@ -25,7 +25,7 @@ from .sweep.executors import DEFAULT_EXECUTION, Execution
 from .tune.objectives import MEMBER_RUNS, WINDOWS, ratio_to_baseline
 from .tune.study import ensemble_members, run_candidate
 
-__all__ = ["REFERENCES_MM_S", "STRUCTURES", "cases", "evaluate", "outlook_report"]
+__all__ = ["MEMBER_BRISTLES", "REFERENCES_MM_S", "STRUCTURES", "cases", "evaluate", "member_bristles", "outlook_report"]
 
 #: The velocity references of the overshoot target [mm/s] (table 4.1's low ones overshoot in the thesis).
 REFERENCES_MM_S = (0.5, 1.0, 2.0, 5.0, 20.0, 200.0)
@@ -39,6 +39,9 @@ STRUCTURES: dict[str, tuple[tuple[str, ...], str]] = {
     "prefilter": (("controller.velocity_structure=prefilter",), "pi"),
     "conditional": (("controller.velocity_structure=conditional",), "pi"),
     "presliding ff": (("controller.feedforward_structure=presliding",), "pi"),
+    "lugre ff": (("controller.feedforward_structure=lugre",), "pi"),
+    "lugre ff (identified)": (("controller.feedforward_structure=lugre",), "pi"),
+    "lugre ff (own bristles)": (("controller.feedforward_structure=lugre",), "pi"),
     "λ_s sign/av": (_LS_AV, "λ_s sign/av"),
     "λ_s + handover": ((*_LS_AV, "strategy.thesis.handover=total"), "λ_s sign/av"),
     "λ_s + handover + conditional": (
@@ -47,6 +50,45 @@ STRUCTURES: dict[str, tuple[tuple[str, ...], str]] = {
     ),
 }
 BASELINE = "pi"
+#: The lugre feed-forward's bristles per member: ``identified`` runs `dualmotor identify presliding` on each member's
+#: rack and gives the controller the σ_0 and damping ratio it measures (the damping where the ramps resolve it, else
+#: the controller's default; the elastic fraction is not identified); ``own`` gives it the member's drawn bristles,
+#: elastic fraction included: the most an identification of all three could give.
+BRISTLE_KEYS = {
+    "rack.friction_presliding_stiffness_n_per_um": "controller.lugre_ff_stiffness_n_per_um",
+    "rack.friction_presliding_damping_ratio": "controller.lugre_ff_damping_ratio",
+    "rack.friction_presliding_elastic_fraction": "controller.lugre_ff_elastic_fraction",
+}
+MEMBER_BRISTLES = {"lugre ff (identified)": "identified", "lugre ff (own bristles)": "own"}
+
+
+def identified_bristles(member: Sequence[str]) -> dict[str, float]:
+    """`identify presliding` on one member's rack: its σ_0 and, where the ramps resolve it, its damping ratio."""
+    from ..identify.presliding import identify_presliding, simulate_presliding_log
+    from ..run import resolve
+
+    rack = resolve("presliding", sets=list(member)).rack
+    v = identify_presliding(simulate_presliding_log(rack), rack=rack).values
+    out = {"controller.lugre_ff_stiffness_n_per_um": float(v["presliding_stiffness_n_per_um"])}
+    if v.get("presliding_damping_ratio") is not None:
+        out["controller.lugre_ff_damping_ratio"] = float(v["presliding_damping_ratio"])
+    return out
+
+
+def member_bristles(label: str, members: Sequence[tuple[str, ...]]) -> list[tuple[str, ...]]:
+    """``members`` with the lugre feed-forward's bristles of :data:`MEMBER_BRISTLES` added (others unchanged)."""
+    how = MEMBER_BRISTLES.get(label)
+    if how is None:
+        return list(members)
+    out = []
+    for sets in members:
+        if how == "identified":
+            given = identified_bristles(sets)
+        else:
+            drawn = dict(x.split("=", 1) for x in sets)
+            given = {ctrl: drawn[r] for r, ctrl in BRISTLE_KEYS.items() if r in drawn}
+        out.append((*sets, *(f"{k}={v!r}" if isinstance(v, float) else f"{k}={v}" for k, v in given.items())))
+    return out
 
 
 def cases() -> tuple[tuple[str, str, tuple[str, ...]], ...]:
@@ -96,7 +138,7 @@ def evaluate(
         names = list(dict.fromkeys(n for s in structures for n in (STRUCTURES[s][1], s)))
         runs = {}
         for i, s in enumerate(names, 1):
-            runs[s] = run_candidate(out / _dirname(s), s, STRUCTURES[s][0], mem, (), ex, cases())
+            runs[s] = run_candidate(out / _dirname(s), s, STRUCTURES[s][0], member_bristles(s, mem), (), ex, cases())
             if on_structure is not None:
                 on_structure(s, i, len(names))
     finally:
@@ -107,7 +149,9 @@ def evaluate(
 
 
 def _dirname(label: str) -> str:
-    return label.replace("λ_s", "ls").replace("/", "").replace("+", "").replace(" ", "-").replace("--", "-")
+    for old, new in (("λ_s", "ls"), ("/", ""), ("+", ""), ("(", ""), (")", ""), (" ", "-"), ("--", "-")):
+        label = label.replace(old, new)
+    return label
 
 
 def outlook_report(runs: Mapping[str, Mapping], members: int, seed: int) -> str:

@@ -29,6 +29,7 @@ variants:
     prefilter: [controller.velocity_structure=prefilter]
     conditional: [controller.velocity_structure=conditional]
     presliding ff: [controller.feedforward_structure=presliding]
+    lugre ff: [controller.feedforward_structure=lugre]
 
 experiments:
   # (the step first: the sweep checks member_key on the first block's experiment, which must resolve bare)
