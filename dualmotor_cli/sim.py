@@ -35,7 +35,7 @@ from numba import njit, typeof, types
 from . import defaults
 from .control.feedforward import (
     friction_magnitude_permille,
-    lugre_ff_step,
+    lugre_ff_along_permille,
     presliding_state,
     sign_fric_s,
     sign_fric_v,
@@ -98,6 +98,9 @@ COLUMNS = (
     C_FEXT, C_LAM, C_SGN,
 ) = range(len(COLUMNS))  # fmt: skip
 N_COL = len(COLUMNS)
+#: The core's trajectory columns: p, v, a, j, s_traj, and the lugre feed-forward's friction torque [permille]
+#: (:func:`prepare` computes it from v_traj; zero unless ``controller.feedforward_structure`` is lugre).
+TRAJ_LUGRE = 5
 
 
 class SimulationDiverged(RuntimeError):
@@ -146,8 +149,9 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
         The compensation strategy (see :mod:`dualmotor_cli.strategies.base`).
     prm, mem : float64 arrays
         Strategy parameters and persistent state (``mem`` is updated in place).
-    traj : float64 array (N, 5)
-        p, v, a, j, s_traj at each sample [mm, mm/s, mm/s^2, mm/s^3, mm].
+    traj : float64 array (N, 6)
+        p, v, a, j, s_traj at each sample [mm, mm/s, mm/s^2, mm/s^3, mm], and the lugre feed-forward's friction
+        torque [permille] (column :data:`TRAJ_LUGRE`, from :func:`prepare`).
     f_ext : float64 array (N,)
         External force on the cart during each sample [N].
     tau_override : float64 array (N, 2)
@@ -186,7 +190,7 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
     sgn_f = 0.0
     v_pf = 0.0  # the 2-DOF prefilter's state (velocity_structure prefilter)
     e_v_prev = 0.0  # conditional integration's previous velocity error
-    z_ps = 0.0  # the presliding feed-forward's Dahl state, or the lugre feed-forward's deflection [mm]
+    z_ps = 0.0  # the presliding feed-forward's Dahl state
     p_t_prev = traj[0, 0] if n > 0 else 0.0
     ff_lead = int(cp.ff_preview)
     for k in range(n):
@@ -217,7 +221,7 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
         tau_ref = tau_p + i_part
         tau_fric = 0.0
         if cp.fric_on > 0.0 and cp.ff_struct == 2.0:
-            z_ps, tau_fric = lugre_ff_step(z_ps, traj[k_ff, 1], cp, h)
+            tau_fric = traj[k, TRAJ_LUGRE]  # computed from the trajectory alone, before the loop (prepare)
         elif cp.fric_on > 0.0 and cp.ff_struct == 1.0:
             z_ps = presliding_state(z_ps, p_t - p_t_prev, cp.x_ps)
             tau_fric = z_ps * friction_magnitude_permille(abs(v_flt), cp)
@@ -368,10 +372,16 @@ def prepare(
     f_sign : float
         Sign of the scenario's disturbance, for strategies that set their initial sign from it.
     """
-    traj = np.ascontiguousarray(traj, dtype=np.float64)
+    traj = np.asarray(traj, dtype=np.float64)
     if traj.ndim != 2 or traj.shape[1] != 5:
         raise ValueError("traj must have shape (N, 5): p, v, a, j, s_traj")
     n = traj.shape[0]
+    # the core's trajectory carries one more column: the lugre feed-forward, which depends on v_traj alone
+    traj = np.concatenate([traj, np.zeros((n, 1))], axis=1)
+    if controller.fric_on > 0.0 and controller.ff_struct == 2.0 and n:
+        traj[:, TRAJ_LUGRE] = lugre_ff_along_permille(
+            traj[:, 1].copy(), controller, controller.h, int(controller.ff_preview)
+        )
     f_ext = np.zeros(n) if f_ext_n is None else np.ascontiguousarray(f_ext_n, dtype=np.float64)
     if tau_override_permille is None:
         over = np.full((n, 2), np.nan)

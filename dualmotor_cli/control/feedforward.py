@@ -1,5 +1,6 @@
 """Torque feed-forward: friction model (eqs. 4.6-4.9) and dynamic model (eq. 4.10)."""
 
+import numpy as np
 from numba import njit
 
 from ..util.jit import FASTMATH
@@ -128,3 +129,19 @@ def lugre_ff_step(z_mm, v_traj_mm_s, cn, h_s):
     if v_traj_mm_s < 0.0:
         return z_new, tau - visc
     return z_new, tau
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def lugre_ff_along_permille(v_traj_mm_s, cn, h_s, lead):
+    """The lugre feed-forward's friction torque at every sample of a trajectory [permille of τ_totref].
+
+    It depends on the trajectory alone, so it is computed before the closed loop runs (and compiled only for a
+    run that uses it): sample k reads the speed ``lead`` samples ahead (``feedforward_preview_samples``), as the
+    rest of the feed-forward does, and the bristles start undeflected.
+    """
+    n = v_traj_mm_s.shape[0]
+    out = np.empty(n)
+    z = 0.0
+    for k in range(n):
+        z, out[k] = lugre_ff_step(z, v_traj_mm_s[min(k + lead, n - 1)], cn, h_s)
+    return out

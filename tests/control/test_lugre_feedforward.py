@@ -131,3 +131,24 @@ def test_bad_bristles_are_one_line_exit_2_nothing_written(tmp_path, setting):
     assert res.exit_code == 2, res.output
     assert res.output.count("\n") == 1 and key in res.output
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+def test_the_core_reads_the_feed_forward_that_prepare_computes_from_the_trajectory_alone():
+    """τ_fric of a lugre run is the trajectory's, ahead by the preview, and zero in the column otherwise."""
+    from dualmotor_cli.sim import TRAJ_LUGRE
+
+    for lead in (0, 3):
+        cfg = runner.resolve(
+            "step",
+            sets=["controller.feedforward_structure=lugre", f"controller.feedforward_preview_samples={lead}",
+                  "simulation.duration_s=2"],
+        )  # fmt: skip
+        p = runner.prepare_run(cfg)
+        v = p.traj[:, 1]
+        _, want = _drive(p.controller, [v[min(k + lead, v.size - 1)] for k in range(v.size)])
+        # (the loop is compiled with fastmath on its own: the same to rounding as the step called sample by sample)
+        np.testing.assert_allclose(p.traj[:, TRAJ_LUGRE], want, rtol=1e-12, atol=1e-12)
+        ts, _ = runner.simulate_run(cfg)
+        np.testing.assert_array_equal(ts["tau_fric_permille"].to_numpy(), p.traj[:, TRAJ_LUGRE])
+    thesis = runner.prepare_run(runner.resolve("step", sets=["simulation.duration_s=2"]))
+    assert not thesis.traj[:, TRAJ_LUGRE].any()
