@@ -173,6 +173,10 @@ class OpenLoopParams:
     ramp_s: float = param("s", "time from preload to peak (and back)", gt=0)
     hold_s: float = param("s", "hold at the peak and at the preload", min=0)
     cycles: int = param("", "ramps up and down", min=0, max=1000)
+    limit_peak_permille: float | None = param(
+        "permille", "each motor's torque at the top of a last, slower-rising ramp past the bristles' elastic limit "
+        "(null, or not above peak_permille: none)", min=0, max=1000, default=None,
+    )  # fmt: skip
     sign: int = param("", "direction the motors push (the default rack's pinions start on the +1 flanks)",
                       choices=(-1, 1))  # fmt: skip
 
@@ -185,8 +189,10 @@ def open_loop_torque_permille(op: OpenLoopParams, n: int | None = None) -> np.nd
     """(N, 2) torque references of an open-loop experiment (None for ``kind: none``), 1 ms samples.
 
     ``torque_ramp``: both motors alike, 0 for 0.5 s, up to the preload over 1 s, held 1 s, ``cycles`` x (up to
-    the peak over ``ramp_s``, held ``hold_s``, down to the preload, held), down to 0 over 1 s, 0 for 0.5 s; the sign
-    ``sign``.  With ``n`` the array has ``n`` rows: cut, or held at 0 after the profile's end.
+    the peak over ``ramp_s``, held ``hold_s``, down to the preload, held), then, if ``limit_peak_permille`` is above
+    the peak, once up to it and back at the cycles' rate (:func:`limit_ramp_s`), held as they are, down to 0 over
+    1 s, 0 for 0.5 s; the sign ``sign``.  With ``n`` the array has ``n`` rows: cut, or held at 0 after the
+    profile's end.
     """
     if op.kind == "none":
         return None
@@ -203,6 +209,10 @@ def open_loop_torque_permille(op: OpenLoopParams, n: int | None = None) -> np.nd
     parts = [hold(0.0, 0.5), ramp(0.0, pre, 1.0), hold(pre, 1.0)]
     for _ in range(op.cycles):
         parts += [ramp(pre, peak, op.ramp_s), hold(peak, op.hold_s), ramp(peak, pre, op.ramp_s), hold(pre, op.hold_s)]
+    t_lim = limit_ramp_s(op)
+    if t_lim:
+        top = float(op.limit_peak_permille)
+        parts += [ramp(pre, top, t_lim), hold(top, op.hold_s), ramp(top, pre, t_lim), hold(pre, op.hold_s)]
     parts += [ramp(pre, 0.0, 1.0), hold(0.0, 0.5)]
     tau = float(op.sign) * np.concatenate(parts)
     if n is not None:
@@ -210,8 +220,21 @@ def open_loop_torque_permille(op: OpenLoopParams, n: int | None = None) -> np.nd
     return np.column_stack([tau, tau])
 
 
+def limit_ramp_s(op: OpenLoopParams) -> float:
+    """How long the ramp past the elastic limit rises [s]: the cycles' rate (peak - preload) / ramp_s, so it is as
+    quasi-static as they are; 0 when there is none (``limit_peak_permille`` null or not above the peak, or no
+    cycles: the analysis tells the elastic ramps from it by their lower top)."""
+    if op.limit_peak_permille is None or op.limit_peak_permille <= op.peak_permille or op.cycles == 0:
+        return 0.0
+    rate = (op.peak_permille - op.preload_permille) / op.ramp_s
+    if rate <= 0.0:
+        return op.ramp_s
+    return round((op.limit_peak_permille - op.preload_permille) / rate, 3)
+
+
 def open_loop_duration_s(op: OpenLoopParams) -> float | None:
     """How long :func:`open_loop_torque_permille`'s profile lasts [s] (None for ``kind: none``)."""
     if op.kind == "none":
         return None
-    return 4.0 + op.cycles * 2.0 * (op.ramp_s + op.hold_s)
+    t_lim = limit_ramp_s(op)
+    return 4.0 + op.cycles * 2.0 * (op.ramp_s + op.hold_s) + (2.0 * (t_lim + op.hold_s) if t_lim else 0.0)

@@ -29,4 +29,8 @@ open_loop:
   ramp_s: 2.0
   hold_s: 0.3
   cycles: 3
+  # Then once up to 58 permille a motor and back, at the cycles' rate (6.75 s up): 2 x 58 x 0.388 = 45 N, past the
+  # largest elastic limit of experiments/uncertainty.yaml (0.9 F_C = 33 N) and 0.81 of the breakaway (55.5 N): the
+  # deflection leaves the elastic line there, which gives the elastic fraction (identify presliding; derived).
+  limit_peak_permille: 58.0
   sign: 1                           # the default rack's pinions start on the +1 flanks (rack.initial_flank_m*)

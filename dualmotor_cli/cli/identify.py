@@ -172,8 +172,8 @@ for _name, _doc in (
                         "five repetitions."),
     ("dynamic", "Dynamic model b1, b2, b3 of eqs. 4.10-4.12 by least squares (figs. 4.7-4.12)."),
     ("top-speed", "Steady speed with both motors at full torque (section 2.2)."),
-    ("presliding", "Pre-sliding stiffness σ_0 (LuGre): both torques ramped slowly up and down below breakaway, the "
-                   "cart's deflection against the force."),
+    ("presliding", "Pre-sliding bristles (LuGre): σ_0, damping ratio and elastic fraction from both torques ramped "
+                   "slowly up and down below breakaway, the cart's deflection against the force."),
 ):  # fmt: skip
     app.command(_name, short_help=_doc)(_make(_name, _doc))  # explicit: the default cuts at the "." of "eq."
 

@@ -231,6 +231,7 @@ def identified_values(results: Mapping[str, Identification]) -> dict:
             "presliding_stiffness_n_per_um",
             "presliding_chain_stiffness_n_per_um",
             "presliding_damping_ratio",
+            "presliding_elastic_fraction",
         ),
     }
     for exp, names in keys.items():

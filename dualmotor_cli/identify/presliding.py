@@ -1,4 +1,5 @@
-"""Pre-sliding stiffness σ_0 (LuGre's bristle stiffness): a slow torque ramp held below breakaway.
+"""The bristles of the pre-sliding (LuGre): σ_0, their damping ratio and elastic fraction, from slow torque ramps
+held below breakaway.
 
 The thesis reports no pre-sliding (its outlook, section 8.1, asks for stiffness experiments); the twin's friction
 is LuGre (Canudas de Wit, Olsson, Åström and Lischinsky 1995, IEEE TAC 40(3)) in its elasto-plastic form
@@ -14,8 +15,9 @@ limit |z| < z_ba = κ F_C / σ_0 (κ: ``friction_presliding_elastic_fraction``) 
 **Experiment** (``dualmotor run presliding``: ``experiments/presliding.yaml``, the ``open_loop`` section of
 ``experiments/scenario.yaml``, :func:`dualmotor_cli.scenarios.open_loop_torque_permille`).  Open loop: both torque
 references equal, ramped slowly from rest to a small preload τ_pre (which takes both pinions onto their flanks),
-held, then ``cycles`` times up to τ_peak and back to τ_pre, and to zero at the end.  The force stays well below
-the elastic limit: 2 k_f τ_peak = 15.5 N at the default 20 permille a motor, 0.42 of the Coulomb level F_C = 37 N,
+held, then ``cycles`` times up to τ_peak and back to τ_pre, once up to ``limit_peak_permille`` and back (past the
+elastic limit, below breakaway, at the cycles' rate), and to zero at the end.  The cycles' force stays well
+below the elastic limit: 2 k_f τ_peak = 15.5 N at the default 20 permille a motor, 0.42 of the Coulomb level F_C = 37 N,
 where the range of κ (0.5-0.9, ``experiments/uncertainty.yaml``) starts at 0.5.  The linear encoder reads the
 cart's deflection (19.5 nm a tick: at σ_0 = 100 N/um a cycle spans ~7 ticks, and the fit over thousands of samples
 resolves a fraction of one).
@@ -41,6 +43,11 @@ biases σ_0 there).  The bristle damping σ_1 adds σ_1 Ḟ / S² of lag, a cons
 rate, opposite on the way up and down: each ramp (branch) gets its own intercept, so the damping does not bias
 the slope; the first ``settle_s`` of each ramp (the bristle mode's transient after a reversal) is left out.
 
+**Damping and elastic fraction.**  The ramps' intercepts, up against down, give σ_1 and from it ζ
+(:func:`_damping_n_s_per_um`, less :func:`drive_lag_s`); the rising ramp past the elastic limit leaves the line
+where the bristles flow, and the excess that fits it gives κ (:func:`plastic_excess_um`, :func:`_elastic_fraction`).
+Each is reported only where the log resolves it (docs/identification.md).
+
 **Analysis.**  A *ramp* is a stretch where the sum of the torque references rises or falls steadily (over a
 centred window of ``rate_window_s``) without changing sign, at least ``min_ramp_s`` long and ``min_span_permille``
 wide; the plateaus at its ends are trimmed.  x_c is fitted against F by least squares with one intercept per ramp
@@ -58,7 +65,7 @@ import math
 import numpy as np
 import pandas as pd
 
-from ..constants import N_PER_PERMILLE, SAMPLE_TIME_S
+from ..constants import LIN_ENCODER_MM_PER_TICK, N_PER_PERMILLE, SAMPLE_TIME_S
 from ..control.params import ControllerParams
 from ..logs import signals
 from ..rack.params import RackParams
@@ -90,6 +97,13 @@ DEFAULTS = {
     "max_drift_fraction": 0.1,
     # the damping ratio is reported only where the ramps resolve σ_1 to this fraction (one standard error)
     "max_damping_error_fraction": 0.05,
+    # ... and where the drives' lag (subtracted, :func:`drive_lag_s`) is at most this part of the measured lag
+    "max_lag_fraction": 0.5,
+    "min_lag_ticks": 0.25,
+    # the ramp past the elastic limit: a ramp whose top is this many times the cycles' top; its plastic excess must
+    # reach this many linear-encoder ticks above the elastic line for the elastic fraction to be reported
+    "limit_factor": 1.25,
+    "min_excess_ticks": 5.0,
 }
 
 #: What log the experiment needs (appended to every refusal).
@@ -152,8 +166,79 @@ def sigma0_from_chain_n_per_um(chain_n_per_um: float, motor_share: float, mesh_n
     return float(2.0 * chain_n_per_um / (1.0 + math.sqrt(1.0 + 4.0 * a * chain_n_per_um)))  # no cancellation
 
 
-def _damping_n_s_per_um(intercepts_um, segments, force_n, t_s, chain_n_per_um) -> tuple[float, float]:
-    """σ_1 [N s/um] and its standard error from the ramps' intercepts: c_j = c_0 + d t_j - σ_1 Ḟ_j / S².
+def _split_limit_ramps(tau, ramps, cfg):
+    """The elastic cycles' ramps and the ramps past the elastic limit (top above ``limit_factor`` x the cycles')."""
+    tops = [float(np.max(np.abs(tau[a:b]))) for a, b, _ in ramps]
+    cycles_top = min(tops)
+    limit = [r for r, t in zip(ramps, tops, strict=True) if t > cfg["limit_factor"] * cycles_top]
+    elastic = [r for r, t in zip(ramps, tops, strict=True) if t <= cfg["limit_factor"] * cycles_top]
+    return elastic, limit
+
+
+def plastic_excess_um(force_n, kappa: float, sigma0_n_per_um: float, f_s_n: float, f_c_n: float):
+    """What the virgin loading curve of the elasto-plastic bristles adds to the elastic line F / σ_0 [um].
+
+    Quasi-statically every body deflects alike and F = σ_0 z (the shares sum to 1); the body moves by
+    dx = dz / (1 - α(z) σ_0 z / F_S), α the smoothstep from 0 at z_ba = κ F_C / σ_0 to 1 at z_ss = F_S / σ_0
+    (:func:`dualmotor_cli.rack.friction.lugre_alpha`, v -> 0).  ``force_n`` ascending from 0 or above.
+    """
+    f = np.asarray(force_n, dtype=float)
+    z = f / sigma0_n_per_um
+    z_ba, z_ss = kappa * f_c_n / sigma0_n_per_um, f_s_n / sigma0_n_per_um
+    u = np.clip((z - z_ba) / (z_ss - z_ba), 0.0, 1.0)
+    alpha = u * u * (3.0 - 2.0 * u)
+    extra = 1.0 / np.maximum(1.0 - alpha * z / z_ss, 1e-9) - 1.0
+    return np.concatenate([[0.0], np.cumsum(0.5 * (extra[1:] + extra[:-1]) * np.diff(z))])
+
+
+def _elastic_fraction(limit, tau, force_n, x_um, sigma0, rack, settle, cfg):
+    """κ from the rising ramp past the elastic limit: the excess over the elastic line that fits best.
+
+    Returns (κ or None, the ramp's top force [N], the measured excess at the top [um], a warning or "", the
+    samples fitted).
+    """
+    rising = [(a, b) for a, b, d in limit if d * np.sign(tau[(a + b) // 2]) > 0]
+    if not rising:
+        return None, math.nan, math.nan, "the ramp past the elastic limit has no rising part: κ is not identified", []
+    a, b = rising[0]
+    sgn = float(np.sign(tau[(a + b) // 2]))
+    seg = np.arange(min(a + settle, b - 2), b)
+    f, x = sgn * force_n[seg], sgn * x_um[seg]
+    order = np.argsort(f, kind="stable")
+    f, x = f[order], x[order]
+    line = x - f / sigma0  # the elastic line's intercept plus the plastic excess
+    low = f < f[0] + 0.25 * (f[-1] - f[0])
+    excess_top = float(np.mean(line[-20:]) - np.mean(line[low]))
+    top = float(f[-1])
+    tick_um = LIN_ENCODER_MM_PER_TICK * 1e3
+    if excess_top < cfg["min_excess_ticks"] * tick_um:
+        why = (f"the ramp to {top:.3g} N stays on the elastic line (excess {excess_top:.3g} um): κ is not identified "
+               "(raise open_loop.limit_peak_permille, below breakaway)")  # fmt: skip
+        return None, top, excess_top, why, seg
+    f_s, f_c = rack.friction_breakaway_n, rack.friction_coulomb_n
+
+    def misfit(k):
+        r = line - plastic_excess_um(f, k, sigma0, f_s, f_c)
+        return float(np.mean((r - r.mean()) ** 2))
+
+    grid = np.linspace(0.02, 0.99, 195)
+    cost = np.array([misfit(k) for k in grid])
+    i = int(np.argmin(cost))
+    if i in (0, grid.size - 1):
+        return None, top, excess_top, (f"the ramp past the elastic limit fits no elastic fraction in (0, 1) (best at "
+                                       f"{grid[i]:.2f}): κ is not identified"), seg  # fmt: skip
+    lo, hi = grid[i - 1], grid[i + 1]
+    for _ in range(40):  # golden section inside the bracket
+        m1, m2 = hi - 0.618 * (hi - lo), lo + 0.618 * (hi - lo)
+        if misfit(m1) < misfit(m2):
+            hi = m2
+        else:
+            lo = m1
+    return float(0.5 * (lo + hi)), top, excess_top, "", seg
+
+
+def _damping_n_s_per_um(intercepts_um, segments, force_n, t_s, chain_n_per_um) -> tuple[float, float, float]:
+    """σ_1 [N s/um], its standard error and the ramps' mean |Ḟ| [N/s]: c_j = c_0 + d t_j - σ_1 Ḟ_j / S².
 
     On a ramp of constant rate Ḟ the bristles' damping holds the deflection back by σ_1 ẋ / S = σ_1 Ḟ / S²
     (F = S x + σ_1 ẋ, quasi-static), behind on the way up and ahead on the way down; the drift d takes up a
@@ -163,15 +248,16 @@ def _damping_n_s_per_um(intercepts_um, segments, force_n, t_s, chain_n_per_um) -
     times = np.array([float(np.mean(t_s[seg])) for seg in segments])
     c = np.asarray(intercepts_um, dtype=float)
     if c.size < 3 or not (np.any(rates > 0) and np.any(rates < 0)):
-        return math.nan, math.nan
+        return math.nan, math.nan, math.nan
     design = np.column_stack([np.ones_like(c), times - times.mean(), -rates / chain_n_per_um**2])
     coef, *_ = np.linalg.lstsq(design, c, rcond=None)
     dof = c.size - design.shape[1]
+    rate = float(np.mean(np.abs(rates)))
     if dof <= 0:
-        return float(coef[2]), math.nan
+        return float(coef[2]), math.nan, rate
     resid = c - design @ coef
     cov = np.linalg.pinv(design.T @ design) * float(resid @ resid) / dof
-    return float(coef[2]), float(math.sqrt(max(cov[2, 2], 0.0)))
+    return float(coef[2]), float(math.sqrt(max(cov[2, 2], 0.0))), rate
 
 
 def drive_lag_s(rack: RackParams) -> float:
@@ -258,6 +344,8 @@ def identify_presliding(
     ramps = _ramps(tau, cfg)
     if not ramps:
         raise refuse("no slow ramp of the torque references", NEEDS, source)
+    ramps, limit = _split_limit_ramps(tau, ramps, cfg)
+    warnings: list[str] = []
     idx = np.concatenate([np.arange(a, b) for a, b, _ in ramps])
     diff = np.abs(s.tau_m1_ref[idx] - s.tau_m2_ref[idx])
     if diff.max() > cfg["max_reference_difference_permille"]:
@@ -269,7 +357,13 @@ def identify_presliding(
     v_trail = np.zeros(len(s))
     v_trail[w:] = (s.p_mm[w:] - s.p_mm[:-w]) / (w * 1e-3)
     fast = np.flatnonzero(np.abs(v_trail) > cfg["move_speed_mm_s"])
-    if fast.size:
+    if fast.size and limit and fast[0] >= limit[0][0]:
+        k = int(fast[0])
+        warnings.append(f"the cart slid at t = {s.t_s[k]:.3f} s on the ramp past the elastic limit (torque references "
+                        f"{s.tau_m1_ref[k]:.0f} + {s.tau_m2_ref[k]:.0f} permille, above breakaway): the elastic "
+                        "fraction is not identified (lower open_loop.limit_peak_permille)")  # fmt: skip
+        limit = []
+    elif fast.size:
         k = int(fast[0])
         raise refuse(
             f"the cart slid at t = {s.t_s[k]:.3f} s ({abs(v_trail[k]):.2f} mm/s over {w} ms, torque references "
@@ -308,7 +402,6 @@ def identify_presliding(
     f_m = motor_bristle_share(rack)
     sigma0 = sigma0_from_chain_n_per_um(chain, f_m, k_series)
     table = pd.DataFrame(rows)
-    warnings: list[str] = []
     each = table["chain_stiffness_n_per_um"].to_numpy()
     if each.size > 1 and np.std(each, ddof=1) > cfg["max_spread"] * chain:
         warnings.append(f"the ramps' stiffnesses spread by {100 * np.std(each, ddof=1) / chain:.0f} % "
@@ -320,15 +413,32 @@ def identify_presliding(
     if span_um > 0 and abs(drift_um) > cfg["max_drift_fraction"] * span_um:
         warnings.append(f"the cart crept {drift_um:+.3g} um between the first and last rising ramp ({span_um:.3g} um "
                         "span): the peak is near the elastic limit, the bristles flow (lower the peak)")  # fmt: skip
-    sigma1, sigma1_se = _damping_n_s_per_um(coef[1:], cols, force_n, s.t_s, chain)
-    sigma1 -= chain * drive_lag_s(rack)  # the drives' lag holds the deflection back as a damper of S t_lag would
+    sigma1, sigma1_se, rate_n_s = _damping_n_s_per_um(coef[1:], cols, force_n, s.t_s, chain)
+    lag = chain * drive_lag_s(rack)  # the drives' lag holds the deflection back as a damper of S t_lag would
+    sigma1 -= lag
     zeta = damping_ratio_of_sigma1(sigma1, sigma0, rack)
-    zeta_ok = math.isfinite(sigma1_se) and sigma1 > 0 and sigma1_se <= cfg["max_damping_error_fraction"] * sigma1
+    zeta_ok = (
+        math.isfinite(sigma1_se)
+        and sigma1 > 0
+        and sigma1_se <= cfg["max_damping_error_fraction"] * sigma1
+        and lag <= cfg["max_lag_fraction"] * (sigma1 + lag)  # on stiff bristles the drives' lag is most of it
+        # and the lag itself is a measurable part of a tick (a sub-tick offset of the staircase is not damping)
+        and sigma1 * rate_n_s / chain**2 >= cfg["min_lag_ticks"] * LIN_ENCODER_MM_PER_TICK * 1e3
+    )
     if not zeta_ok:
         shown = f"{sigma1:.3g} ± {sigma1_se:.2g}" if math.isfinite(sigma1_se) else f"{sigma1:.3g}"
         warnings.append(f"the bristles' damping lags the deflection by less than the ramps resolve (σ_1 = {shown} "
                         "N s/um): the damping ratio is not identified (slower ramps or softer bristles resolve "
                         "it)")  # fmt: skip
+    kappa = None
+    limit_top_n = excess_um = math.nan
+    if limit:
+        kappa, limit_top_n, excess_um, why, seg = _elastic_fraction(
+            limit, tau, force_n, x_um, sigma0, rack, settle, cfg
+        )
+        used[seg] = -1
+        if why:
+            warnings.append(why)
     correction = chain / sigma0 - 1.0
     if correction > 0.1:
         warnings.append(f"the motors' bristles behind the meshes stiffen the chain by {100 * correction:.0f} %: σ_0 "
@@ -340,7 +450,7 @@ def identify_presliding(
         "presliding_fit_rms_um": float(np.sqrt(np.mean(resid**2))),
         "presliding_ramps": len(ramps),
         "presliding_each_chain_n_per_um": [float(v) for v in each],
-        "presliding_peak_force_n": float(np.max(np.abs(force_n))),
+        "presliding_peak_force_n": float(np.max(np.abs(force_n[all_idx]))),  # the elastic ramps' top
         "presliding_creep_um": drift_um,
         "presliding_rail_fraction": float(rack.friction_rail_fraction),
         "presliding_motor_share": f_m,
@@ -348,6 +458,12 @@ def identify_presliding(
         "presliding_damping_n_s_per_um": float(sigma1) if zeta_ok else None,
         "presliding_damping_se_n_s_per_um": float(sigma1_se) if math.isfinite(sigma1_se) else None,
         "presliding_damping_ratio": float(zeta) if zeta_ok else None,
+        "presliding_elastic_fraction": kappa,
+        "presliding_limit_force_n": float(limit_top_n) if math.isfinite(limit_top_n) else None,
+        "presliding_plastic_excess_um": float(excess_um) if math.isfinite(excess_um) else None,
+        # the forces κ is read against: the configuration's (an identified profile's, with identify all)
+        "presliding_breakaway_n": float(rack.friction_breakaway_n),
+        "presliding_coulomb_n": float(rack.friction_coulomb_n),
     }
     processed = pd.DataFrame(
         {
@@ -356,7 +472,7 @@ def identify_presliding(
             "force_n": force_n,
             "tau_m1_ref_permille": s.tau_m1_ref,
             "tau_m2_ref_permille": s.tau_m2_ref,
-            "ramp": used,
+            "ramp": used,  # j + 1 on the elastic ramp j fitted, -1 on the rising ramp past the elastic limit
         }
     )
     return Identification(
@@ -389,9 +505,26 @@ def figures_presliding(result: Identification) -> dict:
     x0 = float(np.mean(used["p_um"] - used["force_n"] / v["presliding_chain_stiffness_n_per_um"]))
     ax_x.plot(f, x0 + f / v["presliding_chain_stiffness_n_per_um"], "--", color="tab:red",
               label=f"S = {v['presliding_chain_stiffness_n_per_um']:.3g} N/µm")  # fmt: skip
+    kappa = v.get("presliding_elastic_fraction")
+    past = d[d["ramp"] < 0]
+    if len(past):
+        ax_x.plot(past["force_n"], past["p_um"], ".", ms=1.5, color="tab:orange", label="ramp past the elastic limit")
+    if kappa is not None and len(past):
+        sgn = float(np.sign(past["force_n"].iloc[-1]))
+        f = np.sort(sgn * past["force_n"].to_numpy())
+        s0 = v["presliding_stiffness_n_per_um"]
+        ex = plastic_excess_um(f, kappa, s0, v["presliding_breakaway_n"], v["presliding_coulomb_n"])
+        x = np.sort(sgn * past["p_um"].to_numpy())
+        c = float(np.mean(x - f / s0 - ex))
+        ax_x.plot(sgn * f, sgn * (c + f / s0 + ex), "--", color="tab:green", label=f"fitted flow, κ = {kappa:.3g}")
     ax_x.set_xlabel("force k_f (τ_1 + τ_2) [N]")
     ax_x.set_ylabel("cart deflection [µm]")
-    ax_x.set_title(f"Pre-sliding: σ_0 = {v['presliding_stiffness_n_per_um']:.3g} N/µm — {result.source}")
+    extra = "".join(
+        f", {sym} = {v[k]:.3g}"
+        for sym, k in (("ζ", "presliding_damping_ratio"), ("κ", "presliding_elastic_fraction"))
+        if v.get(k) is not None
+    )
+    ax_x.set_title(f"Pre-sliding: σ_0 = {v['presliding_stiffness_n_per_um']:.3g} N/µm{extra} — {result.source}")
     ax_t.plot(*plot_envelope(d["t_s"], d["tau_m1_ref_permille"]), lw=1.0, label="τ_m1 ref")
     ax_t.plot(*plot_envelope(d["t_s"], d["tau_m2_ref_permille"]), lw=1.0, ls="--", label="τ_m2 ref")
     ax_t.set_ylabel("torque [‰]")

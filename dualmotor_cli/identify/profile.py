@@ -17,7 +17,8 @@ parameter (``k_f`` = 0.388 N per permille on one motor, :data:`~dualmotor_cli.co
   start-of-motion transients do not bias (:mod:`.dynamic`); the motors' reflected masses cannot be told from the
   cart's by these experiments and keep the base values, the cart takes the rest;
 - pre-sliding: σ_0 of the presliding experiment (:mod:`.presliding`), from the chain stiffness with the base rail
-  fraction and mesh stiffness, and the bristles' damping ratio from the ramps' lag where they resolve it;
+  fraction and mesh stiffness, the bristles' damping ratio from the ramps' lag where they resolve it, and their
+  elastic fraction from the ramp past the elastic limit (with the base breakaway and Coulomb forces);
 - top speed: the back-EMF limit ``no_load_speed_mm_s`` v_0 from the balance 2 k_f u_max (1 - v/v_0) = F(v) at
   the identified top speed with the profile's friction (the measured torque at top speed gives a cross-check).
 
@@ -230,6 +231,12 @@ def rack_profile(results: Mapping[str, Identification], base: RackParams | None 
                 _g(v["presliding_damping_ratio"], 4), True,
                 f"{_src(results, 'presliding')}: the ramps' lag, σ_1 = {v['presliding_damping_n_s_per_um']:.4g} N s/um "
                 "less the drives' lag, on the configuration's masses",
+            )  # fmt: skip
+        if v.get("presliding_elastic_fraction") is not None:
+            out["friction_presliding_elastic_fraction"] = ProfileValue(
+                _g(v["presliding_elastic_fraction"], 4), True,
+                f"{_src(results, 'presliding')}: where the ramp to {v['presliding_limit_force_n']:.3g} N leaves the "
+                "elastic line, with the base breakaway and Coulomb forces",
             )  # fmt: skip
     for f in dataclasses.fields(RackParams):
         if f.name not in out:

@@ -119,6 +119,11 @@ def calibration_checks(identified: dict, reference: dict | None = None, *, rack=
         rows.append(_check("pre-sliding damping ratio ζ", identified["presliding_damping_ratio"],
                            rack.friction_presliding_damping_ratio, t["tolerance_pct"], "",
                            "against the configuration's rack: the thesis reports none"))  # fmt: skip
+    if identified.get("presliding_elastic_fraction") is not None and rack is not None:
+        t = tg["presliding_elastic_fraction"]
+        rows.append(_check("pre-sliding elastic fraction κ", identified["presliding_elastic_fraction"],
+                           rack.friction_presliding_elastic_fraction, t["tolerance_pct"], "",
+                           "against the configuration's rack: the thesis reports none"))  # fmt: skip
     return rows
 
 

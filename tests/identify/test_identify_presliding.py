@@ -14,6 +14,7 @@ from dualmotor_cli.identify import IdentificationError
 from dualmotor_cli.identify.presliding import (
     chain_stiffness_n_per_um,
     identify_presliding,
+    plastic_excess_um,
     sigma0_from_chain_n_per_um,
     simulate_presliding_log,
 )
@@ -49,24 +50,67 @@ def test_sigma0_within_15_pct_across_the_uncertainty_range(rack, zeta):
 
 @pytest.mark.parametrize(
     "sigma0, zeta",
-    [(1.0, 0.5), (1.0, 2.0), (1.468, 0.1), (1.468, 1.306), (3.0, 0.1), (10.0, 1.306), (30.0, 2.0)],
+    [(1.0, 0.5), (1.0, 2.0), (1.468, 0.1), (1.468, 1.306), (3.0, 0.5), (10.0, 1.306), (10.0, 2.0)],
 )
 def test_the_damping_ratio_comes_back_within_15_pct_where_the_ramps_resolve_it(rack, sigma0, zeta):
     """The ramps' intercepts lag by σ_1 Ḟ / S² up and lead by as much down; less the drives' lag (delay, held
-    sample, current loop) that is the bristles' damping (2026-12-22: +0.4 to +12 % over these points)."""
+    sample, current loop) that is the bristles' damping (2026-12-22: -3.8 to +4.7 % over these points)."""
     r, res = _sigma0(rack, sigma0, friction_presliding_damping_ratio=zeta)
     assert res.values["presliding_damping_ratio"] == pytest.approx(zeta, rel=0.15)
     prof = rack_profile({"presliding": res}, r)["friction_presliding_damping_ratio"]
     assert prof.identified and prof.value == pytest.approx(res.values["presliding_damping_ratio"], rel=1e-3)
 
 
-@pytest.mark.parametrize("sigma0, zeta", [(100.0, 1.306), (30.0, 0.5), (10.0, 0.1)])
+@pytest.mark.parametrize("sigma0, zeta", [(100.0, 1.306), (30.0, 2.0), (10.0, 0.1)])
 def test_a_damping_below_the_ramps_resolution_is_not_reported_and_warned_about(rack, sigma0, zeta):
-    """Stiff bristles: the lag σ_1 Ḟ / S² is a few hundredths of a tick (0.02 at σ_0 = 100 N/um): no value."""
+    """Stiff bristles: the lag σ_1 Ḟ / S² is a fraction of a tick (0.02 at σ_0 = 100 N/um), or the drives' own lag
+    is most of it: no value."""
     r, res = _sigma0(rack, sigma0, friction_presliding_damping_ratio=zeta)
     assert res.values["presliding_damping_ratio"] is None
     assert any("damping ratio is not identified" in w for w in res.warnings)
     assert not rack_profile({"presliding": res}, r)["friction_presliding_damping_ratio"].identified
+
+
+@pytest.mark.parametrize(
+    "sigma0, kappa", [(1.0, 0.5), (1.468, 0.7015), (1.468, 0.9), (10.0, 0.5), (10.0, 0.9), (100.0, 0.5)]
+)
+def test_the_elastic_fraction_comes_back_from_the_ramp_past_the_elastic_limit(rack, sigma0, kappa):
+    """The virgin loading curve leaves the elastic line where the bristles start to flow (z_ba = κ F_C / σ_0): the
+    excess that fits it gives κ (2026-12-22: within 0.0-2.7 % up to σ_0 = 10 N/um, -5.6 % at 100)."""
+    r, res = _sigma0(rack, sigma0, friction_presliding_elastic_fraction=kappa)
+    v = res.values
+    assert v["presliding_elastic_fraction"] == pytest.approx(kappa, rel=0.1)
+    assert v["presliding_ramps"] == 6 and v["presliding_peak_force_n"] < 0.5 * r.friction_coulomb_n
+    assert r.friction_coulomb_n < v["presliding_limit_force_n"] < r.friction_breakaway_n
+    prof = rack_profile({"presliding": res}, r)["friction_presliding_elastic_fraction"]
+    assert prof.identified and prof.value == pytest.approx(v["presliding_elastic_fraction"], rel=1e-3)
+
+
+def test_the_plastic_excess_is_zero_on_the_elastic_line_and_grows_to_breakaway():
+    f = np.linspace(0.0, 55.0, 2000)
+    e = plastic_excess_um(f, 0.7, 1.468, 55.5, 37.0)
+    assert np.all(e[f <= 0.7 * 37.0] == 0.0)  # elastic below κ F_C
+    assert np.all(np.diff(e) >= 0.0) and e[-1] > 10 * e[np.searchsorted(f, 45.0)] > 0  # diverges towards F_S
+
+
+def test_without_the_limit_ramp_or_when_it_stays_elastic_the_fraction_is_not_reported(rack):
+    res = identify_presliding(simulate_presliding_log(rack, limit_peak_permille=None), rack=rack)
+    assert res.values["presliding_elastic_fraction"] is None and not res.warnings
+    # at σ_0 = 100 N/um and κ = 0.9 the excess at 44 N is about one tick: too little to fit, and said so
+    _, stiff = _sigma0(rack, 100.0, friction_presliding_elastic_fraction=0.9)
+    assert stiff.values["presliding_elastic_fraction"] is None
+    assert any("stays on the elastic line" in w for w in stiff.warnings)
+    assert stiff.values["presliding_stiffness_n_per_um"] == pytest.approx(100.0, rel=0.15)  # σ_0 still
+
+
+def test_a_limit_ramp_that_slides_the_cart_keeps_sigma0_and_says_so(rack):
+    # 2 x 75 permille x 0.388 N = 58 N > the 55.5 N breakaway, on the last ramp only
+    res = identify_presliding(simulate_presliding_log(rack, limit_peak_permille=75.0), rack=rack)
+    assert res.values["presliding_elastic_fraction"] is None
+    assert any("slid" in w and "elastic fraction is not identified" in w for w in res.warnings)
+    assert res.values["presliding_stiffness_n_per_um"] == pytest.approx(
+        rack.friction_presliding_stiffness_n_per_um, rel=0.05
+    )
 
 
 def test_the_chain_stiffness_is_the_closed_form_of_the_meshes_in_series(rack):
@@ -135,7 +179,8 @@ def test_dualmotor_run_presliding_is_the_same_experiment_and_its_run_is_identifi
     tau = open_loop_torque_permille(cfg.open_loop)
     assert tau.shape[0] == pytest.approx(1000 * open_loop_duration_s(cfg.open_loop))
     assert cfg.simulation.duration_s >= open_loop_duration_s(cfg.open_loop)
-    assert np.max(tau) == cfg.open_loop.peak_permille and np.all(tau[:, 0] == tau[:, 1])
+    assert np.max(tau) == cfg.open_loop.limit_peak_permille and np.all(tau[:, 0] == tau[:, 1])
+    assert np.sum(np.isclose(tau[:, 0], cfg.open_loop.peak_permille)) >= 3 * 300  # the three cycles' holds
     # the ramp `identify presliding` simulates is the experiment's, sample for sample
     log = simulate_presliding_log(cfg.rack, cfg.controller)
     assert np.all(np.abs(log["tau_m1_ref"].to_numpy()[: len(tau)] - tau[:, 0]) <= 0.5)  # INT permille (table 2.1)
