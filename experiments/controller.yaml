@@ -36,13 +36,12 @@ controller:
   # command's delay to the drives (rack.command_delay_samples, 1) and the current loop (0.27 ms). 0: the thesis.
   feedforward_preview_samples: 0
   presliding_distance_um: 38.0          # F_S / σ_0 of rack.yaml: 55.5 N / 1.468 N/um (the friction fit of 2026-12-22)
-  # The lugre feed-forward's bristles. σ_0: what `dualmotor identify all --quick` measures on the default rack
-  # (1.460 against the rack's 1.468, docs/identification.md). The damping ratio and the elastic fraction are not
-  # identified by any experiment: they are the calibration's fit in rack.yaml (2026-12-22), so on the default
-  # rack this feed-forward knows the rack's bristles (docs/control-structures.md).
-  lugre_ff_stiffness_n_per_um: 1.460
-  lugre_ff_damping_ratio: 1.306
-  lugre_ff_elastic_fraction: 0.7015
+  # The lugre feed-forward's bristles: what `dualmotor identify all --quick` measures on the default rack
+  # (2026-12-22; the presliding experiment, docs/identification.md), as the `identified` coefficients below are
+  # eq. 4.7's and b's. The rack's own values: 1.468 N/um, 1.306, 0.7015 (experiments/rack.yaml).
+  lugre_ff_stiffness_n_per_um: 1.479
+  lugre_ff_damping_ratio: 1.336
+  lugre_ff_elastic_fraction: 0.7033
   # Feed-forward coefficients, the friction model of eq. 4.7 and b of eq. 4.12 (the keys friction_poly1_permille,
   # friction_poly2_permille, friction_breakpoint_mm_s, dynamic_b override single values):
   #   identified: what `dualmotor identify all` found on the default simulated rack (control/params.py lists the

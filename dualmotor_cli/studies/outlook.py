@@ -51,9 +51,9 @@ STRUCTURES: dict[str, tuple[tuple[str, ...], str]] = {
 }
 BASELINE = "pi"
 #: The lugre feed-forward's bristles per member: ``identified`` runs `dualmotor identify presliding` on each member's
-#: rack and gives the controller the σ_0 and damping ratio it measures (the damping where the ramps resolve it, else
-#: the controller's default; the elastic fraction is not identified); ``own`` gives it the member's drawn bristles,
-#: elastic fraction included: the most an identification of all three could give.
+#: rack and gives the controller the σ_0, damping ratio and elastic fraction it measures (each where the experiment
+#: resolves it, else the controller's default); ``own`` gives it the member's drawn bristles: what a perfect
+#: identification would give.
 BRISTLE_KEYS = {
     "rack.friction_presliding_stiffness_n_per_um": "controller.lugre_ff_stiffness_n_per_um",
     "rack.friction_presliding_damping_ratio": "controller.lugre_ff_damping_ratio",
@@ -63,15 +63,20 @@ MEMBER_BRISTLES = {"lugre ff (identified)": "identified", "lugre ff (own bristle
 
 
 def identified_bristles(member: Sequence[str]) -> dict[str, float]:
-    """`identify presliding` on one member's rack: its σ_0 and, where the ramps resolve it, its damping ratio."""
+    """`identify presliding` on one member's rack: its σ_0 and, where the ramps resolve them, its damping ratio and
+    elastic fraction."""
     from ..identify.presliding import identify_presliding, simulate_presliding_log
     from ..run import resolve
 
     rack = resolve("presliding", sets=list(member)).rack
     v = identify_presliding(simulate_presliding_log(rack), rack=rack).values
     out = {"controller.lugre_ff_stiffness_n_per_um": float(v["presliding_stiffness_n_per_um"])}
-    if v.get("presliding_damping_ratio") is not None:
-        out["controller.lugre_ff_damping_ratio"] = float(v["presliding_damping_ratio"])
+    for key, ctrl in (
+        ("presliding_damping_ratio", "damping_ratio"),
+        ("presliding_elastic_fraction", "elastic_fraction"),
+    ):
+        if v.get(key) is not None:
+            out[f"controller.lugre_ff_{ctrl}"] = float(v[key])
     return out
 
 

@@ -42,12 +42,12 @@ def test_the_bristles_are_in_the_controllers_units_both_motors_carrying_tau_totr
     assert lg["lg_s0"] == pytest.approx(s0, rel=1e-15)
     assert lg["lg_s1"] == pytest.approx(2 * c.lugre_ff_damping_ratio * math.sqrt(s0 * c.dynamic_b[2]), rel=1e-15)
     assert lg["lg_zba"] == pytest.approx(c.lugre_ff_elastic_fraction * c.friction_poly2_permille[2] / s0, rel=1e-15)
-    # eq. 4.7's rest friction, 66.8 permille of τ_totref = 51.8 N, deflects 1.460 N/um bristles by 35.5 um
+    # eq. 4.7's rest friction, 66.8 permille of τ_totref = 51.8 N, deflects 1.479 N/um bristles by 35.0 um
     rest_n = 2 * N_PER_PERMILLE * friction_magnitude_permille(0.0, controller_numeric(c))
     assert friction_magnitude_permille(0.0, controller_numeric(c)) / s0 * 1e3 == pytest.approx(
         rest_n / c.lugre_ff_stiffness_n_per_um, rel=1e-12
     )
-    assert rest_n / c.lugre_ff_stiffness_n_per_um == pytest.approx(35.5, abs=0.1)
+    assert rest_n / c.lugre_ff_stiffness_n_per_um == pytest.approx(35.0, abs=0.1)
 
 
 @pytest.mark.parametrize("v", [0.3, 2.0, 4.0, 20.0, 150.0, -1.0, -80.0])
@@ -102,8 +102,8 @@ def _run(exp, *sets):
 
 @pytest.mark.slow
 def test_on_the_default_rack_it_takes_over_most_of_the_launch_torque():
-    """The default rack's bristles are the feed-forward's (σ_0 identified, ζ and κ the rack's fit): the regulator's
-    launch work falls to a third of what eqs. 4.7/4.12 leave it (13.5 -> 4.4 permille RMS on the step, 28.5 -> 9.4
+    """The feed-forward knows the default rack's bristles (σ_0, ζ and κ identified on it): the regulator's
+    launch work falls to a third of what eqs. 4.7/4.12 leave it (13.5 -> 4.5 permille RMS on the step, 28.5 -> 9.3
     on the cosine, 2026-12-22), and the cosine's peak error by 4x (eq. 4.7's instant break-away force overshoots)."""
     for exp, launch, peak in (("step", 0.4, 1.0), ("cosine", 0.4, 0.3)):
         thesis = _run(exp)

@@ -20,10 +20,10 @@ def test_identified_bristles_are_what_identify_presliding_measures_on_each_membe
         drawn, given = _sets(m), _sets(g[len(m) :])
         s0 = float(drawn["rack.friction_presliding_stiffness_n_per_um"])
         assert float(given["controller.lugre_ff_stiffness_n_per_um"]) == pytest.approx(s0, rel=0.02)
-        assert "controller.lugre_ff_elastic_fraction" not in given  # no experiment measures it
-        if "controller.lugre_ff_damping_ratio" in given:  # where the ramps resolve it
-            z = float(drawn["rack.friction_presliding_damping_ratio"])
-            assert float(given["controller.lugre_ff_damping_ratio"]) == pytest.approx(z, rel=0.15)
+        for key in ("damping_ratio", "elastic_fraction"):  # each where the experiment resolves it
+            if f"controller.lugre_ff_{key}" in given:
+                want = float(drawn[f"rack.friction_presliding_{key}"])
+                assert float(given[f"controller.lugre_ff_{key}"]) == pytest.approx(want, rel=0.15), key
 
 
 def test_own_bristles_copy_the_drawn_values_and_other_structures_are_left_alone():
