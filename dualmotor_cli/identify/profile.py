@@ -226,18 +226,18 @@ def rack_profile(results: Mapping[str, Identification], base: RackParams | None 
             f"less the motors' bristles behind {v['presliding_series_stiffness_n_per_um']:.4g} N/um of mesh (and "
             f"gearbox), rail fraction {v['presliding_rail_fraction']:g}",
         )  # fmt: skip
-        if v.get("presliding_damping_ratio") is not None:
-            out["friction_presliding_damping_ratio"] = ProfileValue(
-                _g(v["presliding_damping_ratio"], 4), True,
-                f"{_src(results, 'presliding')}: the ramps' lag, σ_1 = {v['presliding_damping_n_s_per_um']:.4g} N s/um "
-                "less the drives' lag, on the configuration's masses",
-            )  # fmt: skip
-        if v.get("presliding_elastic_fraction") is not None:
-            out["friction_presliding_elastic_fraction"] = ProfileValue(
-                _g(v["presliding_elastic_fraction"], 4), True,
-                f"{_src(results, 'presliding')}: where the ramp to {v['presliding_limit_force_n']:.3g} N leaves the "
-                "elastic line, with the base breakaway and Coulomb forces",
-            )  # fmt: skip
+        src = _src(results, "presliding")
+        optional = (
+            ("friction_presliding_damping_ratio", "presliding_damping_ratio",
+             lambda: f"{src}: the ramps' lag, σ_1 = {v['presliding_damping_n_s_per_um']:.4g} N s/um less the drives' "
+                     "lag, on the configuration's masses"),
+            ("friction_presliding_elastic_fraction", "presliding_elastic_fraction",
+             lambda: f"{src}: where the ramp to {v['presliding_limit_force_n']:.3g} N leaves the elastic line, with "
+                     "the base breakaway and Coulomb forces"),
+        )  # fmt: skip
+        for key, name, comment in optional:  # each only where the log resolves it
+            if v.get(name) is not None:
+                out[key] = ProfileValue(_g(v[name], 4), True, comment())
     for f in dataclasses.fields(RackParams):
         if f.name not in out:
             out[f.name] = ProfileValue(getattr(base, f.name), False, _default_comment(f.name, results))
