@@ -278,9 +278,9 @@ def damping_ratio_of_sigma1(sigma1_n_s_per_um: float, sigma0_n_per_um: float, ra
     rail share f_c, each motor with f_m, and behind the stiff meshes they move together, so
     σ_1 = 2 ζ sqrt(σ_0) (sqrt(f_c m_c) + sqrt(f_m m_1) + sqrt(f_m m_2)).
     """
-    f_m = 0.5 * (1.0 - rack.friction_rail_fraction)
+    f_m = motor_bristle_share(rack)  # the shares of σ_0 the chain stiffness uses
     root_m = (
-        math.sqrt(rack.friction_rail_fraction * rack.cart_mass_kg)
+        math.sqrt((1.0 - 2.0 * f_m) * rack.cart_mass_kg)
         + math.sqrt(f_m * rack.motor1_mass_kg)
         + math.sqrt(f_m * rack.motor2_mass_kg)
     )

@@ -204,7 +204,9 @@ def test_runs_without_open_loop_keep_their_configuration():
 @pytest.mark.parametrize(
     ("key", "words"),
     [("open_loop.kind=push", "open_loop.kind: must be one of"), ("open_loop.sign=2", "open_loop.sign"),
-     ("open_loop.peak_permille=2", "peak_permille must be at least preload_permille")],
+     ("open_loop.peak_permille=2", "peak_permille must be at least preload_permille"),
+     ("open_loop.limit_peak_permille=-5", "open_loop.limit_peak_permille"),
+     ("open_loop.limit_peak_permille=2000", "open_loop.limit_peak_permille")],
 )  # fmt: skip
 def test_bad_open_loop_keys_are_one_line_and_exit_2(tmp_path, key, words):
     from dualmotor_cli.cli import app as root
