@@ -54,7 +54,7 @@ def test_the_bristles_are_in_the_controllers_units_both_motors_carrying_tau_totr
 def test_steady_sliding_gives_eq_4_7_exactly(v):
     """At a constant speed the bristles settle at g / σ_0 and the feed-forward is mag_fric(|v|) sign v."""
     cn = _cn(feedforward_structure="lugre")
-    z, tau = _drive(cn, np.full(20000, v))
+    z, tau = _drive(cn, np.full(3000, v))  # >= 30 relaxation times (σ_0 |v| h / g >= 0.011 a sample)
     assert tau[-1] == pytest.approx(math.copysign(friction_magnitude_permille(abs(v), cn), v), rel=1e-9)
     g = friction_magnitude_permille(abs(v), cn) - lugre_ff_viscous_permille(abs(v), cn)
     assert abs(z[-1]) == pytest.approx(g / cn.lg_s0, rel=1e-9)

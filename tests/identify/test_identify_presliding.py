@@ -50,7 +50,14 @@ def test_sigma0_within_15_pct_across_the_uncertainty_range(rack, zeta):
 
 @pytest.mark.parametrize(
     "sigma0, zeta",
-    [(1.0, 0.5), (1.0, 2.0), (1.468, 0.1), (1.468, 1.306), (3.0, 0.5), (10.0, 1.306), (10.0, 2.0)],
+    [
+        (1.468, 1.306),
+        (10.0, 2.0),  # the quick loop: the default and a stiff end; the rest in the full suite
+        *(
+            pytest.param(*p, marks=pytest.mark.slow)
+            for p in ((1.0, 0.5), (1.0, 2.0), (1.468, 0.1), (3.0, 0.5), (10.0, 1.306))
+        ),
+    ],
 )
 def test_the_damping_ratio_comes_back_within_15_pct_where_the_ramps_resolve_it(rack, sigma0, zeta):
     """The ramps' intercepts lag by σ_1 Ḟ / S² up and lead by as much down; less the drives' lag (delay, held
@@ -61,7 +68,10 @@ def test_the_damping_ratio_comes_back_within_15_pct_where_the_ramps_resolve_it(r
     assert prof.identified and prof.value == pytest.approx(res.values["presliding_damping_ratio"], rel=1e-3)
 
 
-@pytest.mark.parametrize("sigma0, zeta", [(100.0, 1.306), (30.0, 2.0), (10.0, 0.1)])
+@pytest.mark.parametrize(
+    "sigma0, zeta",
+    [(100.0, 1.306), *(pytest.param(*p, marks=pytest.mark.slow) for p in ((30.0, 2.0), (10.0, 0.1)))],
+)
 def test_a_damping_below_the_ramps_resolution_is_not_reported_and_warned_about(rack, sigma0, zeta):
     """Stiff bristles: the lag σ_1 Ḟ / S² is a fraction of a tick (0.02 at σ_0 = 100 N/um), or the drives' own lag
     is most of it: no value."""
@@ -72,7 +82,12 @@ def test_a_damping_below_the_ramps_resolution_is_not_reported_and_warned_about(r
 
 
 @pytest.mark.parametrize(
-    "sigma0, kappa", [(1.0, 0.5), (1.468, 0.7015), (1.468, 0.9), (10.0, 0.5), (10.0, 0.9), (100.0, 0.5)]
+    "sigma0, kappa",
+    [
+        (1.468, 0.7015),
+        (100.0, 0.5),  # the quick loop: the default and the stiff end; the rest in the full suite
+        *(pytest.param(*p, marks=pytest.mark.slow) for p in ((1.0, 0.5), (1.468, 0.9), (10.0, 0.5), (10.0, 0.9))),
+    ],
 )
 def test_the_elastic_fraction_comes_back_from_the_ramp_past_the_elastic_limit(rack, sigma0, kappa):
     """The virgin loading curve leaves the elastic line where the bristles start to flow (z_ba = κ F_C / σ_0): the
