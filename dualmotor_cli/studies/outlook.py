@@ -59,25 +59,28 @@ BRISTLE_KEYS = {
     "rack.friction_presliding_damping_ratio": "controller.lugre_ff_damping_ratio",
     "rack.friction_presliding_elastic_fraction": "controller.lugre_ff_elastic_fraction",
 }
+#: What `identify presliding` reports for each of the same three (``identified.json``'s names).
+IDENTIFIED_AS = {
+    "rack.friction_presliding_stiffness_n_per_um": "presliding_stiffness_n_per_um",
+    "rack.friction_presliding_damping_ratio": "presliding_damping_ratio",
+    "rack.friction_presliding_elastic_fraction": "presliding_elastic_fraction",
+}
 MEMBER_BRISTLES = {"lugre ff (identified)": "identified", "lugre ff (own bristles)": "own"}
 
 
 def identified_bristles(member: Sequence[str]) -> dict[str, float]:
     """`identify presliding` on one member's rack: its σ_0 and, where the ramps resolve them, its damping ratio and
-    elastic fraction."""
+    elastic fraction, under the controller's keys."""
     from ..identify.presliding import identify_presliding, simulate_presliding_log
     from ..run import resolve
 
     rack = resolve("presliding", sets=list(member)).rack
     v = identify_presliding(simulate_presliding_log(rack), rack=rack).values
-    out = {"controller.lugre_ff_stiffness_n_per_um": float(v["presliding_stiffness_n_per_um"])}
-    for key, ctrl in (
-        ("presliding_damping_ratio", "damping_ratio"),
-        ("presliding_elastic_fraction", "elastic_fraction"),
-    ):
-        if v.get(key) is not None:
-            out[f"controller.lugre_ff_{ctrl}"] = float(v[key])
-    return out
+    return {
+        ctrl: float(v[IDENTIFIED_AS[key]])
+        for key, ctrl in BRISTLE_KEYS.items()
+        if v.get(IDENTIFIED_AS[key]) is not None
+    }
 
 
 def member_bristles(label: str, members: Sequence[tuple[str, ...]]) -> list[tuple[str, ...]]:
@@ -92,7 +95,7 @@ def member_bristles(label: str, members: Sequence[tuple[str, ...]]) -> list[tupl
         else:
             drawn = dict(x.split("=", 1) for x in sets)
             given = {ctrl: drawn[r] for r, ctrl in BRISTLE_KEYS.items() if r in drawn}
-        out.append((*sets, *(f"{k}={v!r}" if isinstance(v, float) else f"{k}={v}" for k, v in given.items())))
+        out.append((*sets, *(f"{k}={v}" for k, v in given.items())))
     return out
 
 
