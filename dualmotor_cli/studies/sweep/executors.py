@@ -398,6 +398,10 @@ class DaskExecutor(Executor):
                 except (distributed.client.FuturesCancelledError, cf.CancelledError):
                     raise self._lost(done) from None
                 for fut in finished:
+                    if fut.status in ("lost", "pending"):
+                        # finished, then its result went with a dead worker: the scheduler computes it again, so
+                        # it stays in flight (read as an error, it was a run recorded failed: "NoneType: None")
+                        continue
                     item = in_flight.pop(fut)
                     if fut.status == "finished":
                         try:

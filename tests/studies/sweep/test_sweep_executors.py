@@ -195,3 +195,64 @@ def test_the_executor_choice_of_every_command_is_the_sweeps_executors():
     from dualmotor_cli.cli._common import Executor
 
     assert tuple(Executor) == sw.EXECUTORS
+
+
+class _Future:
+    """A Dask future whose status goes through the given states, one per look after a wait."""
+
+    def __init__(self, item, states):
+        self.item, self.states = item, list(states)
+        self.status = self.states[0]
+
+    def advance(self):
+        if len(self.states) > 1:
+            self.states.pop(0)
+        self.status = self.states[0]
+
+    def result(self):
+        return self.item * 10
+
+    def exception(self):
+        return None
+
+    def release(self):
+        pass
+
+
+def test_a_dask_result_lost_with_its_worker_is_waited_for_again_not_recorded_failed(monkeypatch):
+    """A finished future whose worker dies before its result is read turns "lost" and is computed again by the
+    scheduler; read as an error it was recorded failed ("NoneType: None"). The likely cause of one CI run of the
+    killed-worker test above with 6 of its 7 runs ok (2026-12-22; its log shows a finished task lost)."""
+    import contextlib
+
+    import distributed
+
+    states = {1: ["finished"], 2: ["lost", "finished"], 3: ["finished"]}
+    futs = []
+
+    class Client:
+        status = "running"
+
+        def submit(self, fn, item, **kw):
+            futs.append(_Future(item, states[item]))
+            return futs[-1]
+
+        def as_current(self):
+            return contextlib.nullcontext()
+
+    def wait(fs, timeout, return_when):
+        # the race: a future is reported completed and is "lost" by the time it is looked at; the next wait sees
+        # it computed again
+        for f in fs:
+            if getattr(f, "seen", False):
+                f.advance()
+            f.seen = True
+        return list(fs), []
+
+    monkeypatch.setattr(distributed, "wait", wait)
+    ex = sw.DaskExecutor(jobs=2)
+    monkeypatch.setattr(ex, "start", lambda: ex)
+    ex.client = Client()
+    got, failed = [], []
+    ex.run(None, [1, 2, 3], lambda item, res: got.append((item, res)), lambda item, msg: failed.append((item, msg)))
+    assert sorted(got) == [(1, 10), (2, 20), (3, 30)] and failed == []
