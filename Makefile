@@ -40,12 +40,13 @@ demo: $(if $(wildcard $(STAMP)),$(STAMP),$(DEMO_STAMP))
 test: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
-	$(BIN)/pytest -q
+	$(BIN)/pytest -q -n auto
 
 # The quick loop while editing: every test except those marked slow (whole runs, CLI round trips, sweeps,
-# figures, subprocesses); about 15 s on 2 cores. `make test` runs everything.
+# figures, subprocesses), on one pytest-xdist worker per core (docs/development.md has its times).
+# `make test` runs everything, the same way.
 test-fast: $(STAMP)
-	$(BIN)/pytest -q -m "not slow"
+	$(BIN)/pytest -q -n auto -m "not slow"
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
