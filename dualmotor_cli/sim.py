@@ -50,12 +50,21 @@ from .control.pi import (
     proportional_part_permille,
 )
 from .control.velocity import velocity_lowpass_mm_s, velocity_unfiltered_mm_s
-from .rack.dynamics import position_lead_s, rack_substep
+from .rack.dynamics import advance_for, position_lead_s
 from .rack.gearbox import check_substep
 from .rack.motor import current_loop_coefficients
 from .rack.params import RackNumeric
 from .rack.sensors import drive_command_permille, read_sensors, sensor_zero
-from .rack.state import STATUS_NAN, STATUS_OK, STATUS_RUNAWAY, check_state, initial_state, observe
+from .rack.state import (
+    N_STATE,
+    STATUS_NAN,
+    STATUS_OK,
+    STATUS_RUNAWAY,
+    RackState,
+    check_state,
+    initial_state,
+    observe,
+)
 from .strategies.base import (
     MEM_LAMBDA,
     MEM_SIGN,
@@ -122,10 +131,18 @@ STEP_SIG = types.UniTuple(types.float64, 2)(types.float64[::1], types.float64[::
 # dispatcher argument would make numba key its cache on the function's address, so no process would ever
 # reuse the compiled core (13 s of compilation at every start).  With an explicit signature it is compiled
 # once and cached; the call through a function pointer costs a few ns per 1 ms sample.
+_RACK_T = typeof(RackNumeric(*([0.0] * len(RackNumeric._fields))))
+_STATE_T = typeof(RackState(*([0.0] * N_STATE)))
+#: Signature of the rack's advance over one sample (:func:`.rack.dynamics.advance_for`): (state, cmd1, cmd2,
+#: f_ext, rack, dt, alpha_cl, avg_cl, n_sub) -> state.  A first-class function too, so that the core does not
+#: compile the substeps of mechanisms its rack leaves off; one call per sample, the substeps inlined inside it.
+_F = types.float64
+ADVANCE_SIG = _STATE_T(_STATE_T, _F, _F, _F, _RACK_T, _F, _F, _F, types.int64)
 _CORE_SIG = types.UniTuple(types.int64, 2)(
-    typeof(RackNumeric(*([0.0] * len(RackNumeric._fields)))),
+    _RACK_T,
     typeof(ControllerNumeric(*([0.0] * len(ControllerNumeric._fields)))),
     types.FunctionType(STEP_SIG),
+    types.FunctionType(ADVANCE_SIG),
     types.float64[::1],
     types.float64[::1],
     types.float64[:, ::1],
@@ -138,7 +155,7 @@ _CORE_SIG = types.UniTuple(types.int64, 2)(
 
 
 @njit(_CORE_SIG, cache=True, nogil=True, fastmath=_FASTMATH)
-def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f_sign, out):
+def simulate_core(rp, cp, step_fn, advance_fn, prm, mem, traj, f_ext, tau_override, n_sub, f_sign, out):
     """Run the closed loop over ``traj.shape[0]`` samples; fill ``out`` (one row per sample).
 
     Parameters
@@ -147,6 +164,8 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
     cp : ControllerNumeric
     step_fn : numba function ``(sig, prm, mem) -> (tau_m1, tau_m2)``
         The compensation strategy (see :mod:`dualmotor_cli.strategies.base`).
+    advance_fn : numba function of :data:`ADVANCE_SIG`
+        The rack over one sample in ``n_sub`` substeps (:func:`.rack.dynamics.advance_for` of ``rp``).
     prm, mem : float64 arrays
         Strategy parameters and persistent state (``mem`` is updated in place).
     traj : float64 array (N, 6)
@@ -314,8 +333,7 @@ def simulate_core(rp, cp, step_fn, prm, mem, traj, f_ext, tau_override, n_sub, f
 
         # 6. the rack over [t_k, t_k+1)
         fe = f_ext[k]
-        for _ in range(n_sub):
-            s = rack_substep(s, a1, a2, fe, rp, dt, alpha_cl, avg_cl)
+        s = advance_fn(s, a1, a2, fe, rp, dt, alpha_cl, avg_cl, n_sub)
         status = check_state(s, rp)
         if status != STATUS_OK:
             return status, k
@@ -329,6 +347,7 @@ class PreparedRun:
     rack: RackNumeric
     controller: ControllerNumeric
     step: object
+    advance: object
     prm: np.ndarray
     mem: np.ndarray
     traj: np.ndarray
@@ -397,8 +416,10 @@ def prepare(
     step = strategy.step
     if hasattr(step, "compile"):
         step.compile(STEP_SIG)  # no-op once compiled; makes the dispatcher usable as a first-class function
+    advance = advance_for(rack)
+    advance.compile(ADVANCE_SIG)
     return PreparedRun(
-        rack, controller, step, strategy.params_array(strategy_params), strategy.initial_memory(),
+        rack, controller, step, advance, strategy.params_array(strategy_params), strategy.initial_memory(),
         traj, f_ext, over, int(substeps), float(f_sign), np.empty((N_COL, n)),
     )  # fmt: skip
 
@@ -414,7 +435,7 @@ def run_prepared(p: PreparedRun) -> np.ndarray:
         On NaN or a runaway state.
     """
     status, k = simulate_core(
-        p.rack, p.controller, p.step, p.prm, p.mem, p.traj, p.f_ext, p.over, p.substeps, p.f_sign, p.out
+        p.rack, p.controller, p.step, p.advance, p.prm, p.mem, p.traj, p.f_ext, p.over, p.substeps, p.f_sign, p.out
     )
     if status != STATUS_OK:
         raise SimulationDiverged(status, k, p.controller.h)

@@ -448,10 +448,13 @@ def run(
             experiment, config, set_, duration, substeps, strategy, lambda_, sign, initial_sign, rack, experiments
         )
         from .. import run as runner
+        from ..rack.dynamics import advance_for
+        from ..rack.params import rack_numeric
         from ..strategies import REGISTRY
 
         log.debug("resolved in %.3f s: strategy %s, hash %s", time.perf_counter() - t0, cfg.strategy.name, cfg.hash())
-        with core_compile_status(err_console, [REGISTRY[cfg.strategy.name].step]):
+        compiled = [REGISTRY[cfg.strategy.name].step, advance_for(rack_numeric(cfg.rack))]
+        with core_compile_status(err_console, compiled):
             result = runner.run_config(
                 cfg, out_root=out, raw_log=raw_log, figure_worker=worker, timeseries=str(timeseries)
             )

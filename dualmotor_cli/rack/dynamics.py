@@ -167,9 +167,24 @@ def rack_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, a
     -------
     RackState
         The state at the end of the substep.
+
+    Notes
+    -----
+    Each mechanism has its own substep, so that the uniform rail stays bit for bit, and the simulation core
+    compiles only the one a rack uses (:func:`advance_for`).
     """
     if rp.gear_on > 0.0:
         return _geared_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl)
+    if rp.rail_on > 0.0:
+        return _rail_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl)
+    if rp.mf_on > 0.0:
+        return _own_friction_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl)
+    return _uniform_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _drives(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl):
+    """The drives' forces over the substep, their torques at its end, and the other forces on the cart [N]."""
     v_1, v_2 = s.v_1_m_s, s.v_2_m_s
     t_1, t_2 = s.tau_1_permille, s.tau_2_permille
     # The force over the substep is the current loop's average torque, which keeps the step second order.
@@ -179,33 +194,102 @@ def rack_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, a
     f_2 = rp.kf * (tgt_2 + (t_2 - tgt_2) * avg_cl)
     t_1 = current_loop_step_permille(t_1, tgt_1, alpha_cl)
     t_2 = current_loop_step_permille(t_2, tgt_2, alpha_cl)
+    f_cart = f_ext_n + rp.k_pos * (s.x_c_m + rp.start_m)
+    return f_1, f_2, t_1, t_2, f_cart
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _rigid_substep(s, f_1, f_2, t_1, t_2, f_cart, rp, dt_s):
+    """Rigid meshes: the rack is one body under the drives' and the other forces."""
     x_c, v_c, z_c, zp_c = s.x_c_m, s.v_c_m_s, s.z_c_m, s.zp_c_m
-    f_cart = f_ext_n + rp.k_pos * (x_c + rp.start_m)
-    if rp.rail_on > 0.0:
-        # friction and gaps varying along the rail: their own branch, so the uniform rail stays bit for bit
-        return _rail_varying_bodies(s, f_1, f_2, t_1, t_2, f_cart, rp, dt_s)
+    f_other = f_1 + f_2 + f_cart
+    if rp.fric_on == 0.0:
+        v_new = v_c + dt_s * f_other * rp.inv_m_tot
+        x_c = x_c + 0.5 * dt_s * (v_c + v_new)  # exact for a force held over the substep
+    else:
+        x_c, v_new, z_c, zp_c = _body_step(x_c, v_c, z_c, zp_c, f_other, 1.0, rp.sigma1_c, rp.inv_m_tot, rp, dt_s)
+    return RackState(
+        x_c_m=x_c, v_c_m_s=v_new, x_1_m=x_c, v_1_m_s=v_new, x_2_m=x_c, v_2_m_s=v_new,
+        tau_1_permille=t_1, tau_2_permille=t_2,
+        z_c_m=z_c, z_1_m=s.z_1_m, z_2_m=s.z_2_m, zp_c_m=zp_c, zp_1_m=s.zp_1_m, zp_2_m=s.zp_2_m,
+        xp_1_m=s.xp_1_m, vp_1_m_s=s.vp_1_m_s, xp_2_m=s.xp_2_m, vp_2_m_s=s.vp_2_m_s,
+    )  # fmt: skip
 
+
+@njit(cache=True, fastmath=FASTMATH)
+def _uniform_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl):
+    """:func:`rack_substep` on a uniform rail whose friction the bodies share (the default rack), or rigid."""
+    f_1, f_2, t_1, t_2, f_cart = _drives(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl)
     if rp.rigid > 0.0:
-        f_other = f_1 + f_2 + f_cart
-        if rp.fric_on == 0.0:
-            v_new = v_c + dt_s * f_other * rp.inv_m_tot
-            x_c = x_c + 0.5 * dt_s * (v_c + v_new)  # exact for a force held over the substep
-        else:
-            x_c, v_new, z_c, zp_c = _body_step(x_c, v_c, z_c, zp_c, f_other, 1.0, rp.sigma1_c, rp.inv_m_tot, rp, dt_s)
-        return RackState(
-            x_c_m=x_c, v_c_m_s=v_new, x_1_m=x_c, v_1_m_s=v_new, x_2_m=x_c, v_2_m_s=v_new,
-            tau_1_permille=t_1, tau_2_permille=t_2,
-            z_c_m=z_c, z_1_m=s.z_1_m, z_2_m=s.z_2_m, zp_c_m=zp_c, zp_1_m=s.zp_1_m, zp_2_m=s.zp_2_m,
-            xp_1_m=s.xp_1_m, vp_1_m_s=s.vp_1_m_s, xp_2_m=s.xp_2_m, vp_2_m_s=s.vp_2_m_s,
-        )  # fmt: skip
-
-    if rp.mf_on > 0.0:
-        return _substep_own_friction(s, x_c, v_c, z_c, zp_c, v_1, v_2, f_1, f_2, t_1, t_2, f_cart, rp, dt_s)
-
+        return _rigid_substep(s, f_1, f_2, t_1, t_2, f_cart, rp, dt_s)
     return _three_bodies(
-        s, x_c, v_c, z_c, zp_c, f_1, f_2, t_1, t_2, f_cart, rp.half_gap_1, rp.half_gap_2,
+        s, s.x_c_m, s.v_c_m_s, s.z_c_m, s.zp_c_m, f_1, f_2, t_1, t_2, f_cart, rp.half_gap_1, rp.half_gap_2,
         rp.share_c, rp.share_m, (rp.sigma1_c, rp.sigma1_1, rp.sigma1_2), rp, rp, rp, dt_s,
     )  # fmt: skip
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _own_friction_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl):
+    """:func:`rack_substep` with each body's own friction curve (``rack.motor_friction_enabled``), or rigid."""
+    f_1, f_2, t_1, t_2, f_cart = _drives(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl)
+    if rp.rigid > 0.0:
+        return _rigid_substep(s, f_1, f_2, t_1, t_2, f_cart, rp, dt_s)
+    return _substep_own_friction(
+        s, s.x_c_m, s.v_c_m_s, s.z_c_m, s.zp_c_m, s.v_1_m_s, s.v_2_m_s, f_1, f_2, t_1, t_2, f_cart, rp, dt_s
+    )
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _rail_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl):
+    """:func:`rack_substep` with friction and gaps varying along the rail (``rack.rail_variation_enabled``)."""
+    f_1, f_2, t_1, t_2, f_cart = _drives(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl)
+    return _rail_varying_bodies(s, f_1, f_2, t_1, t_2, f_cart, rp, dt_s)
+
+
+# One sample's substeps per mechanism.  The simulation core takes one of these as a first-class function
+# (:func:`advance_for`), so a first run compiles only its rack's substep, and each is cached on its own.
+@njit(cache=True, fastmath=FASTMATH)
+def advance_uniform(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl, n_sub):
+    """``n_sub`` substeps of :func:`_uniform_substep` (the default rack)."""
+    for _ in range(n_sub):
+        s = _uniform_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl)
+    return s
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def advance_own_friction(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl, n_sub):
+    """``n_sub`` substeps of :func:`_own_friction_substep`."""
+    for _ in range(n_sub):
+        s = _own_friction_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl)
+    return s
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def advance_rail(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl, n_sub):
+    """``n_sub`` substeps of :func:`_rail_substep`."""
+    for _ in range(n_sub):
+        s = _rail_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl)
+    return s
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def advance_geared(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl, n_sub):
+    """``n_sub`` substeps of :func:`_geared_substep`."""
+    for _ in range(n_sub):
+        s = _geared_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl)
+    return s
+
+
+def advance_for(rp):
+    """The advance function of the rack ``rp`` (a :class:`.params.RackNumeric`): what :func:`rack_substep` would
+    branch to, chosen once per run instead of at every substep."""
+    if rp.gear_on > 0.0:
+        return advance_geared
+    if rp.rail_on > 0.0:
+        return advance_rail
+    if rp.mf_on > 0.0:
+        return advance_own_friction
+    return advance_uniform
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -241,16 +325,9 @@ def _geared_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl
     gearhead's input stage carry most of a geared motor's no-load friction); the pinion side is frictionless.
     Its own branch, so the switched-off rack keeps its rounding bit for bit (docs/rack-model.md, recipe).
     """
-    v_1, v_2 = s.v_1_m_s, s.v_2_m_s
-    t_1, t_2 = s.tau_1_permille, s.tau_2_permille
-    tgt_1 = available_torque_permille(cmd1_permille, v_1, rp.tau_lim, rp.v_noload, rp.sl_on)
-    tgt_2 = available_torque_permille(cmd2_permille, v_2, rp.tau_lim, rp.v_noload, rp.sl_on)
-    f_1 = rp.kf * (tgt_1 + (t_1 - tgt_1) * avg_cl)
-    f_2 = rp.kf * (tgt_2 + (t_2 - tgt_2) * avg_cl)
-    t_1 = current_loop_step_permille(t_1, tgt_1, alpha_cl)
-    t_2 = current_loop_step_permille(t_2, tgt_2, alpha_cl)
+    f_1, f_2, t_1, t_2, f_cart = _drives(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl)
     x_c, v_c = s.x_c_m, s.v_c_m_s
-    f_cart = f_ext_n + rp.k_pos * (x_c + rp.start_m)
+    v_1, v_2 = s.v_1_m_s, s.v_2_m_s
     x_1, x_2 = s.x_1_m, s.x_2_m
     xp_1, vp_1, xp_2, vp_2 = s.xp_1_m, s.vp_1_m_s, s.xp_2_m, s.vp_2_m_s
     # the pinions first, implicit in their own speed (module docstring of .gearbox); the same forces then act

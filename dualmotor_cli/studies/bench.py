@@ -24,8 +24,9 @@ Measured after compilation (the numba cache is warmed first), best of several re
   reaches on an idle machine, whatever the load it was measured under);
 - ``first_compile_run_step_wall_s``: ``dualmotor run step`` in a fresh process on an empty cache
   (``NUMBA_CACHE_DIR`` a fresh directory), ``cached_run_step_wall_s`` the same once cached, and in another fresh
-  cache ``compile_core_wall_s`` / ``compile_core_cpu_s`` (the core alone) and ``compile_strategy_cpu_s`` (each
-  strategy's step);
+  cache ``compile_core_wall_s`` / ``compile_core_cpu_s`` (the core with the default rack's substeps),
+  ``compile_mechanism_cpu_s`` (each other mechanism's substeps, compiled at its first use) and
+  ``compile_strategy_cpu_s`` (each strategy's step);
 - ``thesis_suite_wall_s``: ``dualmotor sweep experiments/sweeps/thesis.yaml --report`` in a fresh process (its
   wall time, start-up and report included), and ``thesis_suite_sweep_only_wall_s`` the same with ``--no-report``;
 - ``sweep_10k_parent_rss_mb``: with ``--large`` (``make bench-large``): the largest resident memory of the
@@ -335,13 +336,23 @@ def first_compile() -> dict:
 
 
 #: Run in a fresh process on an empty cache (``python -c``, so that nothing has imported the core before the clock
-#: starts): CPU and wall seconds of compiling the core (the import of :mod:`dualmotor_cli.sim`), then CPU seconds of
-#: each registered strategy's step on a 0.1 s step.  Prints one JSON line.
+#: starts): CPU and wall seconds of compiling the core (the import of :mod:`dualmotor_cli.sim`, and the default
+#: rack's substeps), then CPU seconds of each other rack mechanism's substeps and of each registered strategy's step
+#: on a 0.1 s step.  Prints one JSON line.
 _COMPILE_TIMES_CHILD = """
 import json, time
 w0, c0 = time.perf_counter(), time.process_time()
 from dualmotor_cli import sim
+from dualmotor_cli.rack import dynamics
+dynamics.advance_uniform.compile(sim.ADVANCE_SIG)
 res = {"compile_core_wall_s": time.perf_counter() - w0, "compile_core_cpu_s": time.process_time() - c0}
+mech = {}
+for name, fn in (("gearbox", dynamics.advance_geared), ("motor friction", dynamics.advance_own_friction),
+                 ("rail variation", dynamics.advance_rail)):
+    c0 = time.process_time()
+    fn.compile(sim.ADVANCE_SIG)
+    mech[name] = round(time.process_time() - c0, 3)
+res["compile_mechanism_cpu_s"] = mech
 from dualmotor_cli import run as runner
 from dualmotor_cli.strategies import REGISTRY
 per = {}
@@ -564,7 +575,8 @@ def main(argv: list[str] | None = None) -> int:
     if "first_compile_run_step_wall_s" in res:
         print(f"compile    : first dualmotor run step {res['first_compile_run_step_wall_s']:.1f} s from an empty cache "
               f"(cached {res['cached_run_step_wall_s']:.2f} s); the core {res['compile_core_wall_s']:.1f} s wall, "
-              f"{res['compile_core_cpu_s']:.1f} s CPU; strategies (CPU s) {res['compile_strategy_cpu_s']}")  # fmt: skip
+              f"{res['compile_core_cpu_s']:.1f} s CPU; mechanisms (CPU s) {res['compile_mechanism_cpu_s']}; "
+              f"strategies (CPU s) {res['compile_strategy_cpu_s']}")  # fmt: skip
     if "thesis_suite_wall_s" in res:
         print(f"thesis     : {res['thesis_suite_wall_s']:.1f} s wall (sweep + report), "
               f"{res['thesis_suite_sweep_only_wall_s']:.1f} s with --no-report")  # fmt: skip

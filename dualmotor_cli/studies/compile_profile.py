@@ -1,7 +1,8 @@
 """Where the first compile goes: ``python -m dualmotor_cli.studies.compile_profile [STRATEGY ...]``.
 
 In a fresh process on an empty numba cache (``NUMBA_CACHE_DIR`` a temporary directory) it compiles the core
-(the import of :mod:`dualmotor_cli.sim`) and then each strategy named (default ``none``) on a 0.1 s step, with
+(the import of :mod:`dualmotor_cli.sim` and the default rack's substeps), each other rack mechanism's substeps, and
+then each strategy named (default ``none``) on a 0.1 s step, with
 a listener on numba's event API (``numba:compile`` per function, ``numba:llvm_lock`` for LLVM), and prints the
 core's wall and CPU seconds, each strategy's CPU seconds, and the functions by their own CPU time (their callees'
 compiles subtracted) with the part of it spent in LLVM.  docs/sweeps.md ("Where the user waits") has its figures.
@@ -45,7 +46,14 @@ for kind in ("numba:compile", "numba:llvm_lock"):
     ev.register(kind, rec)
 w0, c0 = time.perf_counter(), clock()
 from dualmotor_cli import sim
+from dualmotor_cli.rack import dynamics
+dynamics.advance_uniform.compile(sim.ADVANCE_SIG)
 print(f"core: {time.perf_counter() - w0:.1f} s wall, {clock() - c0:.1f} s CPU, {sum(rec.llvm.values()):.1f} s in LLVM")
+for label, fn in (("gearbox", dynamics.advance_geared), ("motor friction", dynamics.advance_own_friction),
+                  ("rail variation", dynamics.advance_rail)):
+    c0 = clock()
+    fn.compile(sim.ADVANCE_SIG)
+    print(f"mechanism {label} (its substeps, at its first use): {clock() - c0:.2f} s CPU")
 from dualmotor_cli import run as runner
 for name in sys.argv[1:]:
     c0 = clock()

@@ -6,8 +6,10 @@ import math
 
 import numpy as np
 import pytest
+from numba import njit
 
 from dualmotor_cli.rack import RackParams, rack_numeric
+from dualmotor_cli.rack._jit import FASTMATH
 from dualmotor_cli.rack.dynamics import rack_substep
 from dualmotor_cli.rack.mesh import mesh_contact_side
 from dualmotor_cli.rack.motor import current_loop_coefficients
@@ -203,3 +205,63 @@ def test_two_mechanisms_with_their_own_substep_branch_are_refused_together(a, b)
     with pytest.raises(ConfigError, match="cannot be combined") as info:
         runner.resolve("step", sets=[f"rack.{a}=true", f"rack.{b}=true"])
     assert "\n" not in str(info.value)
+
+
+# each mechanism's rack: the advance function the core gets, and rack_substep's branch it must reproduce
+MECHANISM_RACKS = {
+    "uniform": ({}, "advance_uniform"),
+    "rigid": ({"backlash_enabled": False}, "advance_uniform"),
+    "karnopp": ({"friction_model": "karnopp"}, "advance_uniform"),
+    "gearbox": ({"gearbox_compliance_enabled": True, "gearbox_stiffness_n_per_um": 30.0}, "advance_geared"),
+    "motor friction": (
+        {"motor_friction_enabled": True, "friction_rail_fraction": 0.8, "motor_friction_stiction_ratio": 2.5},
+        "advance_own_friction",
+    ),
+    "rail variation": ({"rail_variation_enabled": True}, "advance_rail"),
+}
+
+
+@njit(cache=False, fastmath=FASTMATH)
+def _rack_substeps(s, cmd1, cmd2, f_ext, rp, dt, alpha_cl, avg_cl, n_sub):
+    """The loop the core ran before it took the advance function: rack_substep, compiled with the core's flags."""
+    for _ in range(n_sub):
+        s = rack_substep(s, cmd1, cmd2, f_ext, rp, dt, alpha_cl, avg_cl)
+    return s
+
+
+@pytest.mark.parametrize("name", list(MECHANISM_RACKS))
+def test_a_sample_through_the_racks_advance_function_is_its_substeps_bit_for_bit(name):
+    """advance_for(rp) is the branch rack_substep takes for that rack, n substeps at a time: the same bits."""
+    from dualmotor_cli.rack import dynamics
+
+    params, fn_name = MECHANISM_RACKS[name]
+    rp = rack_numeric(RackParams(**params))
+    advance = dynamics.advance_for(rp)
+    assert advance is getattr(dynamics, fn_name)
+    cl = current_loop_coefficients(DT, rp.tau_cl, rp.cl_on > 0.0)
+    s_loop = s_adv = initial_state(rp)
+    for k in range(300):  # 300 samples of 20 substeps: a launch through the gap and onto the flank
+        cmd1, cmd2 = 150.0 * math.sin(k / 40.0), 60.0 - 0.5 * k
+        s_loop = _rack_substeps(s_loop, cmd1, cmd2, 5.0, rp, DT, cl[0], cl[1], 20)
+        s_adv = advance(s_adv, cmd1, cmd2, 5.0, rp, DT, cl[0], cl[1], 20)
+    a = np.array(s_adv, dtype=np.float64)
+    b = np.array(s_loop, dtype=np.float64)
+    assert np.array_equal(a.view(np.uint64), b.view(np.uint64)), name
+    assert a[XC] != 0.0  # the rack moved
+
+
+@pytest.mark.slow  # a subprocess: the full suite runs it
+def test_a_default_run_compiles_no_mechanisms_substeps():
+    """The core takes the rack's substeps as a function, so a run on the default rack leaves the gearbox's, the
+    motor friction's and the rail's substeps uncompiled (their compile time is paid only where they are used)."""
+    import subprocess
+    import sys
+
+    code = (
+        "from dualmotor_cli import run as runner; from dualmotor_cli.rack import dynamics as d; "
+        "runner.simulate_run(runner.resolve('step', sets=['simulation.duration_s=0.05'])); "
+        "print([len(f.signatures) for f in (d.advance_uniform, d.advance_geared, d.advance_own_friction, "
+        "d.advance_rail)])"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=300)
+    assert out.stdout.strip().splitlines()[-1] == "[1, 0, 0, 0]"

@@ -207,22 +207,26 @@ def _clean_stale_temporaries(out_dir: Path) -> None:
 
 
 def warm_up(cfgs: Iterable[runner.RunConfig]) -> None:
-    """Load the compiled core and each strategy's step in this process (before forking the workers).
+    """Load the compiled core, each strategy's step and each rack mechanism's substeps in this process (before
+    forking the workers).
 
     If numba must compile (first use after an install), a status line says so on a terminal (an INFO record
     elsewhere) until the compiled code is cached: the sweep's progress display starts only after this.
     """
     from rich.console import Console
 
+    from ...rack.dynamics import advance_for
+    from ...rack.params import rack_numeric
     from ...sim import run_prepared
     from ...strategies import REGISTRY
     from ...util.log import core_compile_status
 
-    first: dict[str, runner.RunConfig] = {}
+    first: dict[tuple[str, object], runner.RunConfig] = {}
     for cfg in cfgs:
-        first.setdefault(cfg.strategy.name, cfg)
-    steps = [REGISTRY[name].step for name in first if name in REGISTRY]
-    with core_compile_status(Console(stderr=True), steps):
+        first.setdefault((cfg.strategy.name, advance_for(rack_numeric(cfg.rack))), cfg)
+    compiled = [REGISTRY[name].step for name, _ in first if name in REGISTRY]
+    compiled += list(dict.fromkeys(advance for _, advance in first))
+    with core_compile_status(Console(stderr=True), compiled):
         for cfg in first.values():
             tiny = replace(cfg, simulation=replace(cfg.simulation, duration_s=0.003))
             try:
