@@ -50,7 +50,7 @@ from .control.pi import (
     proportional_part_permille,
 )
 from .control.velocity import velocity_lowpass_mm_s, velocity_unfiltered_mm_s
-from .rack.dynamics import advance_for, position_lead_s
+from .rack.dynamics import advance_for, advance_uniform, position_lead_s, substep_variant
 from .rack.gearbox import check_substep
 from .rack.motor import current_loop_coefficients
 from .rack.params import RackNumeric
@@ -165,7 +165,8 @@ def simulate_core(rp, cp, step_fn, advance_fn, prm, mem, traj, f_ext, tau_overri
     step_fn : numba function ``(sig, prm, mem) -> (tau_m1, tau_m2)``
         The compensation strategy (see :mod:`dualmotor_cli.strategies.base`).
     advance_fn : numba function of :data:`ADVANCE_SIG`
-        The rack over one sample in ``n_sub`` substeps (:func:`.rack.dynamics.advance_for` of ``rp``).
+        The rack over one sample in ``n_sub`` substeps (:func:`.rack.dynamics.advance_for` of ``rp``); called only
+        for a rack with a mechanism of its own substep (the default rack's is compiled into the core).
     prm, mem : float64 arrays
         Strategy parameters and persistent state (``mem`` is updated in place).
     traj : float64 array (N, 6)
@@ -203,6 +204,7 @@ def simulate_core(rp, cp, step_fn, advance_fn, prm, mem, traj, f_ext, tau_overri
     s = initial_state(rp)
     zero = sensor_zero(observe(s, rp, 0.0), rp)
     lead = position_lead_s(rp, dt)
+    own_substep = substep_variant(rp) != 0  # a mechanism with its own substep: advance_fn is its
     p_prev = 0.0
     v_flt = 0.0
     i_part = 0.0
@@ -333,7 +335,10 @@ def simulate_core(rp, cp, step_fn, advance_fn, prm, mem, traj, f_ext, tau_overri
 
         # 6. the rack over [t_k, t_k+1)
         fe = f_ext[k]
-        s = advance_fn(s, a1, a2, fe, rp, dt, alpha_cl, avg_cl, n_sub)
+        if own_substep:
+            s = advance_fn(s, a1, a2, fe, rp, dt, alpha_cl, avg_cl, n_sub)
+        else:  # the default rack: called directly, so LLVM inlines it (the pointer costs 6-20 % of the core)
+            s = advance_uniform(s, a1, a2, fe, rp, dt, alpha_cl, avg_cl, n_sub)
         status = check_state(s, rp)
         if status != STATUS_OK:
             return status, k

@@ -246,8 +246,9 @@ def _rail_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, 
     return _rail_varying_bodies(s, f_1, f_2, t_1, t_2, f_cart, rp, dt_s)
 
 
-# One sample's substeps per mechanism.  The simulation core takes one of these as a first-class function
-# (:func:`advance_for`), so a first run compiles only its rack's substep, and each is cached on its own.
+# One sample's substeps per mechanism.  The simulation core calls the default rack's directly (inlined, as
+# before) and takes a mechanism's as a first-class function (:func:`advance_for`), so a run compiles only the
+# substeps its rack uses, and each is cached on its own.
 @njit(cache=True, fastmath=FASTMATH)
 def advance_uniform(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl, n_sub):
     """``n_sub`` substeps of :func:`_uniform_substep` (the default rack)."""
@@ -280,16 +281,27 @@ def advance_geared(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl,
     return s
 
 
-def advance_for(rp):
-    """The advance function of the rack ``rp`` (a :class:`.params.RackNumeric`): what :func:`rack_substep` would
-    branch to, chosen once per run instead of at every substep."""
+@njit(cache=True, fastmath=FASTMATH)
+def substep_variant(rp):
+    """Which of :func:`rack_substep`'s branches the rack ``rp`` takes: 0 the uniform rail (the default rack), 1 the
+    gearbox, 2 the rail variation, 3 motor friction (the index into :data:`ADVANCE`)."""
     if rp.gear_on > 0.0:
-        return advance_geared
+        return 1
     if rp.rail_on > 0.0:
-        return advance_rail
+        return 2
     if rp.mf_on > 0.0:
-        return advance_own_friction
-    return advance_uniform
+        return 3
+    return 0
+
+
+#: The advance function of each substep variant (:func:`substep_variant`).
+ADVANCE = (advance_uniform, advance_geared, advance_rail, advance_own_friction)
+
+
+def advance_for(rp):
+    """The advance function of the rack ``rp`` (a :class:`.params.RackNumeric`): the branch :func:`rack_substep`
+    takes, chosen once per run instead of at every substep."""
+    return ADVANCE[substep_variant(rp)]
 
 
 @njit(cache=True, fastmath=FASTMATH)
