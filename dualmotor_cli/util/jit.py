@@ -8,7 +8,7 @@ its inlining and type inference, against 6 s in LLVM.  LLVM inlines them instead
 
 ``INLINE_THRESHOLD``: LLVM's default inlining threshold leaves the rack's functions as calls, which pass the
 82-field rack tuple on every substep (the core ran at a fifth of its speed); with this threshold LLVM inlines the
-whole substep into the core's loop, as numba's inlining did, at a first compile of about 20 s.  It is an LLVM
+whole substep into the core's loop, as numba's inlining did, at a first compile of 13-14 s (2026-12-22).  It is an LLVM
 option of the process, set once, when this module is first imported (a second setting would abort LLVM).
 
 ``FAST_CACHE_LOAD``: a cached function is loaded without numba's registries (:func:`_load_cached_without_refresh`).

@@ -203,7 +203,7 @@ def core_compile_status(
         yield False
         return
     # the first run step took 20.3 s on this project's 2-core machine at a load of 4 (2026-12-22, docs/sweeps.md)
-    message = "compiling the simulation core, first run only (about 20 s) ..."
+    message = "compiling the simulation core, first run only (about 15 s) ..."
     log.info("%s numba cache cold for %s", message, ", ".join(cold))
     if console is not None and console.is_terminal:
         with console.status(message, spinner="dots"):

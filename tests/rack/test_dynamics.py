@@ -221,7 +221,7 @@ MECHANISM_RACKS = {
 }
 
 
-@njit(cache=False, fastmath=FASTMATH)
+@njit(cache=True, fastmath=FASTMATH)
 def _rack_substeps(s, cmd1, cmd2, f_ext, rp, dt, alpha_cl, avg_cl, n_sub):
     """The loop the core ran before it took the advance function: rack_substep, compiled with the core's flags."""
     for _ in range(n_sub):
