@@ -138,6 +138,10 @@ _STATE_T = typeof(RackState(*([0.0] * N_STATE)))
 #: compile the substeps of mechanisms its rack leaves off; one call per sample, the substeps inlined inside it.
 _F = types.float64
 ADVANCE_SIG = _STATE_T(_STATE_T, _F, _F, _F, _RACK_T, _F, _F, _F, types.int64)
+# The default rack's substeps are compiled (or loaded) with that signature before the core, so that the core's
+# direct call and the pointer that prepare() hands it share one compiled version and one cache entry (compiled
+# first as the core's callee, it was keyed by its argument types alone, and the first cached run compiled it again).
+advance_uniform.compile(ADVANCE_SIG)
 _CORE_SIG = types.UniTuple(types.int64, 2)(
     _RACK_T,
     typeof(ControllerNumeric(*([0.0] * len(ControllerNumeric._fields)))),

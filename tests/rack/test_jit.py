@@ -75,3 +75,24 @@ def test_a_cached_core_loads_without_numbas_registries_and_runs_the_same():
     numba_loaded, numba_record = out[2].split("\n", 1)
     assert numba_loaded == "2"
     assert record == numba_record
+
+
+@pytest.mark.slow  # subprocesses: the full suite runs it
+def test_a_warm_cache_compiles_nothing_more(tmp_path):
+    """Once a run has filled the cache, the next process compiles and saves nothing: each function is cached under
+    the signature it is loaded with (the default rack's substeps, called by the core and handed to it as a
+    pointer, once compiled twice under two keys, and every first cached run paid 0.6 s for it)."""
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "from dualmotor_cli import run\n"
+        "run.simulate_run(run.resolve('step', sets=['simulation.duration_s=0.2']))\n"
+        "run.simulate_run(run.resolve('step', sets=['simulation.duration_s=0.2', 'strategy.name=contact-keeping']))\n"
+    )
+    env = {**os.environ, "NUMBA_DEBUG_CACHE": "1", "NUMBA_CACHE_DIR": str(tmp_path)}  # the first run compiles
+    runs = [subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env)
+            for _ in range(2)]  # fmt: skip
+    saved = [line for line in runs[1].stdout.splitlines() if "saved" in line]
+    assert saved == [], saved
