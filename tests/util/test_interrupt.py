@@ -37,10 +37,12 @@ SCRIPT = textwrap.dedent(
 @pytest.mark.slow
 @pytest.mark.parametrize("mode, code, word", [("install", 130, "stopped"), ("plain", 0, "ran to the end")])
 def test_a_swallowed_sigint_still_stops_the_loop(mode, code, word):
-    # timeout runs the child in the foreground of its own process group and sends SIGINT to it after 3 s: the
-    # child's imports take well under that even on a loaded machine, so the signal lands inside the finaliser
-    res = subprocess.run(["timeout", "--preserve-status", "-s", "INT", "3", sys.executable, "-c", SCRIPT, mode],
-                         capture_output=True, text=True, timeout=30)  # fmt: skip
+    # timeout sends SIGINT to the child after 3 s: the child's imports take well under that even on a loaded
+    # machine, so the signal lands inside the finaliser.  --foreground: exactly one SIGINT.  Without it timeout
+    # signals the child and then its whole process group, and on a loaded machine (the suite on every core) the
+    # second one can land after "ran to the end" and fail the plain case with 130.
+    res = subprocess.run(["timeout", "--foreground", "--preserve-status", "-s", "INT", "3", sys.executable, "-c",
+                          SCRIPT, mode], capture_output=True, text=True, timeout=30)  # fmt: skip
     assert "Exception ignored" in res.stderr and "KeyboardInterrupt" in res.stderr, res.stderr
     assert res.returncode == code and word in res.stdout, (res.returncode, res.stdout, res.stderr)
 
