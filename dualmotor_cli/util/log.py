@@ -20,8 +20,10 @@ at import time) and the first run of a strategy.
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import os
+import pickle
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -158,13 +160,16 @@ def _cache_dirs(py_file: Path) -> list[tuple[Path, bool]]:
 def numba_cache_cold(py_file: str | os.PathLike, qualname: str) -> bool:
     """True if numba has no usable cache index of ``qualname`` in ``py_file``, i.e. it will compile it.
 
-    An index (``<module>.<qualname>-<line>.pyXY.nbi``) older than the source file counts as missing: numba
-    recompiles when the source changed.  Edits to functions the core inlines from other files are not seen
-    (numba does not see them either; ``make clean-cache``).
+    An index (``<module>.<qualname>-<line>.pyXY.nbi``) counts if it was written for the source as it is: numba
+    stamps it with the SHA-256 of the source file and recompiles when that differs, whatever the file's mtime
+    (a ``git checkout`` that rewrites a file unchanged leaves the cache warm).  An index that cannot be read so
+    counts if it is not older than the source.  Edits to functions the core inlines from other files are not
+    seen (numba does not see them either; ``make clean-cache``).
     """
     py_file = Path(py_file)
     try:
         src_mtime = py_file.stat().st_mtime
+        src_hash = hashlib.sha256(py_file.read_bytes()).digest()
     except OSError:
         return False
     pattern = f"{py_file.stem}.{qualname}-*.nbi"
@@ -172,9 +177,24 @@ def numba_cache_cold(py_file: str | os.PathLike, qualname: str) -> bool:
         if not d.is_dir():
             continue
         found = d.rglob(pattern) if recursive else d.glob(pattern)
-        if any(p.stat().st_mtime >= src_mtime for p in found):
+        if any(_index_usable(p, src_hash, src_mtime) for p in found):
             return False
     return True
+
+
+def _index_usable(index: Path, src_hash: bytes, src_mtime: float) -> bool:
+    """Whether numba would load ``index`` for a source whose SHA-256 is ``src_hash`` (its own stamp, read as
+    numba's ``IndexDataCacheFile`` writes it: a pickled version, then the pickled ``(stamp, overloads)``)."""
+    try:
+        with open(index, "rb") as f:
+            pickle.load(f)  # numba's version string
+            stamp, _ = pickle.loads(f.read())
+        return stamp == src_hash
+    except Exception:  # noqa: BLE001 - another numba's format, or a file being written: judge by its age
+        try:
+            return index.stat().st_mtime >= src_mtime
+        except OSError:
+            return False
 
 
 def _dispatcher_source(fn: Any) -> tuple[Path, str] | None:

@@ -115,6 +115,31 @@ def test_cache_in_numba_cache_dir(tmp_path, monkeypatch):
     assert not L.numba_cache_cold(src, "f")
 
 
+def test_a_real_index_is_judged_by_the_sources_content_as_numba_judges_it(tmp_path, monkeypatch):
+    """numba stamps an index with the source's SHA-256: a file rewritten unchanged (git checkout) stays warm, a
+    changed one is cold, whatever the mtimes say."""
+    import importlib.util
+
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    src = tmp_path / "jitmod.py"
+    text = "from numba import njit\n\n\n@njit(cache=True)\ndef f(x):\n    return x + 1.0\n"
+    src.write_text(text)
+    spec = importlib.util.spec_from_file_location("jitmod", src)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    assert L.numba_cache_cold(src, "f")
+    assert mod.f(1.0) == 2.0  # compiles and writes the index
+    assert not L.numba_cache_cold(src, "f")
+    (index,) = (tmp_path / "__pycache__").glob("jitmod.f-*.nbi")
+    later = index.stat().st_mtime + 10.0
+    src.write_text(text)  # the same content, newer than the index
+    os.utime(src, (later, later))
+    assert not L.numba_cache_cold(src, "f")
+    src.write_text(text.replace("1.0", "2.0"))  # an edit
+    os.utime(src, (later, later))
+    assert L.numba_cache_cold(src, "f")
+
+
 def test_the_real_core_is_warm_once_imported():
     import dualmotor_cli.sim  # noqa: F401 - compiles or loads the core, writing its index
 
