@@ -12,10 +12,10 @@ Library use without :func:`setup_logging` (a notebook) still sees warnings: Pyth
 them on stderr.
 
 :func:`core_compile_status` shows "compiling the simulation core, first run only ..." while the numba core is
-compiled (a cold cache: no index file beside the sources, or one older than them): a spinner on a terminal, one
-plain line on any other console (``make demo``, a pipe); on a warm cache it shows nothing.  Use it around the
-first import of :mod:`dualmotor_cli.sim` (the explicit signature of ``simulate_core`` compiles or loads the core
-at import time) and the first run of a strategy.
+compiled (a cold cache: no index written for the sources as they are, :func:`numba_cache_cold`): a spinner on a
+terminal, one plain line on any other console (``make demo``, a pipe); on a warm cache it shows nothing.  Use it
+around the first import of :mod:`dualmotor_cli.sim` (the explicit signature of ``simulate_core`` compiles or loads
+the core at import time) and the first run of a strategy or of a rack mechanism's substeps.
 """
 
 from __future__ import annotations
