@@ -208,7 +208,7 @@ def simulate_core(rp, cp, step_fn, advance_fn, prm, mem, traj, f_ext, tau_overri
     s = initial_state(rp)
     zero = sensor_zero(observe(s, rp, 0.0), rp)
     lead = position_lead_s(rp, dt)
-    own_substep = substep_variant(rp) != 0  # a mechanism with its own substep: advance_fn is its
+    own_substep = substep_variant(rp) != 0  # a mechanism with substeps of its own: advance_fn runs them
     p_prev = 0.0
     v_flt = 0.0
     i_part = 0.0

@@ -183,7 +183,7 @@ def rack_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, a
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def _drives(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl):
+def _drives(s, cmd1_permille, cmd2_permille, f_ext_n, rp, alpha_cl, avg_cl):
     """The drives' forces over the substep, their torques at its end, and the other forces on the cart [N]."""
     v_1, v_2 = s.v_1_m_s, s.v_2_m_s
     t_1, t_2 = s.tau_1_permille, s.tau_2_permille
@@ -219,7 +219,7 @@ def _rigid_substep(s, f_1, f_2, t_1, t_2, f_cart, rp, dt_s):
 @njit(cache=True, fastmath=FASTMATH)
 def _uniform_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl):
     """:func:`rack_substep` on a uniform rail whose friction the bodies share (the default rack), or rigid."""
-    f_1, f_2, t_1, t_2, f_cart = _drives(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl)
+    f_1, f_2, t_1, t_2, f_cart = _drives(s, cmd1_permille, cmd2_permille, f_ext_n, rp, alpha_cl, avg_cl)
     if rp.rigid > 0.0:
         return _rigid_substep(s, f_1, f_2, t_1, t_2, f_cart, rp, dt_s)
     return _three_bodies(
@@ -231,7 +231,7 @@ def _uniform_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_c
 @njit(cache=True, fastmath=FASTMATH)
 def _own_friction_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl):
     """:func:`rack_substep` with each body's own friction curve (``rack.motor_friction_enabled``), or rigid."""
-    f_1, f_2, t_1, t_2, f_cart = _drives(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl)
+    f_1, f_2, t_1, t_2, f_cart = _drives(s, cmd1_permille, cmd2_permille, f_ext_n, rp, alpha_cl, avg_cl)
     if rp.rigid > 0.0:
         return _rigid_substep(s, f_1, f_2, t_1, t_2, f_cart, rp, dt_s)
     return _substep_own_friction(
@@ -242,7 +242,7 @@ def _own_friction_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, al
 @njit(cache=True, fastmath=FASTMATH)
 def _rail_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl):
     """:func:`rack_substep` with friction and gaps varying along the rail (``rack.rail_variation_enabled``)."""
-    f_1, f_2, t_1, t_2, f_cart = _drives(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl)
+    f_1, f_2, t_1, t_2, f_cart = _drives(s, cmd1_permille, cmd2_permille, f_ext_n, rp, alpha_cl, avg_cl)
     return _rail_varying_bodies(s, f_1, f_2, t_1, t_2, f_cart, rp, dt_s)
 
 
@@ -294,8 +294,9 @@ def substep_variant(rp):
     return 0
 
 
-#: The advance function of each substep variant (:func:`substep_variant`).
+#: The advance function of each substep variant (:func:`substep_variant`), and what each is called.
 ADVANCE = (advance_uniform, advance_geared, advance_rail, advance_own_friction)
+VARIANT_NAMES = ("uniform rail", "gearbox", "rail variation", "motor friction")
 
 
 def advance_for(rp):
@@ -337,7 +338,7 @@ def _geared_substep(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl
     gearhead's input stage carry most of a geared motor's no-load friction); the pinion side is frictionless.
     Its own branch, so the switched-off rack keeps its rounding bit for bit (docs/rack-model.md, recipe).
     """
-    f_1, f_2, t_1, t_2, f_cart = _drives(s, cmd1_permille, cmd2_permille, f_ext_n, rp, dt_s, alpha_cl, avg_cl)
+    f_1, f_2, t_1, t_2, f_cart = _drives(s, cmd1_permille, cmd2_permille, f_ext_n, rp, alpha_cl, avg_cl)
     x_c, v_c = s.x_c_m, s.v_c_m_s
     v_1, v_2 = s.v_1_m_s, s.v_2_m_s
     x_1, x_2 = s.x_1_m, s.x_2_m

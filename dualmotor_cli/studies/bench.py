@@ -344,11 +344,9 @@ import json, time
 w0, c0 = time.perf_counter(), time.process_time()
 from dualmotor_cli import sim
 from dualmotor_cli.rack import dynamics
-dynamics.advance_uniform.compile(sim.ADVANCE_SIG)
 res = {"compile_core_wall_s": time.perf_counter() - w0, "compile_core_cpu_s": time.process_time() - c0}
 mech = {}
-for name, fn in (("gearbox", dynamics.advance_geared), ("motor friction", dynamics.advance_own_friction),
-                 ("rail variation", dynamics.advance_rail)):
+for name, fn in zip(dynamics.VARIANT_NAMES[1:], dynamics.ADVANCE[1:]):
     c0 = time.process_time()
     fn.compile(sim.ADVANCE_SIG)
     mech[name] = round(time.process_time() - c0, 3)

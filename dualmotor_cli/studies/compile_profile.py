@@ -47,10 +47,8 @@ for kind in ("numba:compile", "numba:llvm_lock"):
 w0, c0 = time.perf_counter(), clock()
 from dualmotor_cli import sim
 from dualmotor_cli.rack import dynamics
-dynamics.advance_uniform.compile(sim.ADVANCE_SIG)
 print(f"core: {time.perf_counter() - w0:.1f} s wall, {clock() - c0:.1f} s CPU, {sum(rec.llvm.values()):.1f} s in LLVM")
-for label, fn in (("gearbox", dynamics.advance_geared), ("motor friction", dynamics.advance_own_friction),
-                  ("rail variation", dynamics.advance_rail)):
+for label, fn in zip(dynamics.VARIANT_NAMES[1:], dynamics.ADVANCE[1:]):
     c0 = clock()
     fn.compile(sim.ADVANCE_SIG)
     print(f"mechanism {label} (its substeps, at its first use): {clock() - c0:.2f} s CPU")
