@@ -23,7 +23,8 @@ Measured after compilation (the numba cache is warmed first), best of several re
   (``cpu_ms_per_run``) with the core's share of it (``core_cpu_fraction``: the fraction of the ideal the sweep
   reaches on an idle machine, whatever the load it was measured under);
 - ``first_compile_run_step_wall_s``: ``dualmotor run step`` in a fresh process on an empty cache
-  (``NUMBA_CACHE_DIR`` a fresh directory), ``cached_run_step_wall_s`` the same once cached, and in another fresh
+  (``NUMBA_CACHE_DIR`` a fresh directory), ``cached_run_step_wall_s`` the same once cached (the median of
+  :data:`CACHED_RUN_CALLS` calls, ``cached_run_step_wall_s_range`` their least and most), and in another fresh
   cache ``compile_core_wall_s`` / ``compile_core_cpu_s`` (the core with the default rack's substeps),
   ``compile_mechanism_cpu_s`` (each other mechanism's substeps, compiled at its first use) and
   ``compile_strategy_cpu_s`` (each strategy's step);
@@ -43,6 +44,7 @@ import argparse
 import dataclasses
 import os
 import platform
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -55,6 +57,9 @@ import numpy as np
 from .. import run as runner
 from ..sim import run_batch, run_prepared
 from ..util.fileio import atomic_write_json
+
+#: Calls of the cached ``dualmotor run step``, of which the bench reports the median and the range.
+CACHED_RUN_CALLS = 5
 
 THESIS_SWEEP = Path(__file__).resolve().parents[2] / "experiments" / "sweeps" / "thesis.yaml"
 
@@ -323,9 +328,13 @@ def first_compile() -> dict:
         out["first_compile_run_step_wall_s"] = time.perf_counter() - t0
         if proc.returncode != 0:
             raise RuntimeError(f"first compile failed ({proc.returncode}): {proc.stderr.strip()[-500:]}")
-        t0 = time.perf_counter()
-        subprocess.run([*_dualmotor(), "run", "step", "--out", str(Path(tmp) / "r")], capture_output=True, env=env)
-        out["cached_run_step_wall_s"] = time.perf_counter() - t0
+        cached = []
+        for _ in range(CACHED_RUN_CALLS):  # one call is at the mercy of the host's speed that second
+            t0 = time.perf_counter()
+            subprocess.run([*_dualmotor(), "run", "step", "--out", str(Path(tmp) / "r")], capture_output=True, env=env)
+            cached.append(time.perf_counter() - t0)
+        out["cached_run_step_wall_s"] = statistics.median(cached)
+        out["cached_run_step_wall_s_range"] = [min(cached), max(cached)]
     with tempfile.TemporaryDirectory(prefix="dualmotor-bench-") as tmp:
         env = {**os.environ, "NUMBA_CACHE_DIR": str(Path(tmp) / "numba")}
         proc = subprocess.run([sys.executable, "-c", _COMPILE_TIMES_CHILD], capture_output=True, text=True, env=env)
@@ -572,7 +581,9 @@ def main(argv: list[str] | None = None) -> int:
                   f"the core {r['core_cpu_fraction']:.2f} of it")  # fmt: skip
     if "first_compile_run_step_wall_s" in res:
         print(f"compile    : first dualmotor run step {res['first_compile_run_step_wall_s']:.1f} s from an empty cache "
-              f"(cached {res['cached_run_step_wall_s']:.2f} s); the core {res['compile_core_wall_s']:.1f} s wall, "
+              f"(cached {res['cached_run_step_wall_s']:.2f} s, the median of {CACHED_RUN_CALLS} calls: "
+              f"{res['cached_run_step_wall_s_range'][0]:.2f}-{res['cached_run_step_wall_s_range'][1]:.2f} s); "
+              f"the core {res['compile_core_wall_s']:.1f} s wall, "
               f"{res['compile_core_cpu_s']:.1f} s CPU; mechanisms (CPU s) {res['compile_mechanism_cpu_s']}; "
               f"strategies (CPU s) {res['compile_strategy_cpu_s']}")  # fmt: skip
     if "thesis_suite_wall_s" in res:
