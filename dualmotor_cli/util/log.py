@@ -184,17 +184,21 @@ def numba_cache_cold(py_file: str | os.PathLike, qualname: str) -> bool:
 
 def _index_usable(index: Path, src_hash: bytes, src_mtime: float) -> bool:
     """Whether numba would load ``index`` for a source whose SHA-256 is ``src_hash`` (its own stamp, read as
-    numba's ``IndexDataCacheFile`` writes it: a pickled version, then the pickled ``(stamp, overloads)``)."""
+    numba's ``IndexDataCacheFile`` writes it: a pickled version, then the pickled ``(stamp, overloads)``).  A stamp
+    that is not a digest (a numba that stamps with the file's mtime and size) or an index that cannot be read is
+    judged by its age."""
     try:
         with open(index, "rb") as f:
             pickle.load(f)  # numba's version string
             stamp, _ = pickle.loads(f.read())
-        return stamp == src_hash
+        if isinstance(stamp, bytes):
+            return stamp == src_hash
     except Exception:  # noqa: BLE001 - another numba's format, or a file being written: judge by its age
-        try:
-            return index.stat().st_mtime >= src_mtime
-        except OSError:
-            return False
+        pass
+    try:
+        return index.stat().st_mtime >= src_mtime
+    except OSError:
+        return False
 
 
 def _dispatcher_source(fn: Any) -> tuple[Path, str] | None:

@@ -140,6 +140,24 @@ def test_a_real_index_is_judged_by_the_sources_content_as_numba_judges_it(tmp_pa
     assert L.numba_cache_cold(src, "f")
 
 
+def test_an_index_stamped_with_mtime_and_size_is_judged_by_its_age(tmp_path, monkeypatch):
+    """A numba whose stamp is the source's (mtime, size), not its digest: the index counts while it is not older
+    than the source, as before numba hashed its sources."""
+    import pickle
+
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    src = tmp_path / "jitmod.py"
+    src.write_text("x = 1\n")
+    st = src.stat()
+    (tmp_path / "__pycache__").mkdir()
+    index = tmp_path / "__pycache__" / "jitmod.f-4.py311.nbi"
+    index.write_bytes(pickle.dumps("0.58.0") + pickle.dumps(((st.st_mtime, st.st_size), {})))
+    os.utime(index, (st.st_mtime + 5.0, st.st_mtime + 5.0))
+    assert not L.numba_cache_cold(src, "f")
+    os.utime(src, (st.st_mtime + 10.0, st.st_mtime + 10.0))  # the source edited after the index
+    assert L.numba_cache_cold(src, "f")
+
+
 def test_the_real_core_is_warm_once_imported():
     import dualmotor_cli.sim  # noqa: F401 - compiles or loads the core, writing its index
 
